@@ -1,0 +1,710 @@
+#include "checkpoints/h5.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <functional>
+#include <numeric>
+#include <system_error>
+
+#include "engine/core/error.hpp"
+
+namespace shearcell::h5 {
+
+namespace {
+
+// HDF5 prints its error stack to stderr by default; we report through exceptions instead.
+void silence_hdf5() {
+  static const bool silenced = [] {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)silenced;
+}
+
+// What HDF5 recorded about the last failure, read before any other call clears the stack.
+struct Failure {
+  bool truncated = false;
+  bool locked = false;
+  std::string detail;  // the innermost description
+};
+
+herr_t collect_error(unsigned, const H5E_error2_t* e, void* data) {
+  auto& f = *static_cast<Failure*>(data);
+  if (e->min_num == H5E_TRUNCATED) f.truncated = true;
+  if (e->desc) {
+    std::string d = e->desc;
+    if (d.find("lock") != std::string::npos) f.locked = true;
+    f.detail = d;
+  }
+  return 0;
+}
+
+Failure last_failure() {
+  Failure f;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect_error, &f);
+  H5Eclear2(H5E_DEFAULT);
+  return f;
+}
+
+hid_t native_type(Type t) {
+  switch (t) {
+    case Type::f64: return H5T_NATIVE_DOUBLE;
+    case Type::i32: return H5T_NATIVE_INT32;
+    case Type::u8: return H5T_NATIVE_UINT8;
+    case Type::i64: return H5T_NATIVE_INT64;
+    case Type::u64: return H5T_NATIVE_UINT64;
+  }
+  return H5I_INVALID_HID;
+}
+
+hid_t file_type(Type t) {
+  switch (t) {
+    case Type::f64: return H5T_IEEE_F64LE;
+    case Type::i32: return H5T_STD_I32LE;
+    case Type::u8: return H5T_STD_U8LE;
+    case Type::i64: return H5T_STD_I64LE;
+    case Type::u64: return H5T_STD_U64LE;
+  }
+  return H5I_INVALID_HID;
+}
+
+std::size_t type_size(Type t) {
+  switch (t) {
+    case Type::f64: case Type::i64: case Type::u64: return 8;
+    case Type::i32: return 4;
+    case Type::u8: return 1;
+  }
+  return 1;
+}
+
+const char* type_name(Type t) {
+  switch (t) {
+    case Type::f64: return "f64";
+    case Type::i32: return "i32";
+    case Type::u8: return "u8";
+    case Type::i64: return "i64";
+    case Type::u64: return "u64";
+  }
+  return "?";
+}
+
+std::size_t product(const std::vector<hsize_t>& dims) {
+  return std::accumulate(dims.begin(), dims.end(), std::size_t{1},
+                         [](std::size_t a, hsize_t b) { return a * static_cast<std::size_t>(b); });
+}
+
+std::string hint_for(const Failure& f, const char* fallback) {
+  if (f.truncated) return " (file truncated)";
+  if (f.locked) return " (file is locked: is another program writing it?)";
+  if (fallback) return std::string(" (") + fallback + ")";
+  if (!f.detail.empty()) return " (HDF5: " + f.detail + ")";
+  return "";
+}
+
+[[noreturn]] void fail_file(const std::string& file, const std::string& what) {
+  throw FileError(file + ": " + what);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------- Id
+
+Id& Id::operator=(Id&& o) noexcept {
+  if (this != &o) {
+    reset();
+    id_ = o.id_;
+    o.id_ = H5I_INVALID_HID;
+  }
+  return *this;
+}
+
+void Id::reset() {
+  if (id_ < 0) return;
+  switch (H5Iget_type(id_)) {
+    case H5I_FILE: H5Fclose(id_); break;
+    case H5I_GROUP: H5Gclose(id_); break;
+    case H5I_DATASET: H5Dclose(id_); break;
+    case H5I_ATTR: H5Aclose(id_); break;
+    case H5I_DATASPACE: H5Sclose(id_); break;
+    case H5I_DATATYPE: H5Tclose(id_); break;
+    case H5I_GENPROP_LST: H5Pclose(id_); break;
+    default: break;
+  }
+  id_ = H5I_INVALID_HID;
+}
+
+// ------------------------------------------------------------------------------------ Object
+
+std::string Object::where() const {
+  return path_ == "/" ? file_->name : file_->name + ": " + kind_ + " " + path_;
+}
+
+void Object::fail(const std::string& what) const { throw FileError(where() + ": " + what); }
+
+bool Object::has_attr(const std::string& name) const {
+  htri_t r = H5Aexists(id(), name.c_str());
+  if (r < 0) fail("cannot look up attribute " + name + hint_for(last_failure(), nullptr));
+  return r > 0;
+}
+
+namespace {
+herr_t collect_attr_name(hid_t, const char* name, const H5A_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> Object::attr_names() const {
+  std::vector<std::string> names;
+  hsize_t idx = 0;
+  if (H5Aiterate2(id(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attr_name, &names) < 0)
+    fail("cannot list its attributes" + hint_for(last_failure(), "file truncated or corrupted?"));
+  return names;
+}
+
+namespace {
+
+// Creates attribute `name` on `obj` (replacing one of the same name) and writes `data`.
+void write_attr(const Object& obj, const std::string& name, hid_t ftype, hid_t mtype, hid_t space,
+                const void* data) {
+  htri_t exists = H5Aexists(obj.id(), name.c_str());
+  if (exists > 0 && H5Adelete(obj.id(), name.c_str()) < 0) exists = -1;
+  if (exists < 0)
+    throw FileError(obj.where() + ": cannot replace attribute " + name + hint_for(last_failure(), nullptr));
+  Id attr(H5Acreate2(obj.id(), name.c_str(), ftype, space, H5P_DEFAULT, H5P_DEFAULT));
+  if (!attr.valid() || (data && H5Awrite(attr.get(), mtype, data) < 0))
+    throw FileError(obj.where() + ": cannot write attribute " + name + hint_for(last_failure(), nullptr));
+}
+
+void write_scalar_attr(const Object& obj, const std::string& name, Type t, const void* data) {
+  Id space(H5Screate(H5S_SCALAR));
+  write_attr(obj, name, file_type(t), native_type(t), space.get(), data);
+}
+
+Id open_attr(const Object& obj, const std::string& name) {
+  htri_t exists = H5Aexists(obj.id(), name.c_str());
+  if (exists == 0) throw FileError(obj.where() + ": attribute " + name + " is missing");
+  Id attr(exists > 0 ? H5Aopen(obj.id(), name.c_str(), H5P_DEFAULT) : H5I_INVALID_HID);
+  if (!attr.valid())
+    throw FileError(obj.where() + ": cannot open attribute " + name +
+                    hint_for(last_failure(), "file truncated or corrupted?"));
+  return attr;
+}
+
+std::size_t attr_elements(const Object& obj, const std::string& name, hid_t attr) {
+  Id space(H5Aget_space(attr));
+  hssize_t n = space.valid() ? H5Sget_simple_extent_npoints(space.get()) : -1;
+  if (n < 0) throw FileError(obj.where() + ": cannot read attribute " + name + hint_for(last_failure(), nullptr));
+  return static_cast<std::size_t>(n);
+}
+
+// Reads a single-element numeric attribute whose stored class must be one of `classes`.
+template <class T>
+T read_scalar_attr(const Object& obj, const std::string& name, std::initializer_list<H5T_class_t> classes,
+                   const char* expected) {
+  Id attr = open_attr(obj, name);
+  Id type(H5Aget_type(attr.get()));
+  H5T_class_t cls = type.valid() ? H5Tget_class(type.get()) : H5T_NO_CLASS;
+  if (std::find(classes.begin(), classes.end(), cls) == classes.end())
+    throw FileError(obj.where() + ": attribute " + name + " is not " + expected);
+  if (attr_elements(obj, name, attr.get()) != 1)
+    throw FileError(obj.where() + ": attribute " + name + " is not a single value");
+  T value{};
+  if (H5Aread(attr.get(), native_type(type_of<T>()), &value) < 0)
+    throw FileError(obj.where() + ": cannot read attribute " + name +
+                    hint_for(last_failure(), "value out of range?"));
+  return value;
+}
+
+}  // namespace
+
+void Object::set_attr(const std::string& name, int value) {
+  const std::int32_t v = value;
+  write_scalar_attr(*this, name, Type::i32, &v);
+}
+void Object::set_attr(const std::string& name, std::int64_t value) {
+  write_scalar_attr(*this, name, Type::i64, &value);
+}
+void Object::set_attr(const std::string& name, std::uint64_t value) {
+  write_scalar_attr(*this, name, Type::u64, &value);
+}
+void Object::set_attr(const std::string& name, double value) {
+  write_scalar_attr(*this, name, Type::f64, &value);
+}
+
+void Object::set_attr(const std::string& name, const std::string& value) {
+  Id type(H5Tcopy(H5T_C_S1));
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  Id space(H5Screate(H5S_SCALAR));
+  const char* p = value.c_str();
+  write_attr(*this, name, type.get(), type.get(), space.get(), &p);
+}
+
+void Object::set_attr(const std::string& name, std::span<const double> values) {
+  const hsize_t n = values.size();
+  Id space(n == 0 ? H5Screate(H5S_NULL) : H5Screate_simple(1, &n, nullptr));
+  write_attr(*this, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, space.get(), n == 0 ? nullptr : values.data());
+}
+
+int Object::attr_int(const std::string& name) const {
+  return read_scalar_attr<std::int32_t>(*this, name, {H5T_INTEGER}, "an integer");
+}
+std::int64_t Object::attr_int64(const std::string& name) const {
+  return read_scalar_attr<std::int64_t>(*this, name, {H5T_INTEGER}, "an integer");
+}
+std::uint64_t Object::attr_uint64(const std::string& name) const {
+  return read_scalar_attr<std::uint64_t>(*this, name, {H5T_INTEGER}, "an integer");
+}
+double Object::attr_double(const std::string& name) const {
+  return read_scalar_attr<double>(*this, name, {H5T_FLOAT, H5T_INTEGER}, "a number");
+}
+
+std::string Object::attr_string(const std::string& name) const {
+  Id attr = open_attr(*this, name);
+  Id type(H5Aget_type(attr.get()));
+  if (!type.valid() || H5Tget_class(type.get()) != H5T_STRING) fail("attribute " + name + " is not a string");
+  if (attr_elements(*this, name, attr.get()) != 1) fail("attribute " + name + " is not a single string");
+  const htri_t variable = H5Tis_variable_str(type.get());
+  Id mem(H5Tcopy(H5T_C_S1));
+  if (variable > 0) {
+    H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
+    char* p = nullptr;
+    if (H5Aread(attr.get(), mem.get(), &p) < 0)
+      fail("cannot read attribute " + name + hint_for(last_failure(), "file truncated or corrupted?"));
+    std::string s = p ? p : "";
+    H5free_memory(p);
+    return s;
+  }
+  const std::size_t size = H5Tget_size(type.get());
+  H5Tset_size(mem.get(), size);
+  H5Tset_strpad(mem.get(), H5T_STR_NULLPAD);
+  std::string s(size, '\0');
+  if (size > 0 && H5Aread(attr.get(), mem.get(), s.data()) < 0)
+    fail("cannot read attribute " + name + hint_for(last_failure(), "file truncated or corrupted?"));
+  s.resize(std::strlen(s.c_str()));
+  return s;
+}
+
+std::vector<double> Object::attr_doubles(const std::string& name) const {
+  Id attr = open_attr(*this, name);
+  Id type(H5Aget_type(attr.get()));
+  H5T_class_t cls = type.valid() ? H5Tget_class(type.get()) : H5T_NO_CLASS;
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail("attribute " + name + " is not numeric");
+  std::vector<double> v(attr_elements(*this, name, attr.get()));
+  if (!v.empty() && H5Aread(attr.get(), H5T_NATIVE_DOUBLE, v.data()) < 0)
+    fail("cannot read attribute " + name + hint_for(last_failure(), "file truncated or corrupted?"));
+  return v;
+}
+
+// ----------------------------------------------------------------------------------- Dataset
+
+Dataset::Dataset(std::shared_ptr<const FileRef> file, std::string path, Id id)
+    : Object(std::move(file), std::move(path), std::move(id), "dataset") {
+  Id type(H5Dget_type(this->id()));
+  const H5T_class_t cls = type.valid() ? H5Tget_class(type.get()) : H5T_NO_CLASS;
+  if (cls == H5T_FLOAT) {
+    type_ = Type::f64;
+  } else if (cls == H5T_INTEGER) {
+    const std::size_t size = H5Tget_size(type.get());
+    const bool sign = H5Tget_sign(type.get()) == H5T_SGN_2;
+    if (sign)
+      type_ = size <= 4 ? Type::i32 : Type::i64;
+    else
+      type_ = size == 1 ? Type::u8 : size <= 4 ? Type::i64 : Type::u64;
+  } else {
+    fail("unsupported element type (expected numbers)");
+  }
+  Id space(H5Dget_space(this->id()));
+  const int rank = space.valid() ? H5Sget_simple_extent_ndims(space.get()) : -1;
+  if (rank < 0) fail("cannot read its shape" + hint_for(last_failure(), "file truncated or corrupted?"));
+  if (rank > 0) {
+    std::vector<hsize_t> dims(rank), maxdims(rank);
+    H5Sget_simple_extent_dims(space.get(), dims.data(), maxdims.data());
+    row_dims_.assign(dims.begin() + 1, dims.end());
+    row_size_ = product(row_dims_);
+  }
+  Id dcpl(H5Dget_create_plist(this->id()));
+  extendable_ = rank > 0 && dcpl.valid() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED;
+}
+
+std::uint64_t Dataset::rows() const {
+  Id space(H5Dget_space(id()));
+  const int rank = space.valid() ? H5Sget_simple_extent_ndims(space.get()) : -1;
+  if (rank < 0) fail("cannot read its length" + hint_for(last_failure(), "file truncated or corrupted?"));
+  if (rank == 0) return 1;
+  std::vector<hsize_t> dims(rank);
+  H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+  return dims[0];
+}
+
+namespace {
+
+// File and memory dataspaces selecting rows [i0, i0 + n) of a dataset with the given row dims.
+struct Selection {
+  Id file_space, mem_space;
+};
+
+Selection select_rows(hid_t dataset, const std::vector<hsize_t>& row_dims, std::uint64_t i0, std::uint64_t n) {
+  Selection s;
+  s.file_space = Id(H5Dget_space(dataset));
+  if (!s.file_space.valid()) return s;
+  std::vector<hsize_t> start(row_dims.size() + 1, 0), count(row_dims.size() + 1);
+  start[0] = i0;
+  count[0] = n;
+  std::copy(row_dims.begin(), row_dims.end(), count.begin() + 1);
+  if (H5Sselect_hyperslab(s.file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) < 0) {
+    s.file_space.reset();
+    return s;
+  }
+  s.mem_space = Id(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr));
+  return s;
+}
+
+}  // namespace
+
+template <class T> void Dataset::append(std::span<const T> values) {
+  if (values.empty()) return;
+  if (!extendable_) fail("cannot append (not an extendable dataset)");
+  if (values.size() % row_size_ != 0)
+    fail("cannot append " + std::to_string(values.size()) + " values (not a multiple of the row size " +
+         std::to_string(row_size_) + ")");
+  const std::uint64_t n0 = rows();
+  const std::uint64_t n = values.size() / row_size_;
+  resize(n0 + n);
+  write_at(n0, values);
+}
+
+template <class T> void Dataset::write_at(std::uint64_t i0, std::span<const T> values) {
+  if (values.empty()) return;
+  if (values.size() % row_size_ != 0)
+    fail("cannot write " + std::to_string(values.size()) + " values (not a multiple of the row size " +
+         std::to_string(row_size_) + ")");
+  const std::uint64_t n = values.size() / row_size_;
+  const std::uint64_t len = rows();
+  if (i0 + n > len)
+    fail("cannot write rows [" + std::to_string(i0) + ", " + std::to_string(i0 + n) + ") (length " +
+         std::to_string(len) + ")");
+  Selection s = select_rows(id(), row_dims_, i0, n);
+  if (!s.mem_space.valid() ||
+      H5Dwrite(id(), native_type(type_of<T>()), s.mem_space.get(), s.file_space.get(), H5P_DEFAULT, values.data()) < 0)
+    fail("cannot write" + hint_for(last_failure(), nullptr));
+}
+
+template <class T> void Dataset::read_into(std::uint64_t i0, std::uint64_t i1, T* out) const {
+  const std::uint64_t len = rows();
+  if (i0 > i1 || i1 > len)
+    fail("cannot read rows [" + std::to_string(i0) + ", " + std::to_string(i1) + ") (length " +
+         std::to_string(len) + ")");
+  if (i0 == i1 || row_size_ == 0) return;
+  Id space(H5Dget_space(id()));
+  const bool scalar = space.valid() && H5Sget_simple_extent_ndims(space.get()) == 0;
+  herr_t r;
+  if (scalar) {
+    r = H5Dread(id(), native_type(type_of<T>()), H5S_ALL, H5S_ALL, H5P_DEFAULT, out);
+  } else {
+    Selection s = select_rows(id(), row_dims_, i0, i1 - i0);
+    r = s.mem_space.valid()
+            ? H5Dread(id(), native_type(type_of<T>()), s.mem_space.get(), s.file_space.get(), H5P_DEFAULT, out)
+            : -1;
+  }
+  if (r < 0) fail("cannot read" + hint_for(last_failure(), "file truncated or corrupted?"));
+}
+
+template <class T> std::vector<T> Dataset::read(std::uint64_t i0, std::uint64_t i1) const {
+  std::vector<T> v(i1 >= i0 ? (i1 - i0) * row_size_ : 0);
+  read_into(i0, i1, v.data());
+  return v;
+}
+
+void Dataset::resize(std::uint64_t n) {
+  if (!extendable_) fail("cannot resize (not an extendable dataset)");
+  std::vector<hsize_t> dims(row_dims_.size() + 1);
+  dims[0] = n;
+  std::copy(row_dims_.begin(), row_dims_.end(), dims.begin() + 1);
+  if (H5Dset_extent(id(), dims.data()) < 0)
+    fail("cannot resize to " + std::to_string(n) + " rows" + hint_for(last_failure(), nullptr));
+}
+
+#define SHEARCELL_H5_INSTANTIATE(T)                                                    \
+  template void Dataset::append<T>(std::span<const T>);                                \
+  template void Dataset::write_at<T>(std::uint64_t, std::span<const T>);               \
+  template void Dataset::read_into<T>(std::uint64_t, std::uint64_t, T*) const;         \
+  template std::vector<T> Dataset::read<T>(std::uint64_t, std::uint64_t) const;        \
+  template Dataset Group::create_dataset<T>(const std::string&, const DatasetOptions&); \
+  template Dataset Group::write_dataset<T>(const std::string&, std::span<const T>, std::vector<hsize_t>);
+
+// ------------------------------------------------------------------------------------- Group
+
+std::string Group::child_path(const std::string& name) const {
+  return path_ == "/" ? "/" + name : path_ + "/" + name;
+}
+
+bool Group::has(const std::string& name) const {
+  htri_t r = H5Lexists(id(), name.c_str(), H5P_DEFAULT);
+  if (r < 0) fail("cannot look up " + name + hint_for(last_failure(), "file truncated or corrupted?"));
+  return r > 0;
+}
+
+namespace {
+herr_t collect_name(hid_t, const char* name, const H5L_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> Group::children() const {
+  std::vector<std::string> names;
+  if (H5Literate(id(), H5_INDEX_NAME, H5_ITER_INC, nullptr, collect_name, &names) < 0)
+    fail("cannot list its members" + hint_for(last_failure(), "file truncated or corrupted?"));
+  return names;
+}
+
+Group Group::create_group(const std::string& name) {
+  Id g(H5Gcreate2(id(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  if (!g.valid()) fail("cannot create group " + name + hint_for(last_failure(), nullptr));
+  return Group(file_, child_path(name), std::move(g), "group");
+}
+
+Group Group::open_group(const std::string& name) const {
+  if (!has(name)) throw FileError(file_->name + ": group " + child_path(name) + " is missing");
+  Id g(H5Gopen2(id(), name.c_str(), H5P_DEFAULT));
+  if (!g.valid())
+    throw FileError(file_->name + ": group " + child_path(name) + ": cannot open" +
+                    hint_for(last_failure(), "not a group, or file truncated or corrupted?"));
+  return Group(file_, child_path(name), std::move(g), "group");
+}
+
+Group Group::require_group(const std::string& name) { return has(name) ? open_group(name) : create_group(name); }
+
+template <class T> Dataset Group::create_dataset(const std::string& name, const DatasetOptions& options) {
+  const Type t = type_of<T>();
+  std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{options.chunk_rows};
+  for (hsize_t d : options.row_dims) {
+    dims.push_back(d);
+    maxdims.push_back(d);
+    chunk.push_back(d);
+  }
+  const std::size_t row_bytes = product(options.row_dims) * type_size(t);
+  if (chunk[0] == 0) chunk[0] = std::max<std::size_t>(1, 65536 / std::max<std::size_t>(1, row_bytes));
+  Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data()));
+  Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  bool ok = space.valid() && dcpl.valid() && H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) >= 0;
+  if (ok && options.compress) ok = H5Pset_shuffle(dcpl.get()) >= 0 && H5Pset_deflate(dcpl.get(), 1) >= 0;
+  Id ds(ok ? H5Dcreate2(id(), name.c_str(), file_type(t), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT)
+           : H5I_INVALID_HID);
+  if (!ds.valid())
+    throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot create (" + type_name(t) + ")" +
+                    hint_for(last_failure(), nullptr));
+  return Dataset(file_, child_path(name), std::move(ds));
+}
+
+template <class T>
+Dataset Group::write_dataset(const std::string& name, std::span<const T> values, std::vector<hsize_t> dims) {
+  const Type t = type_of<T>();
+  if (dims.empty()) dims.push_back(values.size());
+  if (product(dims) != values.size())
+    throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot create (" +
+                    std::to_string(values.size()) + " values do not fill the given shape)");
+  Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+  Id ds(space.valid() ? H5Dcreate2(id(), name.c_str(), file_type(t), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT)
+                      : H5I_INVALID_HID);
+  if (!ds.valid())
+    throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot create (" + type_name(t) + ")" +
+                    hint_for(last_failure(), nullptr));
+  if (!values.empty() && H5Dwrite(ds.get(), native_type(t), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+    throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot write" +
+                    hint_for(last_failure(), nullptr));
+  return Dataset(file_, child_path(name), std::move(ds));
+}
+
+Dataset Group::open_dataset(const std::string& name) const {
+  if (!has(name)) throw FileError(file_->name + ": dataset " + child_path(name) + " is missing");
+  Id ds(H5Dopen2(id(), name.c_str(), H5P_DEFAULT));
+  if (!ds.valid())
+    throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot open" +
+                    hint_for(last_failure(), "not a dataset, or file truncated or corrupted?"));
+  return Dataset(file_, child_path(name), std::move(ds));
+}
+
+void Group::remove(const std::string& name) {
+  if (H5Ldelete(id(), name.c_str(), H5P_DEFAULT) < 0)
+    fail("cannot remove " + name + hint_for(last_failure(), nullptr));
+}
+
+SHEARCELL_H5_INSTANTIATE(double)
+SHEARCELL_H5_INSTANTIATE(std::int32_t)
+SHEARCELL_H5_INSTANTIATE(std::uint8_t)
+SHEARCELL_H5_INSTANTIATE(std::int64_t)
+SHEARCELL_H5_INSTANTIATE(std::uint64_t)
+#undef SHEARCELL_H5_INSTANTIATE
+
+// -------------------------------------------------------------------------------------- File
+
+namespace {
+
+// Writable files keep their metadata in memory until flush() (no cache evictions) and never
+// reuse freed file space, so between flushes the bytes on disk that the last flushed metadata
+// points to are left alone: a writer killed at any moment leaves the file as it was at its last
+// flush, plus unreferenced bytes at the end.
+Id writable_fapl() {
+  Id fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5AC_cache_config_t mdc{};
+  mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  if (H5Pget_mdc_config(fapl.get(), &mdc) >= 0) {
+    mdc.evictions_enabled = false;
+    mdc.incr_mode = H5C_incr__off;
+    mdc.flash_incr_mode = H5C_flash_incr__off;
+    mdc.decr_mode = H5C_decr__off;
+    H5Pset_mdc_config(fapl.get(), &mdc);
+  }
+  return fapl;
+}
+
+void check_openable(const std::string& name, const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(st)) fail_file(name, "cannot open (no such file)");
+  if (std::filesystem::is_directory(st)) fail_file(name, "cannot open (is a directory)");
+  const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
+  if (is_hdf5 == 0) fail_file(name, "not an HDF5 file");
+  if (is_hdf5 < 0) {
+    const Failure f = last_failure();
+    fail_file(name, "cannot open" + hint_for(f, nullptr));
+  }
+}
+
+}  // namespace
+
+File::File(std::shared_ptr<const Object::FileRef> ref, Id id, bool writable)
+    : ref_(std::move(ref)), id_(std::move(id)), writable_(writable) {
+  Id g(H5Gopen2(id_.get(), "/", H5P_DEFAULT));
+  if (!g.valid()) fail_file(ref_->name, "cannot open the root group" + hint_for(last_failure(), "file corrupted?"));
+  root_.reset(new Group(ref_, "/", std::move(g), "group"));
+}
+
+File File::create(const std::filesystem::path& path) {
+  silence_hdf5();
+  auto ref = std::make_shared<const Object::FileRef>(Object::FileRef{path.string()});
+  Id fcpl(H5Pcreate(H5P_FILE_CREATE));
+  H5Pset_file_space_strategy(fcpl.get(), H5F_FSPACE_STRATEGY_NONE, false, 1);
+  Id fapl = writable_fapl();
+  Id f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl.get(), fapl.get()));
+  if (!f.valid()) fail_file(ref->name, "cannot create" + hint_for(last_failure(), nullptr));
+  return File(ref, std::move(f), true);
+}
+
+File File::open_read(const std::filesystem::path& path) {
+  silence_hdf5();
+  auto ref = std::make_shared<const Object::FileRef>(Object::FileRef{path.string()});
+  check_openable(ref->name, path);
+  // Readers take no lock, so a run can be inspected while it is being written: they see it as
+  // of the writer's last flush (see writable_fapl). Writers still lock each other out.
+  Id fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_file_locking(fapl.get(), false, true);
+  Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()));
+  if (!f.valid()) fail_file(ref->name, "cannot open" + hint_for(last_failure(), "file truncated or corrupted?"));
+  return File(ref, std::move(f), false);
+}
+
+File File::open_write(const std::filesystem::path& path) {
+  silence_hdf5();
+  auto ref = std::make_shared<const Object::FileRef>(Object::FileRef{path.string()});
+  check_openable(ref->name, path);
+  Id fapl = writable_fapl();
+  Id f(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get()));
+  if (!f.valid()) {
+    const Failure fl = last_failure();
+    if (access(path.c_str(), W_OK) != 0) fail_file(ref->name, "cannot open for writing (permission denied)");
+    fail_file(ref->name, "cannot open for writing" + hint_for(fl, "file truncated or corrupted?"));
+  }
+  return File(ref, std::move(f), true);
+}
+
+Group File::group(const std::string& path) const {
+  const std::string abs = path.starts_with('/') ? path : "/" + path;
+  if (abs == "/") {
+    Id g(H5Gopen2(id_.get(), "/", H5P_DEFAULT));
+    return Group(ref_, "/", std::move(g), "group");
+  }
+  if (!exists(abs)) fail_file(ref_->name, "group " + abs + " is missing");
+  Id g(H5Gopen2(id_.get(), abs.c_str(), H5P_DEFAULT));
+  if (!g.valid())
+    fail_file(ref_->name, "group " + abs + ": cannot open" +
+                              hint_for(last_failure(), "not a group, or file truncated or corrupted?"));
+  return Group(ref_, abs, std::move(g), "group");
+}
+
+Dataset File::dataset(const std::string& path) const {
+  const std::string abs = path.starts_with('/') ? path : "/" + path;
+  if (!exists(abs)) fail_file(ref_->name, "dataset " + abs + " is missing");
+  Id ds(H5Dopen2(id_.get(), abs.c_str(), H5P_DEFAULT));
+  if (!ds.valid())
+    fail_file(ref_->name, "dataset " + abs + ": cannot open" +
+                              hint_for(last_failure(), "not a dataset, or file truncated or corrupted?"));
+  return Dataset(ref_, abs, std::move(ds));
+}
+
+bool File::exists(const std::string& path) const {
+  // H5Lexists needs every intermediate link to exist, so walk the path one component at a time.
+  std::string prefix;
+  std::size_t pos = path.starts_with('/') ? 1 : 0;
+  while (pos <= path.size()) {
+    const std::size_t next = std::min(path.find('/', pos), path.size());
+    if (next > pos) {
+      prefix += '/';
+      prefix.append(path, pos, next - pos);
+      const htri_t r = H5Lexists(id_.get(), prefix.c_str(), H5P_DEFAULT);
+      if (r < 0)
+        fail_file(ref_->name, "cannot look up " + prefix + hint_for(last_failure(), "file truncated or corrupted?"));
+      if (r == 0) return false;
+      if (next < path.size()) {
+        H5O_info_t info;
+        if (H5Oget_info_by_name(id_.get(), prefix.c_str(), &info, H5P_DEFAULT) < 0 || info.type != H5O_TYPE_GROUP) {
+          H5Eclear2(H5E_DEFAULT);
+          return false;
+        }
+      }
+    }
+    pos = next + 1;
+  }
+  return true;
+}
+
+void File::flush() {
+  if (id_.valid() && H5Fflush(id_.get(), H5F_SCOPE_GLOBAL) < 0)
+    fail_file(ref_->name, "cannot flush" + hint_for(last_failure(), "disk full?"));
+}
+
+void File::flush_and_sync() {
+  flush();
+  sync_path(ref_->name);
+}
+
+void File::close() {
+  root_.reset();
+  if (id_.valid()) {
+    const hid_t id = id_.get();
+    // Close through the Id so a failure still leaves no dangling identifier.
+    const herr_t r = H5Fflush(id, H5F_SCOPE_GLOBAL);
+    id_.reset();
+    if (r < 0) fail_file(ref_->name, "cannot write on close" + hint_for(last_failure(), "disk full?"));
+  }
+}
+
+void sync_path(const std::filesystem::path& path) {
+  const bool dir = std::filesystem::is_directory(path);
+  const int fd = ::open(path.c_str(), dir ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  if (fd < 0) throw FileError(path.string() + ": cannot open to sync (" + std::strerror(errno) + ")");
+  const int r = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (r != 0) throw FileError(path.string() + ": cannot sync to disk (" + std::strerror(err) + ")");
+}
+
+}  // namespace shearcell::h5

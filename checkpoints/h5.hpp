@@ -1,0 +1,193 @@
+#pragma once
+// A small RAII wrapper over the HDF5 C API: files, groups, attributes, and datasets that grow
+// along their first axis. Every HDF5 failure becomes a shearcell::FileError whose one-line message
+// names the file, the object and the operation, e.g.
+//   run.h5: dataset /log/walls/t: cannot read (file truncated or corrupted?)
+// HDF5's own error printing is switched off the first time a File is opened.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <hdf5.h>
+
+namespace shearcell::h5 {
+
+// Element types a dataset may hold; the template functions below are instantiated for exactly
+// these C++ types: double, std::int32_t, std::uint8_t, std::int64_t, std::uint64_t.
+enum class Type { f64, i32, u8, i64, u64 };
+
+template <class T> constexpr Type type_of();
+template <> constexpr Type type_of<double>() { return Type::f64; }
+template <> constexpr Type type_of<std::int32_t>() { return Type::i32; }
+template <> constexpr Type type_of<std::uint8_t>() { return Type::u8; }
+template <> constexpr Type type_of<std::int64_t>() { return Type::i64; }
+template <> constexpr Type type_of<std::uint64_t>() { return Type::u64; }
+
+// Owns one HDF5 identifier and closes it with the matching H5?close.
+class Id {
+ public:
+  Id() = default;
+  explicit Id(hid_t id) : id_(id) {}
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  Id(Id&& o) noexcept : id_(o.id_) { o.id_ = H5I_INVALID_HID; }
+  Id& operator=(Id&& o) noexcept;
+  ~Id() { reset(); }
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  void reset();
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+};
+
+// What every Group and Dataset shares: its identifier, the file name and its path for messages,
+// and attributes.
+class Object {
+ public:
+  const std::string& file_name() const { return file_->name; }
+  const std::string& path() const { return path_; }
+  hid_t id() const { return id_.get(); }
+
+  bool has_attr(const std::string& name) const;
+  std::vector<std::string> attr_names() const;  // in name order
+  // Writers replace an existing attribute of the same name.
+  void set_attr(const std::string& name, int value);
+  void set_attr(const std::string& name, std::int64_t value);
+  void set_attr(const std::string& name, std::uint64_t value);
+  void set_attr(const std::string& name, double value);
+  void set_attr(const std::string& name, const std::string& value);  // variable-length UTF-8
+  void set_attr(const std::string& name, const char* value) { set_attr(name, std::string(value)); }
+  void set_attr(const std::string& name, std::span<const double> values);  // 1-D double array
+  // Readers throw FileError naming the attribute when it is missing or of the wrong kind.
+  int attr_int(const std::string& name) const;
+  std::int64_t attr_int64(const std::string& name) const;
+  std::uint64_t attr_uint64(const std::string& name) const;
+  double attr_double(const std::string& name) const;
+  std::string attr_string(const std::string& name) const;  // fixed- or variable-length
+  std::vector<double> attr_doubles(const std::string& name) const;
+
+  // "<file>: <kind> <path>: <what>" — the prefix of every error about this object.
+  std::string where() const;
+
+ protected:
+  struct FileRef {
+    std::string name;
+  };
+  Object(std::shared_ptr<const FileRef> file, std::string path, Id id, const char* kind)
+      : file_(std::move(file)), path_(std::move(path)), id_(std::move(id)), kind_(kind) {}
+  [[noreturn]] void fail(const std::string& what) const;
+
+  std::shared_ptr<const FileRef> file_;
+  std::string path_;
+  Id id_;
+  const char* kind_;
+
+  friend class File;
+  friend class Group;
+};
+
+// Layout of a dataset that grows along its first axis.
+struct DatasetOptions {
+  std::vector<hsize_t> row_dims;  // fixed trailing dimensions; empty = 1-D
+  hsize_t chunk_rows = 0;         // rows per chunk; 0 = about 64 KiB per chunk
+  bool compress = true;           // deflate level 1 + shuffle
+};
+
+class Dataset : public Object {
+ public:
+  Type type() const { return type_; }
+  // Length of the first axis.
+  std::uint64_t rows() const;
+  // Trailing dimensions (empty for 1-D) and their product, the number of elements per row.
+  const std::vector<hsize_t>& row_dims() const { return row_dims_; }
+  std::size_t row_size() const { return row_size_; }
+
+  // Appends values.size() / row_size() rows (values.size() must be a multiple of row_size()).
+  template <class T> void append(std::span<const T> values);
+  template <class T> void append(const std::vector<T>& values) { append(std::span<const T>(values)); }
+  // Overwrites rows [i0, i0 + values.size()/row_size()) (the dataset must already be that long).
+  template <class T> void write_at(std::uint64_t i0, std::span<const T> values);
+  // Rows [i0, i1), flattened row-major; read() is the whole dataset.
+  template <class T> std::vector<T> read(std::uint64_t i0, std::uint64_t i1) const;
+  template <class T> std::vector<T> read() const { return read<T>(0, rows()); }
+  // Same, into a caller's buffer of at least (i1 - i0) * row_size() elements.
+  template <class T> void read_into(std::uint64_t i0, std::uint64_t i1, T* out) const;
+  // Sets the length of the first axis (growing fills with zeros; shrinking drops rows).
+  void resize(std::uint64_t rows);
+
+ private:
+  Dataset(std::shared_ptr<const FileRef> file, std::string path, Id id);
+  Type type_;
+  std::vector<hsize_t> row_dims_;
+  std::size_t row_size_ = 1;
+  bool extendable_ = false;
+  friend class Group;
+  friend class File;
+};
+
+class Group : public Object {
+ public:
+  bool has(const std::string& name) const;  // a direct child (group or dataset)
+  std::vector<std::string> children() const;
+  Group create_group(const std::string& name);
+  Group open_group(const std::string& name) const;
+  Group require_group(const std::string& name);  // open, or create if missing
+
+  // An empty dataset that grows along its first axis (chunked, extendable, see DatasetOptions).
+  template <class T> Dataset create_dataset(const std::string& name, const DatasetOptions& options = {});
+  // A fixed-size, contiguous dataset holding `values` (dims: empty = 1-D of values.size()).
+  template <class T>
+  Dataset write_dataset(const std::string& name, std::span<const T> values, std::vector<hsize_t> dims = {});
+  template <class T>
+  Dataset write_dataset(const std::string& name, const std::vector<T>& values, std::vector<hsize_t> dims = {}) {
+    return write_dataset<T>(name, std::span<const T>(values), std::move(dims));
+  }
+  Dataset open_dataset(const std::string& name) const;
+  void remove(const std::string& name);
+
+ private:
+  using Object::Object;
+  std::string child_path(const std::string& name) const;
+  friend class File;
+};
+
+class File {
+ public:
+  // Creates (truncating any existing file) for reading and writing.
+  static File create(const std::filesystem::path& path);
+  static File open_read(const std::filesystem::path& path);
+  static File open_write(const std::filesystem::path& path);
+
+  const std::string& name() const { return ref_->name; }
+  bool writable() const { return writable_; }
+  Group& root() { return *root_; }
+  const Group& root() const { return *root_; }
+  // Group or dataset by absolute or root-relative path, e.g. "log/walls" or "/log/walls/t".
+  Group group(const std::string& path) const;
+  Dataset dataset(const std::string& path) const;
+  bool exists(const std::string& path) const;
+
+  // Writes every buffered byte to the operating system (H5Fflush) ...
+  void flush();
+  // ... and, with sync, also to the disk (fsync), so a power cut keeps it too.
+  void flush_and_sync();
+  // Closes now (also done by the destructor, which cannot report errors).
+  void close();
+
+ private:
+  File(std::shared_ptr<const Object::FileRef> ref, Id id, bool writable);
+  std::shared_ptr<const Object::FileRef> ref_;
+  Id id_;
+  std::unique_ptr<Group> root_;
+  bool writable_ = false;
+};
+
+// fsync a file or a directory by path; FileError on failure.
+void sync_path(const std::filesystem::path& path);
+
+}  // namespace shearcell::h5

@@ -1,0 +1,728 @@
+#include "checkpoints/run_file.hpp"
+
+#include <algorithm>
+#include <optional>
+#include <stdexcept>
+#include <type_traits>
+#include <utility>
+#include <variant>
+
+#include "checkpoints/h5.hpp"
+#include "engine/core/error.hpp"
+
+#ifndef SHEARCELL_VERSION
+#define SHEARCELL_VERSION "unknown"
+#endif
+
+namespace shearcell {
+
+// ------------------------------------------------------------------------------- WallColumns
+
+void WallColumns::push_back(const WallRecord& r) {
+  t.push_back(r.t);
+  wall.push_back(r.wall);
+  glued.push_back(r.glued);
+  pid.push_back(r.pid);
+  d.push_back(r.d);
+  x.push_back(r.x);
+  y.push_back(r.y);
+  z.push_back(r.z);
+  jx.push_back(r.jx);
+  jy.push_back(r.jy);
+  jz.push_back(r.jz);
+  vb.push_back(r.vb);
+}
+
+void WallColumns::clear() {
+  for (auto* v : {&t, &d, &x, &y, &z, &jx, &jy, &jz, &vb}) v->clear();
+  wall.clear();
+  glued.clear();
+  pid.clear();
+}
+
+void WallColumns::reserve(std::size_t n) {
+  for (auto* v : {&t, &d, &x, &y, &z, &jx, &jy, &jz, &vb}) v->reserve(n);
+  wall.reserve(n);
+  glued.reserve(n);
+  pid.reserve(n);
+}
+
+namespace {
+
+// ------------------------------------------------------------------------------------ schema
+// One table per row type: its datasets in order, each with its name, units and the row member it
+// holds. The writer and the reader both walk these lists, so they cannot disagree.
+
+constexpr const char* kLength = "<d>";
+constexpr const char* kVelocity = "<d>/s";
+constexpr const char* kImpulse = "rho_s <d>^4/s";
+constexpr const char* kEnergy = "rho_s <d>^5/s^2";
+constexpr const char* kAngularMomentum = "rho_s <d>^5/s";
+constexpr const char* kStress = "rho_s <d>^2/s^2";
+
+template <class Row> using Member = std::variant<double Row::*, std::int64_t Row::*>;
+template <class Row> struct Field {
+  const char* name;
+  const char* units;
+  Member<Row> member;
+};
+
+using WallMember = std::variant<std::vector<double> WallColumns::*, std::vector<std::uint8_t> WallColumns::*,
+                                std::vector<std::int32_t> WallColumns::*>;
+struct WallField {
+  const char* name;
+  const char* units;
+  WallMember member;
+};
+
+const WallField wall_fields[] = {
+    {"t", "s", &WallColumns::t},           {"wall", "enum", &WallColumns::wall},
+    {"glued", "1", &WallColumns::glued},   {"pid", "id", &WallColumns::pid},
+    {"d", kLength, &WallColumns::d},       {"x", kLength, &WallColumns::x},
+    {"y", kLength, &WallColumns::y},       {"z", kLength, &WallColumns::z},
+    {"jx", kImpulse, &WallColumns::jx},    {"jy", kImpulse, &WallColumns::jy},
+    {"jz", kImpulse, &WallColumns::jz},    {"vb", kVelocity, &WallColumns::vb},
+};
+
+const Field<SeriesRow> series_fields[] = {
+    {"t", "s", &SeriesRow::t},
+    {"ke_trans", kEnergy, &SeriesRow::ke_trans},
+    {"ke_rot", kEnergy, &SeriesRow::ke_rot},
+    {"scaled_energy", "1", &SeriesRow::scaled_energy},
+    {"Ly", kAngularMomentum, &SeriesRow::Ly},
+    {"work_top", kEnergy, &SeriesRow::work_top},
+    {"work_bottom", kEnergy, &SeriesRow::work_bottom},
+    {"work_inner", kEnergy, &SeriesRow::work_inner},
+    {"work_outer", kEnergy, &SeriesRow::work_outer},
+    {"work_glued", kEnergy, &SeriesRow::work_glued},
+    {"dissipated_pp", kEnergy, &SeriesRow::dissipated_pp},
+    {"torque_top", kAngularMomentum, &SeriesRow::torque_top},
+    {"torque_bottom", kAngularMomentum, &SeriesRow::torque_bottom},
+    {"torque_inner", kAngularMomentum, &SeriesRow::torque_inner},
+    {"torque_outer", kAngularMomentum, &SeriesRow::torque_outer},
+    {"torque_glued", kAngularMomentum, &SeriesRow::torque_glued},
+    {"events", "count", &SeriesRow::events},
+    {"collisions_pp", "count", &SeriesRow::collisions_pp},
+    {"collisions_wall", "count", &SeriesRow::collisions_wall},
+    {"yb", kLength, &SeriesRow::yb},
+};
+
+const Field<ControllerRow> controller_fields[] = {
+    {"t", "s", &ControllerRow::t},
+    {"yb", kLength, &ControllerRow::yb},
+    {"vb", kVelocity, &ControllerRow::vb},
+    {"sigma", kStress, &ControllerRow::sigma},
+};
+
+const Field<ProfileWindow> window_fields[] = {
+    {"t_from", "s", &ProfileWindow::t_from},
+    {"t_to", "s", &ProfileWindow::t_to},
+    {"n_samples", "count", &ProfileWindow::n_samples},
+};
+
+struct BinField {
+  const char* name;
+  const char* units;
+  std::vector<double> ProfileBins::*member;
+};
+const BinField bin_fields[] = {
+    {"nu", "1", &ProfileBins::nu},
+    {"vtheta", kVelocity, &ProfileBins::vtheta},
+    {"vtheta_scaled", "1", &ProfileBins::vtheta_scaled},
+    {"d", kLength, &ProfileBins::d},
+    {"count", "count", &ProfileBins::count},
+};
+
+// Rows per chunk: whole-chunk writes when the writer flushes a full buffer.
+constexpr std::size_t kWallChunk = 65536;
+constexpr std::size_t kRowChunk = 4096;
+constexpr std::size_t kWindowChunk = 256;
+
+template <class F> h5::Dataset create_column(h5::Group& g, const char* name, const char* units,
+                                             const h5::DatasetOptions& opt) {
+  h5::Dataset ds = g.create_dataset<F>(name, opt);
+  ds.set_attr("units", units);
+  return ds;
+}
+
+template <class V> using Elem = typename std::remove_cvref_t<V>::value_type;
+
+// The datasets of one table, all of the same length `on_disk` (plus what is buffered).
+struct Table {
+  std::vector<h5::Dataset> columns;
+  std::uint64_t on_disk = 0;
+
+  // The shortest column: a writer killed between the appends of one flush leaves them uneven.
+  std::uint64_t shortest() const {
+    if (columns.empty()) return 0;
+    std::uint64_t n = columns.front().rows();
+    for (const auto& c : columns) n = std::min(n, c.rows());
+    return n;
+  }
+  void truncate(std::uint64_t n) {
+    for (const auto& c : columns)
+      if (c.rows() < n)
+        throw FileError(c.where() + ": has " + std::to_string(c.rows()) + " rows, fewer than the " +
+                        std::to_string(n) + " the checkpoint expects (run file older than the checkpoint?)");
+    for (auto& c : columns) c.resize(n);
+    on_disk = n;
+  }
+};
+
+template <class Row, std::size_t N> Table open_table(const h5::Group& g, const Field<Row> (&fields)[N]) {
+  Table t;
+  for (const auto& f : fields) t.columns.push_back(g.open_dataset(f.name));
+  t.on_disk = t.shortest();
+  return t;
+}
+
+template <class Row, std::size_t N>
+Table create_table(h5::Group& g, const Field<Row> (&fields)[N], hsize_t chunk) {
+  Table t;
+  for (const auto& f : fields)
+    std::visit([&](auto m) {
+      using F = std::remove_cvref_t<decltype(std::declval<Row&>().*m)>;
+      t.columns.push_back(create_column<F>(g, f.name, f.units, {.row_dims = {}, .chunk_rows = chunk}));
+    }, f.member);
+  return t;
+}
+
+// Appends the buffered rows column by column and clears the buffer.
+template <class Row, std::size_t N>
+void write_rows(const Field<Row> (&fields)[N], Table& table, std::vector<Row>& rows) {
+  if (rows.empty()) return;
+  for (std::size_t i = 0; i < N; ++i)
+    std::visit([&](auto m) {
+      using F = std::remove_cvref_t<decltype(std::declval<Row&>().*m)>;
+      std::vector<F> col(rows.size());
+      for (std::size_t k = 0; k < rows.size(); ++k) col[k] = rows[k].*m;
+      table.columns[i].append(std::span<const F>(col));
+    }, fields[i].member);
+  table.on_disk += rows.size();
+  rows.clear();
+}
+
+template <class Row, std::size_t N>
+std::vector<Row> read_rows(const Field<Row> (&fields)[N], const Table& table, std::vector<Row> rows = {}) {
+  const std::uint64_t n = table.on_disk;
+  rows.resize(n);
+  for (std::size_t i = 0; i < N; ++i)
+    std::visit([&](auto m) {
+      using F = std::remove_cvref_t<decltype(std::declval<Row&>().*m)>;
+      const std::vector<F> col = table.columns[i].read<F>(0, n);
+      for (std::size_t k = 0; k < n; ++k) rows[k].*m = col[k];
+    }, fields[i].member);
+  return rows;
+}
+
+// ---------------------------------------------------------------------- header and validation
+
+void write_header(h5::Group& root, const RunHeader& h) {
+  root.set_attr("format_version", run_file_format_version);
+  root.set_attr("program_version", h.program_version.empty() ? std::string(SHEARCELL_VERSION) : h.program_version);
+  root.set_attr("config", h.config);
+  root.set_attr("geometry", h.geometry);
+  root.set_attr("n_particles", h.n_particles);
+  root.set_attr("r_inner", h.r_inner);
+  root.set_attr("r_outer", h.r_outer);
+  root.set_attr("height", h.height);
+  root.set_attr("y_top", h.y_top);
+  root.set_attr("box", std::span<const double>(h.box));
+  root.set_attr("top_omega", h.top_omega);
+  root.set_attr("bottom_omega", h.bottom_omega);
+  root.set_attr("bottom_mode", h.bottom_mode);
+  root.set_attr("bottom_amplitude", h.bottom_amplitude);
+  root.set_attr("bottom_angular_frequency", h.bottom_angular_frequency);
+  root.set_attr("bottom_phase", h.bottom_phase);
+  root.set_attr("wall_period", h.wall_period);
+  root.set_attr("t_start", h.t_start);
+  root.set_attr("t_end", h.t_end);
+}
+
+RunHeader read_header(const h5::File& f) {
+  const h5::Group& root = f.root();
+  RunHeader h;
+  h.program_version = root.attr_string("program_version");
+  h.config = root.attr_string("config");
+  h.geometry = root.attr_string("geometry");
+  h.n_particles = root.attr_int("n_particles");
+  h.r_inner = root.attr_double("r_inner");
+  h.r_outer = root.attr_double("r_outer");
+  h.height = root.attr_double("height");
+  h.y_top = root.attr_double("y_top");
+  const std::vector<double> box = root.attr_doubles("box");
+  if (box.size() != 3) throw FileError(f.name() + ": attribute box has " + std::to_string(box.size()) + " values, expected 3");
+  std::copy(box.begin(), box.end(), h.box.begin());
+  h.top_omega = root.attr_double("top_omega");
+  h.bottom_omega = root.attr_double("bottom_omega");
+  h.bottom_mode = root.attr_string("bottom_mode");
+  h.bottom_amplitude = root.attr_double("bottom_amplitude");
+  h.bottom_angular_frequency = root.attr_double("bottom_angular_frequency");
+  h.bottom_phase = root.attr_double("bottom_phase");
+  h.wall_period = root.attr_double("wall_period");
+  h.t_start = root.attr_double("t_start");
+  h.t_end = root.attr_double("t_end");
+  h.walls_logged = f.group("/log/walls").attr_string("walls_logged");
+  return h;
+}
+
+void check_run_file(const h5::File& f) {
+  const h5::Group& root = f.root();
+  if (!root.has_attr("format_version"))
+    throw FileError(f.name() + ": not a shearcell run file (no format_version attribute)");
+  const int v = root.attr_int("format_version");
+  if (v > run_file_format_version)
+    throw FileError(f.name() + ": run file format version " + std::to_string(v) +
+                    " is newer than this program supports (" + std::to_string(run_file_format_version) + ")");
+  if (v < 1)
+    throw FileError(f.name() + ": run file format version " + std::to_string(v) + " is not one this program reads (" +
+                    std::to_string(run_file_format_version) + ")");
+  for (const char* g : {"/log/walls", "/series", "/controller", "/profiles", "/snapshots", "/glued"})
+    if (!f.exists(g)) throw FileError(f.name() + ": not a shearcell run file (no group " + std::string(g) + ")");
+}
+
+// The opened datasets of a run file, shared by the writer and the reader.
+struct Tables {
+  Table walls, series, controller, windows, y_bins, r_bins, snapshots;  // snapshots: t, r, v, w
+  int ybins = 0, rbins = 0, n_snapshot = 0;
+
+  static Tables open(const h5::File& f) {
+    Tables t;
+    h5::Group walls = f.group("/log/walls");
+    for (const auto& w : wall_fields) t.walls.columns.push_back(walls.open_dataset(w.name));
+    t.walls.on_disk = t.walls.shortest();
+    t.series = open_table(f.group("/series"), series_fields);
+    t.controller = open_table(f.group("/controller"), controller_fields);
+    h5::Group prof = f.group("/profiles");
+    t.windows = open_table(prof, window_fields);
+    for (auto [prefix, table, bins] : {std::tuple{"y_", &t.y_bins, &t.ybins}, std::tuple{"r_", &t.r_bins, &t.rbins}}) {
+      if (!prof.has(std::string(prefix) + bin_fields[0].name)) continue;
+      for (const auto& b : bin_fields) table->columns.push_back(prof.open_dataset(std::string(prefix) + b.name));
+      table->on_disk = table->shortest();
+      const auto& dims = table->columns.front().row_dims();
+      *bins = dims.size() == 1 ? static_cast<int>(dims[0]) : 0;
+    }
+    h5::Group snap = f.group("/snapshots");
+    t.snapshots.columns.push_back(snap.open_dataset("t"));
+    if (snap.has("r")) {
+      for (const char* n : {"r", "v", "w"}) t.snapshots.columns.push_back(snap.open_dataset(n));
+      const auto& dims = t.snapshots.columns[1].row_dims();
+      t.n_snapshot = dims.size() == 2 ? static_cast<int>(dims[0]) : 0;
+    }
+    t.snapshots.on_disk = t.snapshots.shortest();
+    // Profile windows count as written only when all their datasets are.
+    const std::uint64_t nwin = std::min({t.windows.on_disk, t.ybins ? t.y_bins.on_disk : t.windows.on_disk,
+                                         t.rbins ? t.r_bins.on_disk : t.windows.on_disk});
+    t.windows.on_disk = t.y_bins.on_disk = t.r_bins.on_disk = nwin;
+    if (t.ybins == 0) t.y_bins.on_disk = 0;
+    if (t.rbins == 0) t.r_bins.on_disk = 0;
+    return t;
+  }
+
+  // Cuts every dataset of a table to the table's length, so appends stay aligned.
+  void align() {
+    for (Table* t : {&walls, &series, &controller, &windows, &y_bins, &r_bins, &snapshots}) t->truncate(t->on_disk);
+  }
+
+  RunLengths lengths() const {
+    return {walls.on_disk, series.on_disk, controller.on_disk, windows.on_disk, snapshots.on_disk};
+  }
+};
+
+}  // namespace
+
+// ----------------------------------------------------------------------------- RunFileWriter
+
+struct RunFileWriter::Impl {
+  h5::File file;
+  RunHeader header;
+  Tables tables;
+  WallColumns wall_buf;
+  std::vector<SeriesRow> series_buf;
+  std::vector<ControllerRow> controller_buf;
+  std::vector<ProfileWindow> window_buf;
+
+  explicit Impl(h5::File f) : file(std::move(f)) { wall_buf.reserve(kWallChunk); }
+
+  void write_walls() {
+    if (wall_buf.empty()) return;
+    for (std::size_t i = 0; i < std::size(wall_fields); ++i)
+      std::visit([&](auto m) {
+        const auto& col = wall_buf.*m;
+        tables.walls.columns[i].append(std::span<const Elem<decltype(col)>>(col));
+      }, wall_fields[i].member);
+    tables.walls.on_disk += wall_buf.size();
+    wall_buf.clear();
+  }
+
+  void write_windows() {
+    if (window_buf.empty()) return;
+    for (auto [table, bins, family] : {std::tuple{&tables.y_bins, tables.ybins, &ProfileWindow::y},
+                                       std::tuple{&tables.r_bins, tables.rbins, &ProfileWindow::r}}) {
+      if (bins == 0) continue;
+      for (std::size_t i = 0; i < std::size(bin_fields); ++i) {
+        std::vector<double> flat;
+        flat.reserve(window_buf.size() * bins);
+        for (const auto& w : window_buf) {
+          const auto& v = (w.*family).*(bin_fields[i].member);
+          flat.insert(flat.end(), v.begin(), v.end());
+        }
+        table->columns[i].append(std::span<const double>(flat));
+      }
+      table->on_disk += window_buf.size();
+    }
+    write_rows(window_fields, tables.windows, window_buf);
+  }
+
+  void write_buffers() {
+    write_walls();
+    write_rows(series_fields, tables.series, series_buf);
+    write_rows(controller_fields, tables.controller, controller_buf);
+    write_windows();
+  }
+
+  RunLengths lengths() const {
+    RunLengths l = tables.lengths();
+    l.walls += wall_buf.size();
+    l.series += series_buf.size();
+    l.controller += controller_buf.size();
+    l.profiles += window_buf.size();
+    return l;
+  }
+};
+
+RunFileWriter::RunFileWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RunFileWriter::RunFileWriter(RunFileWriter&&) noexcept = default;
+RunFileWriter& RunFileWriter::operator=(RunFileWriter&& o) noexcept {
+  if (this != &o) {
+    RunFileWriter previous(std::move(*this));  // its destructor writes what it buffered
+    impl_ = std::move(o.impl_);
+  }
+  return *this;
+}
+
+RunFileWriter::~RunFileWriter() {
+  if (!impl_) return;
+  try {
+    impl_->write_buffers();
+    impl_->file.flush();
+  } catch (const FileError&) {
+    // A destructor cannot report; close() is the call that does.
+  }
+}
+
+RunFileWriter RunFileWriter::create(const std::filesystem::path& path, const RunHeader& header,
+                                    const RunLayout& layout) {
+  auto impl = std::make_unique<Impl>(h5::File::create(path));
+  h5::File& f = impl->file;
+  h5::Group& root = f.root();
+  impl->header = header;
+  if (impl->header.program_version.empty()) impl->header.program_version = SHEARCELL_VERSION;
+  write_header(root, impl->header);
+  Tables& t = impl->tables;
+
+  h5::Group walls = root.create_group("log").create_group("walls");
+  walls.set_attr("walls_logged", header.walls_logged);
+  for (const auto& w : wall_fields)
+    std::visit([&](auto m) {
+      using F = Elem<decltype(std::declval<WallColumns&>().*m)>;
+      t.walls.columns.push_back(create_column<F>(walls, w.name, w.units, {.row_dims = {}, .chunk_rows = kWallChunk}));
+    }, w.member);
+
+  h5::Group series = root.create_group("series");
+  t.series = create_table(series, series_fields, kRowChunk);
+  h5::Group controller = root.create_group("controller");
+  t.controller = create_table(controller, controller_fields, kRowChunk);
+
+  h5::Group prof = root.create_group("profiles");
+  prof.write_dataset<double>("y_edges", layout.y_edges).set_attr("units", kLength);
+  prof.write_dataset<double>("r_edges", layout.r_edges).set_attr("units", kLength);
+  t.windows = create_table(prof, window_fields, kWindowChunk);
+  t.ybins = layout.y_edges.size() >= 2 ? static_cast<int>(layout.y_edges.size() - 1) : 0;
+  t.rbins = layout.r_edges.size() >= 2 ? static_cast<int>(layout.r_edges.size() - 1) : 0;
+  for (auto [prefix, table, bins] : {std::tuple{"y_", &t.y_bins, t.ybins}, std::tuple{"r_", &t.r_bins, t.rbins}}) {
+    if (bins == 0) continue;
+    for (const auto& b : bin_fields)
+      table->columns.push_back(create_column<double>(prof, (std::string(prefix) + b.name).c_str(), b.units,
+                                                     {.row_dims = {hsize_t(bins)}, .chunk_rows = kWindowChunk}));
+  }
+
+  h5::Group snap = root.create_group("snapshots");
+  t.snapshots.columns.push_back(create_column<double>(snap, "t", "s", {.row_dims = {}, .chunk_rows = 1024}));
+  snap.write_dataset<double>("d", layout.diameters).set_attr("units", kLength);
+  t.n_snapshot = static_cast<int>(layout.diameters.size());
+  if (t.n_snapshot > 0)
+    for (auto [name, units] : {std::pair{"r", kLength}, std::pair{"v", kVelocity}, std::pair{"w", "rad/s"}})
+      t.snapshots.columns.push_back(
+          create_column<double>(snap, name, units, {.row_dims = {hsize_t(t.n_snapshot), 3}, .chunk_rows = 1}));
+
+  h5::Group glued = root.create_group("glued");
+  const GluedParticles& g = layout.glued;
+  if (g.y.size() != g.x.size() || g.z.size() != g.x.size() || g.d.size() != g.x.size())
+    throw std::invalid_argument("RunLayout.glued: x, y, z and d must have the same length");
+  for (auto [name, v] : {std::pair{"x", &g.x}, std::pair{"y", &g.y}, std::pair{"z", &g.z}, std::pair{"d", &g.d}})
+    glued.write_dataset<double>(name, *v).set_attr("units", kLength);
+
+  f.flush_and_sync();
+  return RunFileWriter(std::move(impl));
+}
+
+RunFileWriter RunFileWriter::open_append(const std::filesystem::path& path) {
+  auto impl = std::make_unique<Impl>(h5::File::open_write(path));
+  check_run_file(impl->file);
+  impl->header = read_header(impl->file);
+  impl->tables = Tables::open(impl->file);
+  impl->tables.align();
+  return RunFileWriter(std::move(impl));
+}
+
+namespace {
+[[noreturn]] void closed() { throw std::logic_error("RunFileWriter used after close()"); }
+}  // namespace
+
+const RunHeader& RunFileWriter::header() const {
+  if (!impl_) closed();
+  return impl_->header;
+}
+int RunFileWriter::ybins() const { return impl_ ? impl_->tables.ybins : 0; }
+int RunFileWriter::rbins() const { return impl_ ? impl_->tables.rbins : 0; }
+int RunFileWriter::snapshot_particles() const { return impl_ ? impl_->tables.n_snapshot : 0; }
+
+void RunFileWriter::append_wall(const WallRecord& record) {
+  if (!impl_) closed();
+  impl_->wall_buf.push_back(record);
+  if (impl_->wall_buf.size() >= kWallChunk) impl_->write_walls();
+}
+
+void RunFileWriter::append_series(const SeriesRow& row) {
+  if (!impl_) closed();
+  impl_->series_buf.push_back(row);
+  if (impl_->series_buf.size() >= kRowChunk) write_rows(series_fields, impl_->tables.series, impl_->series_buf);
+}
+
+void RunFileWriter::append_controller(const ControllerRow& row) {
+  if (!impl_) closed();
+  impl_->controller_buf.push_back(row);
+  if (impl_->controller_buf.size() >= kRowChunk)
+    write_rows(controller_fields, impl_->tables.controller, impl_->controller_buf);
+}
+
+void RunFileWriter::append_profile(const ProfileWindow& window) {
+  if (!impl_) closed();
+  const auto check = [&](const ProfileBins& b, int bins, const char* family) {
+    for (const auto& f : bin_fields)
+      if ((b.*(f.member)).size() != static_cast<std::size_t>(bins))
+        throw std::invalid_argument(std::string("profile window ") + family + f.name + " has " +
+                                    std::to_string((b.*(f.member)).size()) + " bins, the run file has " +
+                                    std::to_string(bins));
+  };
+  check(window.y, impl_->tables.ybins, "y_");
+  check(window.r, impl_->tables.rbins, "r_");
+  impl_->window_buf.push_back(window);
+  if (impl_->window_buf.size() >= kWindowChunk) impl_->write_windows();
+}
+
+void RunFileWriter::append_snapshot(double t, std::span<const double> r, std::span<const double> v,
+                                    std::span<const double> w) {
+  if (!impl_) closed();
+  Table& s = impl_->tables.snapshots;
+  const std::size_t n = 3 * static_cast<std::size_t>(impl_->tables.n_snapshot);
+  for (auto [name, a] : {std::pair{"r", r}, std::pair{"v", v}, std::pair{"w", w}})
+    if (a.size() != n)
+      throw std::invalid_argument(std::string("snapshot ") + name + " has " + std::to_string(a.size()) +
+                                  " values, the run file expects 3 x " + std::to_string(n / 3));
+  // t last: a snapshot counts once its time is written (readers take the shortest dataset).
+  if (n > 0) {
+    s.columns[1].append(r);
+    s.columns[2].append(v);
+    s.columns[3].append(w);
+  }
+  s.columns[0].append(std::span<const double>(&t, 1));
+  ++s.on_disk;
+}
+
+void RunFileWriter::set_t_end(double t_end) {
+  if (!impl_) closed();
+  impl_->file.root().set_attr("t_end", t_end);
+  impl_->header.t_end = t_end;
+}
+
+RunLengths RunFileWriter::lengths() const {
+  if (!impl_) closed();
+  return impl_->lengths();
+}
+
+RunLengths RunFileWriter::flush() {
+  if (!impl_) closed();
+  impl_->write_buffers();
+  impl_->file.flush_and_sync();
+  return impl_->lengths();
+}
+
+void RunFileWriter::truncate_to(const RunLengths& l) {
+  if (!impl_) closed();
+  Impl& m = *impl_;
+  m.wall_buf.clear();
+  m.series_buf.clear();
+  m.controller_buf.clear();
+  m.window_buf.clear();
+  Tables& t = m.tables;
+  t.walls.truncate(l.walls);
+  t.series.truncate(l.series);
+  t.controller.truncate(l.controller);
+  t.windows.truncate(l.profiles);
+  if (t.ybins) t.y_bins.truncate(l.profiles);
+  if (t.rbins) t.r_bins.truncate(l.profiles);
+  t.snapshots.truncate(l.snapshots);
+}
+
+void RunFileWriter::close() {
+  if (!impl_) return;
+  flush();
+  impl_->file.close();
+  impl_.reset();
+}
+
+// ----------------------------------------------------------------------------- RunFileReader
+
+struct RunFileReader::Impl {
+  h5::File file;
+  RunHeader header;
+  Tables tables;
+  explicit Impl(h5::File f) : file(std::move(f)) {}
+};
+
+RunFileReader::RunFileReader(const std::filesystem::path& path)
+    : impl_(std::make_unique<Impl>(h5::File::open_read(path))) {
+  check_run_file(impl_->file);
+  impl_->header = read_header(impl_->file);
+  impl_->tables = Tables::open(impl_->file);
+}
+RunFileReader::RunFileReader(RunFileReader&&) noexcept = default;
+RunFileReader& RunFileReader::operator=(RunFileReader&&) noexcept = default;
+RunFileReader::~RunFileReader() = default;
+
+const std::string& RunFileReader::name() const { return impl_->file.name(); }
+const RunHeader& RunFileReader::header() const { return impl_->header; }
+RunLengths RunFileReader::lengths() const { return impl_->tables.lengths(); }
+const h5::File& RunFileReader::file() const { return impl_->file; }
+std::uint64_t RunFileReader::wall_count() const { return impl_->tables.walls.on_disk; }
+
+WallColumns RunFileReader::read_walls(std::uint64_t i0, std::uint64_t i1) const {
+  const std::uint64_t n = wall_count();
+  if (i0 > i1 || i1 > n)
+    throw FileError(name() + ": group /log/walls: cannot read records [" + std::to_string(i0) + ", " +
+                    std::to_string(i1) + ") (the log has " + std::to_string(n) + ")");
+  WallColumns out;
+  out.first = i0;
+  for (std::size_t i = 0; i < std::size(wall_fields); ++i)
+    std::visit([&](auto m) {
+      auto& col = out.*m;
+      col.resize(i1 - i0);
+      impl_->tables.walls.columns[i].read_into(i0, i1, col.data());
+    }, wall_fields[i].member);
+  return out;
+}
+
+std::uint64_t RunFileReader::wall_lower_bound(double time) const {
+  const h5::Dataset& t = impl_->tables.walls.columns[0];
+  std::uint64_t lo = 0, hi = wall_count();
+  while (lo < hi) {
+    const std::uint64_t mid = lo + (hi - lo) / 2;
+    double v;
+    t.read_into(mid, mid + 1, &v);
+    if (v < time)
+      lo = mid + 1;
+    else
+      hi = mid;
+  }
+  return lo;
+}
+
+WallLogCursor RunFileReader::walls(std::uint64_t chunk, std::uint64_t i0, std::uint64_t i1) const {
+  i1 = std::min(i1, wall_count());
+  i0 = std::min(i0, i1);
+  return WallLogCursor(*this, i0, i1, std::max<std::uint64_t>(chunk, 1));
+}
+
+bool WallLogCursor::next(WallColumns& out) {
+  if (pos_ >= end_) {
+    out.clear();
+    out.first = end_;
+    return false;
+  }
+  const std::uint64_t i1 = std::min(end_, pos_ + chunk_);
+  out = reader_->read_walls(pos_, i1);
+  pos_ = i1;
+  return true;
+}
+
+std::vector<SeriesRow> RunFileReader::series() const { return read_rows(series_fields, impl_->tables.series); }
+
+std::vector<ControllerRow> RunFileReader::controller() const {
+  return read_rows(controller_fields, impl_->tables.controller);
+}
+
+Profiles RunFileReader::profiles() const {
+  const Tables& t = impl_->tables;
+  Profiles p;
+  h5::Group prof = impl_->file.group("/profiles");
+  p.y_edges = prof.open_dataset("y_edges").read<double>();
+  p.r_edges = prof.open_dataset("r_edges").read<double>();
+  p.windows = read_rows(window_fields, t.windows);
+  const std::uint64_t n = t.windows.on_disk;
+  for (auto [table, bins, family] : {std::tuple{&t.y_bins, t.ybins, &ProfileWindow::y},
+                                     std::tuple{&t.r_bins, t.rbins, &ProfileWindow::r}}) {
+    if (bins == 0) continue;
+    for (std::size_t i = 0; i < std::size(bin_fields); ++i) {
+      const std::vector<double> flat = table->columns[i].read<double>(0, n);
+      for (std::uint64_t k = 0; k < n; ++k)
+        ((p.windows[k].*family).*(bin_fields[i].member)).assign(flat.begin() + k * bins, flat.begin() + (k + 1) * bins);
+    }
+  }
+  return p;
+}
+
+std::vector<double> RunFileReader::snapshot_times() const {
+  const Table& s = impl_->tables.snapshots;
+  return s.columns[0].read<double>(0, s.on_disk);
+}
+
+std::vector<double> RunFileReader::snapshot_diameters() const {
+  return impl_->file.dataset("/snapshots/d").read<double>();
+}
+
+Snapshot RunFileReader::snapshot(std::uint64_t k) const {
+  const Table& s = impl_->tables.snapshots;
+  if (k >= s.on_disk)
+    throw FileError(name() + ": group /snapshots: no snapshot " + std::to_string(k) + " (the file has " +
+                    std::to_string(s.on_disk) + ")");
+  Snapshot out;
+  s.columns[0].read_into(k, k + 1, &out.t);
+  if (s.columns.size() == 4) {
+    out.r = s.columns[1].read<double>(k, k + 1);
+    out.v = s.columns[2].read<double>(k, k + 1);
+    out.w = s.columns[3].read<double>(k, k + 1);
+  }
+  return out;
+}
+
+GluedParticles RunFileReader::glued() const {
+  h5::Group g = impl_->file.group("/glued");
+  GluedParticles out;
+  for (auto [name, v] : {std::pair{"x", &out.x}, std::pair{"y", &out.y}, std::pair{"z", &out.z}, std::pair{"d", &out.d}})
+    *v = g.open_dataset(name).read<double>();
+  return out;
+}
+
+template <class T> std::vector<T> RunFileReader::column(const std::string& path) const {
+  return impl_->file.dataset(path).read<T>();
+}
+
+template std::vector<double> RunFileReader::column<double>(const std::string&) const;
+template std::vector<std::int32_t> RunFileReader::column<std::int32_t>(const std::string&) const;
+template std::vector<std::uint8_t> RunFileReader::column<std::uint8_t>(const std::string&) const;
+template std::vector<std::int64_t> RunFileReader::column<std::int64_t>(const std::string&) const;
+template std::vector<std::uint64_t> RunFileReader::column<std::uint64_t>(const std::string&) const;
+
+}  // namespace shearcell

@@ -1,0 +1,103 @@
+#pragma once
+// The two non-polynomial contact functions of the Couette cell (SPEC §3), each with its value,
+// derivative and guaranteed bounds for earliest_root (root_finder.hpp), and a plain reference
+// solver in long double that the tests and benchmarks hold the fast path against.
+//
+// Both are written in the particle's local time s = t - t0 (the instant t0 at which the
+// particle's stored state is valid), so that the search variable stays small and its ulp fine;
+// the caller adds t0 to the returned root. Derivations of the bounds: docs/root-finder.md.
+#include <optional>
+
+#include "engine/core/vec.hpp"
+#include "engine/dynamics/root_finder.hpp"
+#include "engine/walls/surface_contact.hpp"  // rotating_surface_velocity: omega y-hat x r
+
+namespace shearcell {
+
+// Rotation about +y by the angle alpha (right-handed, so a small positive alpha takes x-hat
+// towards -z-hat): (x, z) -> (x cos(alpha) + z sin(alpha), -x sin(alpha) + z cos(alpha)).
+// The azimuth theta = atan2(z, x) of the point therefore decreases by alpha.
+Vec3 rotate_about_y(const Vec3& p, double alpha);
+
+// omega * t + phi reduced to [0, 2 pi), with the product and the reduction in long double: the
+// oscillating wall's phase stays accurate to ~1e-15 rad at t of hundreds of seconds, where the
+// double product omega * t alone would be off by ~1e-12 rad (1e-12 <d> of wall height).
+double reduced_phase(double omega, double t, double phi);
+
+// Particle of radius a above the oscillating bottom wall y_b(s) = A sin(omega s + phase0):
+//   f(s)  = y0 + vy s - A sin(omega s + phase0) - a
+//   f'(s) = vy - A omega cos(omega s + phase0)
+// Bounds for every s: |f'| <= |vy| + A omega, |f''| = |A omega^2 sin(...)| <= A omega^2.
+// phase0 = omega t0 + phi of the wall at the particle's local time origin (reduced_phase).
+class OscillatingPlaneGap {
+ public:
+  OscillatingPlaneGap(double y0, double vy, double radius, double amplitude,
+                      double angular_frequency, double phase0);
+
+  GapSample operator()(double s) const;
+  GapBounds bounds() const;
+  double wall_height(double s) const;
+  double wall_velocity(double s) const;
+
+  // Reference: the gap in long double, and the exact earliest contact (f <= 0 and f' < 0) found
+  // by splitting [s_lo, s_hi] at the analytic critical points cos(omega s + phase0) = vy/(A
+  // omega), between which f is monotone, and bisecting the first decreasing piece that reaches 0.
+  long double reference_gap(long double s) const;
+  std::optional<long double> reference_earliest_root(long double s_lo, long double s_hi) const;
+
+ private:
+  double y0_, vy_, radius_, amplitude_, omega_, phase0_;
+};
+
+// Free sphere r(s) = r0 + v s against a glued sphere whose centre rides on the top wall,
+// rotating about +y with angular velocity omega: c(s) = rotate_about_y(c0, omega s). The
+// contact distance is sigma = a + a_g. With dr = r - c, D = |dr|, n = dr / D, dv = v - c',
+// da = -c'' = omega^2 (c_x, 0, c_z):
+//   f(s)   = D - sigma                                (a distance, like the tolerance)
+//   f'(s)  = n . dv
+//   f''(s) = (|dv|^2 - (n . dv)^2) / D + n . da       >= -omega^2 R_g
+// with R_g = sqrt(c0x^2 + c0z^2) the radius of the glued centre's circle. Bounds for every s:
+//   |f'| <= |dv| <= V = sqrt(vy^2 + (|v_h| + |omega| R_g)^2),   f'' >= -omega^2 R_g
+// (and f'' <= V^2 / sigma + omega^2 R_g wherever f >= 0, not needed by the search).
+class GluedSphereGap {
+ public:
+  GluedSphereGap(const Vec3& r0, const Vec3& v, const Vec3& c0, double omega,
+                 double contact_distance);
+
+  GapSample operator()(double s) const;
+  GapBounds bounds() const;
+  double curvature_upper_bound() const;  // V^2 / sigma + omega^2 R_g, valid where f >= 0
+  Vec3 glued_centre(double s) const { return rotate_about_y(c0_, omega_ * s); }
+  Vec3 glued_velocity(double s) const { return rotating_surface_velocity(omega_, glued_centre(s)); }
+  Vec3 free_centre(double s) const { return r0_ + v_ * s; }
+
+  // Reference, written independently of the fast path: the glued centre from its azimuth,
+  // c = (R_g cos(theta0 - omega s), c0y, R_g sin(theta0 - omega s)), the squared gap
+  // F(s) = |r - c|^2 - sigma^2 (same sign as f) in long double, and the earliest s with F <= 0
+  // by recursive bisection of [s_lo, s_hi], discarding a piece when the interpolation bound
+  // min(F(a), F(b)) - M (b - a)^2 / 8 > 0 proves it free of roots (|F''| <= M =
+  // 2 V^2 + 2 D_max omega^2 R_g). Pieces narrower than the resolution where F stays positive
+  // but unproven (|min F| below ~1e-16) are reported as ambiguous.
+  struct Reference {
+    std::optional<long double> root;
+    bool ambiguous = false;
+  };
+  long double reference_gap_squared(long double s) const;
+  Reference reference_earliest_root(long double s_lo, long double s_hi) const;
+
+ private:
+  Vec3 r0_, v_, c0_;
+  double omega_, sigma_;
+  double glued_radius_;  // R_g
+  double speed_bound_;   // V
+};
+
+// earliest_root with the contact function's own bounds.
+template <class Gap>
+std::optional<double> earliest_contact(const Gap& gap, double s_lo, double s_hi,
+                                       double tolerance, RootSearchStats* stats = nullptr) {
+  const GapBounds b = gap.bounds();
+  return earliest_root(gap, s_lo, s_hi, b.slope, b.curvature, tolerance, stats);
+}
+
+}  // namespace shearcell

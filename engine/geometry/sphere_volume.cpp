@@ -1,0 +1,277 @@
+#include "engine/geometry/sphere_volume.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+namespace shearcell {
+
+namespace {
+
+constexpr double pi = std::numbers::pi;
+// Gauss–Legendre rule of order N, nodes by Newton iteration on P_N.
+template <int N>
+struct GaussLegendre {
+  std::array<double, N> x{}, w{};
+  GaussLegendre() {
+    for (int i = 0; i < N; ++i) {
+      double z = std::cos(pi * (i + 0.75) / (N + 0.5));
+      double dp = 0.0;
+      for (int it = 0; it < 100; ++it) {
+        double p0 = 1.0, p1 = z;
+        for (int k = 2; k <= N; ++k) {
+          const double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
+          p0 = p1;
+          p1 = p2;
+        }
+        dp = N * (z * p1 - p0) / (z * z - 1.0);
+        const double dz = p1 / dp;
+        z -= dz;
+        if (std::abs(dz) < 1e-16) break;
+      }
+      x[i] = z;
+      w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+    }
+  }
+};
+
+template <int N>
+const GaussLegendre<N>& gauss() {
+  static const GaussLegendre<N> g;
+  return g;
+}
+
+// Area of the circular segment of a circle of radius r beyond a chord of half-length h at
+// signed distance x from the centre: r^2 alpha - h x with alpha = atan2(h, x). For a thin
+// segment (small alpha) that difference cancels; there r^2 (2 alpha - sin 2 alpha) / 2 is summed
+// as its series (terms through y^17 leave a relative error below 1e-16 for y = 2 alpha < 1).
+double segment_area(double r, double h, double x) {
+  const double alpha = std::atan2(h, x);
+  if (alpha >= 0.5) return r * r * alpha - h * x;
+  const double y = 2.0 * alpha, y2 = y * y;
+  double p = 1.0 / 355687428096000.0;  // 1/17!
+  for (double f : {1.0 / 1307674368000.0, 1.0 / 6227020800.0, 1.0 / 39916800.0,
+                   1.0 / 362880.0, 1.0 / 5040.0, 1.0 / 120.0, 1.0 / 6.0})
+    p = f - y2 * p;
+  return 0.5 * r * r * y * y2 * p;
+}
+
+// m = a^2 - u0 u1 for -a <= u0 <= u1 <= a, as a sum of non-negative terms.
+double a2_minus_product(double a, double u0, double u1) {
+  if (u0 >= 0.0) return a * (a - u0) + u0 * (a - u1);
+  if (u1 <= 0.0) return a * (a + u1) - u1 * (a + u0);
+  return a * a - u0 * u1;
+}
+
+// Volume of the ball |x| <= a between the planes u0 <= u <= u1 (clamped to [-a, a]):
+// pi (u1 - u0) (a^2 - (u1^2 + u1 u0 + u0^2)/3), every term non-negative.
+double slab_part(double a, double u0, double u1) {
+  u0 = std::clamp(u0, -a, a);
+  u1 = std::clamp(u1, -a, a);
+  if (!(u1 > u0)) return 0.0;
+  const double m = (a - u1) * (a + u1) + (a - u0) * (a + u0) + a2_minus_product(a, u0, u1);
+  return pi * (u1 - u0) * m / 3.0;
+}
+
+// Point of the theta parametrisation u = a sin(theta), s = a cos(theta).
+struct Cut {
+  double theta;
+  double u;
+  bool kink;  // a tangency of the cross-section with the circle rho = R
+};
+Cut cut_at_u(double a, double u) {
+  return {std::atan2(u, std::sqrt((a - u) * (a + u))), u, false};
+}
+
+// Integral over theta in [t0, t1] of disk_overlap_area(a cos(theta), R, d) a cos(theta), a piece
+// lying between kinks. An end that is a kink carries an (s - k)^{3/2} singularity; the map
+// x = -1 + (1 + t)^2 / 2 (or its mirror) makes it analytic, and Gauss–Legendre converges fast
+// again. A piece with kinks at both ends is halved first so that each half has one (measured:
+// the two-sided map converges much more slowly).
+template <int N>
+double lens_rule(double a, double d, double R, double mid, double half, int kink_end) {
+  const GaussLegendre<N>& g = gauss<N>();
+  double sum = 0.0;
+  for (int j = 0; j < N; ++j) {
+    const double t = g.x[j];
+    double x = t, dx = 1.0;
+    if (kink_end < 0) {
+      x = -1.0 + 0.5 * (1.0 + t) * (1.0 + t);
+      dx = 1.0 + t;
+    } else if (kink_end > 0) {
+      x = 1.0 - 0.5 * (1.0 - t) * (1.0 - t);
+      dx = 1.0 - t;
+    }
+    const double s = a * std::cos(mid + half * x);
+    sum += g.w[j] * dx * disk_overlap_area(s, R, d) * s;
+  }
+  return half * sum;
+}
+
+// Order 16, checked against order 8: Gauss rules square their error when the order doubles,
+// so |G16 - G8| <= 1e-7 a^3 leaves G16 within ~1e-14 a^3; otherwise the piece is halved (a
+// singularity close to it, e.g. near the axis or near a degenerate tangency).
+double lens_piece(double a, double d, double R, double t0, double t1, bool kink_lo,
+                  bool kink_hi, int depth) {
+  const double mid = 0.5 * (t0 + t1), half = 0.5 * (t1 - t0);
+  if (kink_lo && kink_hi) {
+    // The integrand is even in theta: a piece symmetric about the equator is twice its half.
+    if (t0 == -t1) return 2.0 * lens_piece(a, d, R, 0.0, t1, false, true, depth);
+    return lens_piece(a, d, R, t0, mid, true, false, depth) +
+           lens_piece(a, d, R, mid, t1, false, true, depth);
+  }
+  const int kink_end = kink_lo ? -1 : (kink_hi ? 1 : 0);
+  const double fine = lens_rule<16>(a, d, R, mid, half, kink_end);
+  const double coarse = lens_rule<8>(a, d, R, mid, half, kink_end);
+  if (depth >= 24 || std::abs(fine - coarse) <= 1e-7 * a * a * a) return fine;
+  return lens_piece(a, d, R, t0, mid, kink_lo, false, depth + 1) +
+         lens_piece(a, d, R, mid, t1, false, kink_hi, depth + 1);
+}
+
+// Integral of the lens integrand over [p, q], part of the lens regime [lo, hi] (consecutive
+// kinks). A slab plane p or q close to a kink outside [p, q] would leave a singularity just
+// beyond a regular end, where no map helps; such a piece is written as a difference of pieces
+// anchored at the kinks, each of which ends at a kink and keeps the other kink at least its own
+// length away.
+double lens_between(double a, double d, double R, const Cut& lo, const Cut& hi, double p,
+                    double q) {
+  auto piece = [&](const Cut& from, const Cut& to) {
+    return lens_piece(a, d, R, from.theta, to.theta, from.kink, to.kink, 0);
+  };
+  auto at = [&](double u) { return u == lo.u ? lo : (u == hi.u ? hi : cut_at_u(a, u)); };
+  const double width = q - p;
+  if ((p == lo.u || p - lo.u >= width) && (q == hi.u || hi.u - q >= width))
+    return piece(at(p), at(q));
+  double full = -1.0;
+  auto anchored = [&](double u) {  // integral over [lo, u]
+    if (u == lo.u) return 0.0;
+    if (u - lo.u <= hi.u - u) return piece(lo, at(u));
+    if (full < 0.0) full = piece(lo, hi);
+    return full - piece(at(u), hi);
+  };
+  return anchored(q) - anchored(p);
+}
+
+// Volume of the ball (radius a, centre at distance d from the axis) with rho <= R and
+// u0 <= u <= u1 (u relative to the centre), for d - a < R < d + a (R cuts the sphere).
+double cut_volume(double a, double d, double R, double u0, double u1) {
+  u0 = std::clamp(u0, -a, a);
+  u1 = std::clamp(u1, -a, a);
+  if (!(u1 > u0)) return 0.0;
+  // Regimes of the cross-section (outside, lens, inside or around the disk) between the poles and
+  // the kinks.
+  std::array<Cut, 7> cuts;
+  int n = 0;
+  cuts[n++] = {-0.5 * pi, -a, false};
+  for (double k : {std::abs(R - d), R + d}) {
+    if (!(k < a)) continue;
+    const double uk = std::sqrt((a - k) * (a + k));
+    const double tk = std::atan2(uk, k);
+    cuts[n++] = {-tk, -uk, true};
+    cuts[n++] = {tk, uk, true};
+  }
+  // Near the axis, a tangency s = R + d just beyond the equator (a <= R + d < 3a) puts a
+  // singularity of the lens area close to theta = 0, off the real axis; cutting there moves it
+  // to a piece's end, where the endpoint map absorbs it.
+  if (R + d >= a && R + d < 3.0 * a) cuts[n++] = {0.0, 0.0, true};
+  cuts[n++] = {0.5 * pi, a, false};
+  for (int i = 2; i < n - 1; ++i)  // insertion sort of the (at most five) interior cuts
+    for (int j = i; j > 1 && cuts[j].u < cuts[j - 1].u; --j) std::swap(cuts[j], cuts[j - 1]);
+
+  double volume = 0.0;
+  for (int i = 0; i + 1 < n; ++i) {
+    const Cut& lo = cuts[i];
+    const Cut& hi = cuts[i + 1];
+    const double p = std::max(lo.u, u0), q = std::min(hi.u, u1);
+    if (!(q > p)) continue;
+    const double s_mid = a * std::cos(0.5 * (hi.theta + lo.theta));
+    if (d >= s_mid + R) continue;  // cross-section outside the disk
+    if (s_mid + d <= R) {          // cross-section inside the disk
+      volume += slab_part(a, p, q);
+    } else if (s_mid >= R + d) {   // cross-section covers the disk
+      volume += pi * R * R * (q - p);
+    } else {
+      volume += lens_between(a, d, R, lo, hi, p, q);
+    }
+  }
+  return volume;
+}
+
+// Volume of the ball inside rho <= R, u0 <= u <= u1, any R.
+double cylinder_part(double a, double d, double R, double u0, double u1) {
+  if (!(R > 0.0) || R <= d - a) return 0.0;
+  if (R >= d + a) return slab_part(a, u0, u1);
+  return cut_volume(a, d, R, u0, u1);
+}
+
+}  // namespace
+
+double disk_overlap_area(double s, double R, double d) {
+  if (!(s > 0.0) || !(R > 0.0) || d >= s + R) return 0.0;
+  if (d <= std::abs(R - s)) {
+    const double m = std::min(s, R);
+    return pi * m * m;
+  }
+  // Lens: the chord is at signed distances x1 from the s-disk's centre and x2 from the origin,
+  // with half-length h; each disk contributes the segment on its side of the chord.
+  const double q = (s - R) * (s + R) / d;
+  const double product = (s + R + d) * (s + R - d) * (d + s - R) * (d - s + R);
+  const double h = 0.5 * std::sqrt(std::max(product, 0.0)) / d;
+  return segment_area(s, h, 0.5 * (d + q)) + segment_area(R, h, 0.5 * (d - q));
+}
+
+double sphere_slab_volume(const Vec3& c, double a, double y0, double y1) {
+  return slab_part(a, y0 - c.y(), y1 - c.y());
+}
+
+double sphere_cylinder_volume(const Vec3& c, double a, double R, double y0, double y1) {
+  return cylinder_part(a, std::hypot(c.x(), c.z()), R, y0 - c.y(), y1 - c.y());
+}
+
+double sphere_shell_volume(const Vec3& c, double a, double r0, double r1) {
+  return sphere_shell_slab_volume(c, a, r0, r1, -std::numeric_limits<double>::infinity(),
+                                  std::numeric_limits<double>::infinity());
+}
+
+double sphere_shell_slab_volume(const Vec3& c, double a, double r0, double r1, double y0,
+                                double y1) {
+  if (!(r1 > r0)) return 0.0;
+  const double d = std::hypot(c.x(), c.z());
+  const double u0 = y0 - c.y(), u1 = y1 - c.y();
+  return std::max(0.0, cylinder_part(a, d, r1, u0, u1) - cylinder_part(a, d, r0, u0, u1));
+}
+
+void sphere_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges,
+                        std::span<const double> r_edges, std::vector<BinVolume>& out) {
+  out.clear();
+  if (y_edges.size() < 2 || r_edges.size() < 2) return;
+  const double d = std::hypot(c.x(), c.z());
+  // Bins [e_i, e_{i+1}] overlapping (lo, hi): first = last edge <= lo, last = first edge >= hi.
+  auto touched = [](std::span<const double> e, double lo, double hi) {
+    const auto n = static_cast<int>(e.size());
+    int first = static_cast<int>(std::upper_bound(e.begin(), e.end(), lo) - e.begin()) - 1;
+    int last = static_cast<int>(std::lower_bound(e.begin(), e.end(), hi) - e.begin());
+    return std::pair{std::max(first, 0), std::min(last, n - 1)};  // edge index range
+  };
+  const auto [iy0, iy1] = touched(y_edges, c.y() - a, c.y() + a);
+  const auto [ir0, ir1] = touched(r_edges, std::max(0.0, d - a), d + a);
+  for (int iy = iy0; iy < iy1; ++iy) {
+    const double u0 = y_edges[iy] - c.y(), u1 = y_edges[iy + 1] - c.y();
+    double inner = cylinder_part(a, d, r_edges[ir0], u0, u1);
+    for (int ir = ir0; ir < ir1; ++ir) {
+      const double outer = cylinder_part(a, d, r_edges[ir + 1], u0, u1);
+      const double v = outer - inner;
+      if (v > 0.0) out.push_back({iy, ir, v});
+      inner = outer;
+    }
+  }
+}
+
+void sphere_slab_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges,
+                             std::vector<BinVolume>& out) {
+  static constexpr std::array<double, 2> all{0.0, std::numeric_limits<double>::infinity()};
+  sphere_bin_volumes(c, a, y_edges, all, out);
+}
+
+}  // namespace shearcell

@@ -1,0 +1,63 @@
+#pragma once
+// Exact volume of a sphere inside the profile bins of SPEC §6: horizontal slabs y0 <= y <= y1,
+// cylindrical shells about the cell axis r0 <= rho <= r1 (rho = sqrt(x^2 + z^2)), and their
+// intersections, so that volume fractions come from the part of each sphere inside a bin rather
+// than from centre counting.
+//
+// Slabs are spherical-cap differences (closed form, written without cancellation). Cylinders
+// have no elementary closed form: the volume inside rho <= R is the integral over y of the area
+// of the lens between the sphere's circular cross-section (radius s(y), centre at distance d
+// from the axis) and the disk rho <= R. With y - y_c = a sin(theta) the integrand is smooth in
+// theta except at the kinks where the cross-section becomes tangent to the circle rho = R
+// (s = |R - d| or s = R + d); the theta range is split there, pieces where the cross-section
+// lies wholly inside, outside or around the disk are done in closed form, and each lens piece
+// by Gauss–Legendre quadrature after the endpoint-clustering map x = (3t - t^3)/2, which turns
+// the (s - k)^{3/2} behaviour at a kink into an analytic integrand. Accuracy: absolute error
+// below 1e-13 of the sphere's volume (tests/test_sphere_volume.cpp holds it against an
+// independent long-double reference).
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "engine/core/vec.hpp"
+
+namespace shearcell {
+
+// Volume of the sphere (centre c, radius a) with y0 <= y <= y1.
+double sphere_slab_volume(const Vec3& c, double a, double y0, double y1);
+
+// Volume of the sphere inside the cylinder rho <= R about the y axis, with y0 <= y <= y1.
+double sphere_cylinder_volume(const Vec3& c, double a, double R,
+                              double y0 = -std::numeric_limits<double>::infinity(),
+                              double y1 = std::numeric_limits<double>::infinity());
+
+// Volume of the sphere inside the shell r0 <= rho <= r1 (r0 may be 0, r1 may be +inf).
+double sphere_shell_volume(const Vec3& c, double a, double r0, double r1);
+
+// Volume of the sphere inside r0 <= rho <= r1 and y0 <= y <= y1.
+double sphere_shell_slab_volume(const Vec3& c, double a, double r0, double r1, double y0,
+                                double y1);
+
+// The sphere's share of bin (iy, ir) = [y_edges[iy], y_edges[iy+1]] x [r_edges[ir], r_edges[ir+1]].
+struct BinVolume {
+  int iy;
+  int ir;
+  double volume;
+};
+
+// Replaces `out` by the sphere's volume in every bin of the grid y_edges x r_edges that it
+// overlaps (volume > 0), in order of iy then ir. Edges must be ascending; infinite outer edges
+// are allowed (r_edges = {0, inf} bins in y only). Only bins within the sphere's extent are
+// visited, and each radial edge that cuts the sphere costs one quadrature per y bin.
+void sphere_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges,
+                        std::span<const double> r_edges, std::vector<BinVolume>& out);
+
+// The same for slabs only (ir = 0 throughout).
+void sphere_slab_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges,
+                             std::vector<BinVolume>& out);
+
+// Area of the intersection of a disk of radius s whose centre is at distance d from the origin
+// with the disk of radius R about the origin (the integrand above; exposed for the tests).
+double disk_overlap_area(double s, double R, double d);
+
+}  // namespace shearcell

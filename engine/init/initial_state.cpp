@@ -1,0 +1,301 @@
+#include "engine/init/initial_state.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "engine/core/error.hpp"
+#include "engine/core/units.hpp"
+#include "engine/scheduler/cell_grid.hpp"
+
+namespace shearcell {
+
+std::vector<double> draw_diameters(const Config& c, Rng& rng) {
+  std::vector<double> d(static_cast<std::size_t>(c.particles.n));
+  for (double& x : d) x = c.particles.d_min == c.particles.d_max ? c.particles.d_min
+                                                                  : rng.uniform(c.particles.d_min, c.particles.d_max);
+  return d;
+}
+
+namespace {
+
+// Hard-sphere Monte Carlo with spheres of radius f * a_i in the scene's container.
+class Packer {
+ public:
+  Packer(const Scene& s, const std::vector<double>& d) : s_(s), n_(d.size()) {
+    radius_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) radius_[i] = 0.5 * d[i];
+    periodic_ = s.geometry == Geometry::periodic;
+    if (periodic_) {
+      lo_ = Vec3::Zero();
+      hi_ = s.box;
+    } else {
+      lo_ = Vec3(-s.r_outer, 0.0, -s.r_outer);
+      hi_ = Vec3(s.r_outer, s.y_top, s.r_outer);
+    }
+    grid_ = CellGrid(lo_, hi_, s.d_max, {periodic_, periodic_, periodic_});
+    grid_.resize_particles(n_);
+  }
+
+  // Lattice sites inside the container for spheres of diameter `spacing`; the N needed are
+  // chosen at random. Returns the spacing used.
+  double place_on_lattice(Rng& rng) {
+    std::vector<Vec3> sites;
+    double spacing = s_.d_max;
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      sites = lattice(spacing);
+      if (sites.size() >= n_) break;
+      spacing *= 0.98;
+    }
+    if (sites.size() < n_) {
+      std::ostringstream m;
+      m << "infeasible packing: cannot place " << n_ << " particles in the cell (at most "
+        << sites.size() << " lattice sites fit)";
+      throw InputError(m.str());
+    }
+    // Fisher–Yates with the run's generator: a random choice of sites.
+    for (std::size_t k = sites.size() - 1; k > 0; --k) {
+      const std::size_t j = static_cast<std::size_t>(rng.uniform() * static_cast<double>(k + 1));
+      std::swap(sites[k], sites[std::min(j, k)]);
+    }
+    pos_.assign(sites.begin(), sites.begin() + static_cast<std::ptrdiff_t>(n_));
+    cell_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+      cell_[i] = grid_.cell_of(pos_[i]);
+      grid_.insert(static_cast<std::int32_t>(i), cell_[i]);
+    }
+    return spacing;
+  }
+
+  // Push the full-size spheres apart: FIRE minimisation (Bitzek et al. 2006) of the harmonic
+  // overlap energy of spheres inflated by a relative margin, from the randomised lattice. Below
+  // jamming it reaches zero overlap, which leaves every true gap >= margin * contact distance.
+  long relax(Rng& rng, double spacing) {
+    for (Vec3& p : pos_) p += 0.25 * spacing * Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    for (std::size_t i = 0; i < n_; ++i) wrap_or_clamp(pos_[i], i);
+    const double inflate = 1.0 + 1e-6;
+    std::vector<Vec3> vel(n_, Vec3::Zero()), force(n_);
+    double dt = 0.02, alpha = 0.1;
+    const double dt_max = 0.2;
+    int positive = 0;
+    const long max_steps = 200000;
+    double overlap = 0.0;
+    for (long step = 0; step < max_steps; ++step) {
+      overlap = forces(force, inflate);
+      if (overlap <= 0.0) return step;
+      double power = 0.0, v2 = 0.0, f2 = 0.0;
+      for (std::size_t i = 0; i < n_; ++i) {
+        power += force[i].dot(vel[i]);
+        v2 += vel[i].squaredNorm();
+        f2 += force[i].squaredNorm();
+      }
+      if (power > 0.0) {
+        const double mix = f2 > 0.0 ? alpha * std::sqrt(v2 / f2) : 0.0;
+        for (std::size_t i = 0; i < n_; ++i) vel[i] = (1.0 - alpha) * vel[i] + mix * force[i];
+        if (++positive > 5) {
+          dt = std::min(1.1 * dt, dt_max);
+          alpha *= 0.99;
+        }
+      } else {
+        for (Vec3& v : vel) v.setZero();
+        dt *= 0.5;
+        alpha = 0.1;
+        positive = 0;
+      }
+      for (std::size_t i = 0; i < n_; ++i) {
+        vel[i] += dt * force[i];
+        pos_[i] += dt * vel[i];
+        wrap_or_clamp(pos_[i], i);
+      }
+    }
+    std::ostringstream m;
+    m.precision(3);
+    m << "infeasible packing: cannot remove the overlaps at volume fraction " << target_fraction()
+      << " (largest remaining overlap " << overlap << " <d> after " << max_steps
+      << " relaxation steps); lower cell.nu or raise cell.height";
+    throw InputError(m.str());
+  }
+
+  const std::vector<Vec3>& positions() const { return pos_; }
+  const std::vector<std::int32_t>& cells() const { return cell_; }
+
+ private:
+  std::vector<Vec3> lattice(double spacing) const {
+    std::vector<Vec3> out;
+    if (periodic_) {
+      int m[3];
+      for (int a = 0; a < 3; ++a) m[a] = static_cast<int>(std::floor(s_.box[a] / spacing));
+      for (int i = 0; i < m[0]; ++i)
+        for (int j = 0; j < m[1]; ++j)
+          for (int k = 0; k < m[2]; ++k)
+            out.emplace_back((i + 0.5) * s_.box[0] / m[0], (j + 0.5) * s_.box[1] / m[1], (k + 0.5) * s_.box[2] / m[2]);
+      return out;
+    }
+    const double h = 0.5 * spacing;
+    const int ny = static_cast<int>(std::floor(s_.y_top / spacing));
+    const int nx = static_cast<int>(std::floor(2.0 * s_.r_outer / spacing));
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        for (int k = 0; k < nx; ++k) {
+          const Vec3 p(-s_.r_outer + (i + 0.5) * spacing, (j + 0.5) * s_.y_top / ny, -s_.r_outer + (k + 0.5) * spacing);
+          const double rho = std::hypot(p.x(), p.z());
+          if (rho >= s_.r_inner + h && rho <= s_.r_outer - h) out.push_back(p);
+        }
+    return out;
+  }
+
+  double container_volume() const {
+    return periodic_ ? s_.box.prod() : s_.annulus_area() * s_.y_top;
+  }
+  double target_fraction() const {
+    double vol = 0.0;
+    for (double a : radius_) vol += 4.0 / 3.0 * units::pi * a * a * a;
+    return vol / container_volume();
+  }
+
+  Vec3 separation(const Vec3& a, const Vec3& b) const {
+    Vec3 d = a - b;
+    if (periodic_)
+      for (int k = 0; k < 3; ++k) d[k] -= s_.box[k] * std::round(d[k] / s_.box[k]);
+    return d;
+  }
+
+  void wrap_or_clamp(Vec3& p, std::size_t i) const {
+    if (periodic_) {
+      for (int k = 0; k < 3; ++k) p[k] -= s_.box[k] * std::floor(p[k] / s_.box[k]);
+      return;
+    }
+    // Keep centres where the overlap force with the walls can act on them.
+    const double a = radius_[i];
+    p.y() = std::clamp(p.y(), 0.5 * a, s_.y_top - 0.5 * a);
+    const double rho = std::hypot(p.x(), p.z());
+    const double lo = s_.r_inner + 0.5 * a, hi = s_.r_outer - 0.5 * a;
+    if (rho < lo || rho > hi) {
+      const double target = std::clamp(rho, lo, hi);
+      if (rho > 0.0) {
+        p.x() *= target / rho;
+        p.z() *= target / rho;
+      } else {
+        p.x() = target;
+      }
+    }
+  }
+
+  // Overlap forces of the inflated spheres; returns the largest overlap (<= 0: none).
+  double forces(std::vector<Vec3>& f, double inflate) {
+    grid_.clear();
+    for (std::size_t i = 0; i < n_; ++i) {
+      cell_[i] = grid_.cell_of(pos_[i]);
+      grid_.insert(static_cast<std::int32_t>(i), cell_[i]);
+    }
+    double worst = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n_; ++i) {
+      f[i].setZero();
+      const double a = inflate * radius_[i];
+      if (!periodic_) {
+        const Vec3& p = pos_[i];
+        const double rho = std::hypot(p.x(), p.z());
+        const double ov_b = a - p.y(), ov_t = p.y() + a - s_.y_top;
+        const double ov_i = s_.r_inner + a - rho, ov_o = rho + a - s_.r_outer;
+        worst = std::max({worst, ov_b, ov_t, ov_i, ov_o});
+        if (ov_b > 0) f[i].y() += ov_b;
+        if (ov_t > 0) f[i].y() -= ov_t;
+        if (rho > 0.0) {
+          const Vec3 radial(p.x() / rho, 0.0, p.z() / rho);
+          if (ov_i > 0) f[i] += ov_i * radial;
+          if (ov_o > 0) f[i] -= ov_o * radial;
+        }
+      }
+    }
+    for (std::size_t i = 0; i < n_; ++i) {
+      for (const std::int32_t* c = grid_.neighbours_begin(cell_[i]); c != grid_.neighbours_end(cell_[i]); ++c)
+        for (std::int32_t j = grid_.head(*c); j >= 0; j = grid_.next(j)) {
+          if (static_cast<std::size_t>(j) <= i) continue;
+          const Vec3 d = separation(pos_[i], pos_[j]);
+          const double sigma = inflate * (radius_[i] + radius_[j]);
+          const double r2 = d.squaredNorm();
+          if (r2 >= sigma * sigma) {
+            worst = std::max(worst, sigma - std::sqrt(r2));  // <= 0: apart
+            continue;
+          }
+          const double r = std::sqrt(r2);
+          const double ov = sigma - r;
+          worst = std::max(worst, ov);
+          const Vec3 push = r > 0.0 ? Vec3(d / r * ov) : Vec3(ov, 0.0, 0.0);
+          f[i] += push;
+          f[j] -= push;
+        }
+    }
+    return worst;
+  }
+
+  const Scene& s_;
+  std::size_t n_;
+  bool periodic_ = false;
+  Vec3 lo_, hi_;
+  std::vector<double> radius_;
+  std::vector<Vec3> pos_;
+  std::vector<std::int32_t> cell_;
+  CellGrid grid_;
+};
+
+}  // namespace
+
+std::vector<Particle> random_packing(const Scene& scene, const std::vector<double>& diameters, Rng& rng) {
+  Packer packer(scene, diameters);
+  const double spacing = packer.place_on_lattice(rng);
+  packer.relax(rng, spacing);
+  std::vector<Particle> out(diameters.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    Particle& p = out[i];
+    p.r = packer.positions()[i];
+    p.radius = 0.5 * diameters[i];
+    p.mass = units::sphere_mass(diameters[i]);
+    p.inertia = units::sphere_inertia(p.mass, diameters[i]);
+  }
+  return out;
+}
+
+void draw_velocities(std::vector<Particle>& particles, double temperature, Rng& rng) {
+  Vec3 momentum = Vec3::Zero();
+  double mass = 0.0;
+  for (Particle& p : particles) {
+    p.v = Vec3(rng.normal(), rng.normal(), rng.normal());
+    p.w = Vec3::Zero();
+    momentum += p.mass * p.v;
+    mass += p.mass;
+  }
+  const Vec3 mean = momentum / mass;
+  double v2 = 0.0;
+  for (Particle& p : particles) {
+    p.v -= mean;
+    v2 += p.v.squaredNorm();
+  }
+  v2 /= static_cast<double>(particles.size());
+  const double scale = v2 > 0.0 && particles.size() > 1 ? std::sqrt(3.0 * temperature / v2) : 0.0;
+  for (Particle& p : particles) p.v *= scale;
+}
+
+double minimum_gap(const Scene& s, const std::vector<Particle>& ps) {
+  double gap = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const Vec3 ri = ps[i].r;
+    if (s.geometry == Geometry::couette) {
+      const double rho = std::hypot(ri.x(), ri.z());
+      gap = std::min({gap, ri.y() - ps[i].radius, s.y_top - ri.y() - ps[i].radius,
+                      rho - s.r_inner - ps[i].radius, s.r_outer - rho - ps[i].radius});
+    }
+    for (std::size_t j = i + 1; j < ps.size(); ++j) {
+      Vec3 d = ri - ps[j].r;
+      if (s.geometry == Geometry::periodic)
+        for (int k = 0; k < 3; ++k) d[k] -= s.box[k] * std::round(d[k] / s.box[k]);
+      gap = std::min(gap, d.norm() - ps[i].radius - ps[j].radius);
+    }
+  }
+  return gap;
+}
+
+}  // namespace shearcell

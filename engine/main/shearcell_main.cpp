@@ -1,0 +1,121 @@
+// shearcell: the simulation program. `shearcell --help` lists the commands.
+#include <unistd.h>
+
+#include <boost/program_options.hpp>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "engine/app/commands.hpp"
+#include "engine/core/error.hpp"
+
+namespace po = boost::program_options;
+using namespace shearcell;
+
+namespace {
+
+const char* kUsage = R"(shearcell — event-driven simulation of sheared granular matter in a Couette cell
+
+usage:
+  shearcell run CONFIG.ini [--set section.key=value]... --out DIR [--until T]
+      a new run into DIR (DIR/run.h5, checkpoints under DIR/checkpoints/); CONFIG may be an
+      empty file (the defaults are the paper's typical cell). --until stops at simulated time T
+      (default: run.start_time + run.duration).
+  shearcell resume DIR [--until T]
+      continue a run from its newest valid checkpoint
+  shearcell info DIR|FILE [--json]
+      configuration, simulated time, event counts by kind, wall-log length and, for periodic
+      scenes, the pressure and compressibility from the collision virial
+  shearcell keys
+      every configuration key with its unit, default and range
+  shearcell --help | --version
+
+exit status: 0 done; 2 bad input (configuration, command line, file); 3 the simulation cannot go
+on (e.g. inelastic collapse, a particle left the cell); 4 a file could not be read or written;
+75 stopped by SIGINT/SIGTERM after writing a checkpoint (requeue and `shearcell resume DIR`).
+)";
+
+int usage_error(const std::string& msg) {
+  std::cerr << "shearcell: " << msg << " (see shearcell --help)\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    if (argc < 2) return usage_error("missing command");
+    const std::string cmd = argv[1];
+    if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+      std::cout << kUsage;
+      return 0;
+    }
+    if (cmd == "--version") {
+      std::cout << "shearcell " << SHEARCELL_VERSION << "\n";
+      return 0;
+    }
+    std::vector<std::string> args(argv + 2, argv + argc);
+    if (cmd == "keys") {
+      if (!args.empty()) return usage_error("keys takes no arguments");
+      return command_keys(std::cout);
+    }
+    if (cmd == "run") {
+      po::options_description desc;
+      desc.add_options()("config", po::value<std::string>())("set", po::value<std::vector<std::string>>()->composing())(
+          "out", po::value<std::string>())("until", po::value<double>());
+      po::positional_options_description pos;
+      pos.add("config", 1);
+      po::variables_map vm;
+      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
+      if (!vm.count("config")) return usage_error("run: missing CONFIG.ini");
+      if (!vm.count("out")) return usage_error("run: missing --out DIR");
+      RunOptions o;
+      o.config_path = vm["config"].as<std::string>();
+      if (vm.count("set")) o.overrides = vm["set"].as<std::vector<std::string>>();
+      o.out_dir = vm["out"].as<std::string>();
+      if (vm.count("until")) o.until = vm["until"].as<double>();
+      return command_run(o);
+    }
+    if (cmd == "resume") {
+      po::options_description desc;
+      desc.add_options()("dir", po::value<std::string>())("until", po::value<double>());
+      po::positional_options_description pos;
+      pos.add("dir", 1);
+      po::variables_map vm;
+      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
+      if (!vm.count("dir")) return usage_error("resume: missing DIR");
+      RunOptions o;
+      o.out_dir = vm["dir"].as<std::string>();
+      if (vm.count("until")) o.until = vm["until"].as<double>();
+      return command_resume(o);
+    }
+    if (cmd == "info") {
+      po::options_description desc;
+      desc.add_options()("path", po::value<std::string>())("json", po::bool_switch());
+      po::positional_options_description pos;
+      pos.add("path", 1);
+      po::variables_map vm;
+      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
+      if (!vm.count("path")) return usage_error("info: missing DIR or FILE");
+      return command_info(vm["path"].as<std::string>(), vm["json"].as<bool>(), std::cout);
+    }
+    return usage_error("unknown command '" + cmd + "' (commands: run, resume, info, keys)");
+  } catch (const po::error& e) {
+    return usage_error(e.what());
+  } catch (const InputError& e) {
+    std::cerr << "shearcell: " << e.what() << "\n";
+    return 2;
+  } catch (const SimulationError& e) {
+    std::cerr << "shearcell: simulation stopped: " << e.what() << "\n";
+    return 3;
+  } catch (const FileError& e) {
+    std::cerr << "shearcell: " << e.what() << "\n";
+    return 4;
+  } catch (const std::exception& e) {
+    std::cerr << "shearcell: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

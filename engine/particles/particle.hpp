@@ -1,0 +1,32 @@
+#pragma once
+// The stored state of one free particle. Positions are lazy: r is the position at the particle's
+// local time t; the position at a later time is r + v (t' - t). The stored state changes only when
+// the particle takes part in an event that changes its motion (a collision, a periodic wrap), so
+// every prediction is a canonical function of the stored states (SPEC §7).
+#include <cstdint>
+
+#include "engine/core/vec.hpp"
+
+namespace shearcell {
+
+struct Particle {
+  Vec3 r = Vec3::Zero();  // position at local time t (<d>)
+  Vec3 v = Vec3::Zero();  // velocity (<d>/s)
+  Vec3 w = Vec3::Zero();  // angular velocity (rad/s)
+  double t = 0.0;         // local time (s)
+  double radius = 0.5;    // <d>
+  double mass = 0.0;      // rho_s <d>^3
+  double inertia = 0.0;   // m d^2 / 10
+  double t_collision = -1e300;  // time of the last collision (TC model)
+  std::uint64_t counter = 0;  // number of state changes: invalidates predictions involving it
+  std::int32_t cell = -1;     // index of the cell the particle belongs to
+
+  Vec3 position_at(double time) const { return r + v * (time - t); }
+  // Advance the stored state to `time` (free flight). Only events that change the motion call it.
+  void stream_to(double time) {
+    r += v * (time - t);
+    t = time;
+  }
+};
+
+}  // namespace shearcell

@@ -1,0 +1,39 @@
+#pragma once
+// The physical scene a configuration describes: geometry, wall motion and the contact laws of
+// every kind of surface. Built once from the Config; the engine reads it, never changes it.
+#include <array>
+#include <vector>
+
+#include "engine/collision/contact_law.hpp"
+#include "engine/core/vec.hpp"
+#include "engine/scene/config.hpp"
+
+namespace shearcell {
+
+struct Scene {
+  Geometry geometry = Geometry::couette;
+  // periodic
+  Vec3 box = Vec3::Zero();
+  // couette: annulus R_i <= rho <= R_o, bottom wall rest position y = 0, top wall at y_top = H
+  double r_inner = 0.0, r_outer = 0.0;
+  double height = 0.0, y_top = 0.0;
+  double top_omega = 0.0, bottom_omega = 0.0;
+  BottomMode bottom_mode = BottomMode::fixed;
+  double amplitude = 0.0, angular_frequency = 0.0, phase = 0.0;
+  double d_max = 1.0;  // largest free-particle diameter: the contact range of the cell grid
+
+  ContactLaw particle_law, top_law, bottom_law, inner_law, outer_law;
+  double tc = 0.0;  // TC model time (s), 0 = off
+
+  double annulus_area() const;      // pi (R_o^2 - R_i^2)
+  double characteristic_speed() const;  // |Omega_top| (R_i + R_o)/2, for the scaled energy
+};
+
+// Volume of the free particles, sum of (pi/6) d^3.
+double solid_volume(const std::vector<double>& diameters);
+
+// The scene for a configuration and the drawn diameters (the cell height comes from nu unless
+// cell.height is given; the periodic cube from nu unless cell.box is given).
+Scene make_scene(const Config& config, const std::vector<double>& diameters);
+
+}  // namespace shearcell

@@ -1,0 +1,36 @@
+#pragma once
+// The state every engine variant shares, and the interface the Simulation facade drives.
+#include <atomic>
+#include <vector>
+
+#include "engine/observers/observer.hpp"
+#include "engine/simulation/simulation.hpp"
+
+namespace shearcell {
+
+class EngineBase {
+ public:
+  virtual ~EngineBase() = default;
+  virtual StopReason run_until(double t_end, const std::atomic<bool>* stop) = 0;
+  virtual void run_events(std::uint64_t count) = 0;
+  // Translational kinetic-energy integral since totals.measure_from, up to `time`.
+  virtual double ke_integral() const = 0;
+  virtual void reset_measurement() = 0;
+
+  void add_observer(Observer* o);
+
+  double time = 0.0;
+  std::vector<Particle> particles;
+  Totals totals;
+  std::vector<Observer*> observers;
+  std::vector<std::int64_t> next_sample;  // per observer
+  std::array<std::vector<Observer*>, 4> wall_observers;
+  std::array<std::uint64_t, 4> rng_state{};
+
+ protected:
+  // Earliest pending sample time, or +inf.
+  double next_sample_time() const;
+  void fire_samples(double t);
+};
+
+}  // namespace shearcell

@@ -1,0 +1,144 @@
+#include "engine/simulation/simulation.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "engine/init/initial_state.hpp"
+#include "engine/simulation/engine.hpp"
+
+namespace shearcell {
+
+void EngineBase::add_observer(Observer* o) {
+  observers.push_back(o);
+  if (next_sample.size() < observers.size()) {
+    const double dt = o->sample_interval();
+    // The first sample is the first multiple of dt after the current time.
+    next_sample.push_back(dt > 0.0 ? static_cast<std::int64_t>(std::floor(time / dt)) + 1 : 0);
+  }
+  for (int w = 0; w < 4; ++w)
+    if (o->wants_wall(static_cast<WallId>(w))) wall_observers[w].push_back(o);
+}
+
+double EngineBase::next_sample_time() const {
+  double t = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < observers.size(); ++k) {
+    const double dt = observers[k]->sample_interval();
+    if (dt > 0.0) t = std::min(t, static_cast<double>(next_sample[k]) * dt);
+  }
+  return t;
+}
+
+void EngineBase::fire_samples(double t) {
+  std::vector<Particle> copy;
+  for (std::size_t k = 0; k < observers.size(); ++k) {
+    const double dt = observers[k]->sample_interval();
+    if (!(dt > 0.0) || static_cast<double>(next_sample[k]) * dt != t) continue;
+    if (copy.empty()) {
+      copy = particles;
+      for (Particle& p : copy) p.stream_to(t);
+    }
+    observers[k]->sample(t, copy);
+    ++next_sample[k];
+  }
+}
+
+namespace {
+
+std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
+  const bool smooth = scene.particle_law.elastic_smooth();
+  if (scene.geometry == Geometry::periodic) {
+    if (smooth) return std::make_unique<Engine<true, true>>(scene, std::move(state));
+    return std::make_unique<Engine<true, false>>(scene, std::move(state));
+  }
+  return std::make_unique<Engine<false, false>>(scene, std::move(state));
+}
+
+}  // namespace
+
+Simulation::Simulation(const Config& config) : config_(config) {
+  Rng rng(config.run.seed);
+  const std::vector<double> d = draw_diameters(config, rng);
+  scene_ = make_scene(config, d);
+  EngineState state;
+  state.particles = random_packing(scene_, d, rng);
+  draw_velocities(state.particles, config.particles.temperature, rng);
+  state.time = config.run.start_time;
+  for (Particle& p : state.particles) p.t = state.time;
+  state.totals.measure_from = state.time;
+  state.rng_state = rng.state();
+  engine_ = make_engine(scene_, std::move(state));
+}
+
+Simulation::Simulation(const Config& config, EngineState state) : config_(config) {
+  std::vector<double> d;
+  d.reserve(state.particles.size());
+  for (const Particle& p : state.particles) d.push_back(2.0 * p.radius);
+  scene_ = make_scene(config, d);
+  engine_ = make_engine(scene_, std::move(state));
+}
+
+Simulation::~Simulation() = default;
+Simulation::Simulation(Simulation&&) noexcept = default;
+Simulation& Simulation::operator=(Simulation&&) noexcept = default;
+
+void Simulation::add_observer(Observer* observer) { engine_->add_observer(observer); }
+
+StopReason Simulation::run_until(double t_end, const std::atomic<bool>* stop) {
+  return engine_->run_until(t_end, stop);
+}
+void Simulation::run_events(std::uint64_t count) { engine_->run_events(count); }
+
+double Simulation::time() const { return engine_->time; }
+std::span<const Particle> Simulation::particles() const { return engine_->particles; }
+const Totals& Simulation::totals() const { return engine_->totals; }
+
+EngineState Simulation::state() const {
+  EngineState s;
+  s.time = engine_->time;
+  s.particles = engine_->particles;
+  s.totals = engine_->totals;
+  s.totals.ke_integral = engine_->ke_integral();
+  s.next_sample = engine_->next_sample;
+  s.rng_state = engine_->rng_state;
+  return s;
+}
+
+std::vector<Particle> Simulation::streamed_particles() const {
+  std::vector<Particle> copy = engine_->particles;
+  for (Particle& p : copy) p.stream_to(engine_->time);
+  return copy;
+}
+
+void Simulation::reset_pressure_measurement() { engine_->reset_measurement(); }
+
+double Simulation::compressibility() const {
+  const double k = engine_->ke_integral();
+  return k > 0.0 ? 1.0 + engine_->totals.virial / (2.0 * k) : std::numeric_limits<double>::quiet_NaN();
+}
+
+double Simulation::pressure() const {
+  const double elapsed = engine_->time - engine_->totals.measure_from;
+  const double volume = scene_.geometry == Geometry::periodic ? scene_.box.prod()
+                                                              : scene_.annulus_area() * scene_.height;
+  if (!(elapsed > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  // P V = (2/3) <KE> + (1/3) sum (r1 - r2) . J1 / elapsed
+  return (2.0 / 3.0 * engine_->ke_integral() + engine_->totals.virial / 3.0) / (elapsed * volume);
+}
+
+double translational_energy(std::span<const Particle> ps) {
+  double e = 0.0;
+  for (const Particle& p : ps) e += 0.5 * p.mass * p.v.squaredNorm();
+  return e;
+}
+double rotational_energy(std::span<const Particle> ps) {
+  double e = 0.0;
+  for (const Particle& p : ps) e += 0.5 * p.inertia * p.w.squaredNorm();
+  return e;
+}
+double angular_momentum_y(std::span<const Particle> ps) {
+  double l = 0.0;
+  for (const Particle& p : ps) l += p.mass * (p.r.z() * p.v.x() - p.r.x() * p.v.z()) + p.inertia * p.w.y();
+  return l;
+}
+
+}  // namespace shearcell

@@ -1,0 +1,79 @@
+#pragma once
+// The event-driven engine behind one facade. The scene-specific loop (periodic or Couette, smooth
+// elastic or rough inelastic) is chosen once, when the simulation is built (STYLE 4).
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/core/rng.hpp"
+#include "engine/observers/observer.hpp"
+#include "engine/particles/particle.hpp"
+#include "engine/scene/config.hpp"
+#include "engine/scene/scene.hpp"
+#include "engine/simulation/totals.hpp"
+
+namespace shearcell {
+
+// Everything needed to continue a run exactly (SPEC §7), apart from the configuration.
+struct EngineState {
+  double time = 0.0;
+  std::vector<Particle> particles;
+  Totals totals;
+  std::vector<std::int64_t> next_sample;  // per observer, index k of its next sample t = k dt
+  std::array<std::uint64_t, 4> rng_state{};
+};
+
+enum class StopReason { reached_end, stop_requested };
+
+class EngineBase;
+
+class Simulation {
+ public:
+  // A new run: draws the initial state from the configuration's seed.
+  explicit Simulation(const Config& config);
+  // Continue from a saved state.
+  Simulation(const Config& config, EngineState state);
+  ~Simulation();
+  Simulation(Simulation&&) noexcept;
+  Simulation& operator=(Simulation&&) noexcept;
+
+  // Observers are not owned and must outlive the run. They never change the trajectory.
+  void add_observer(Observer* observer);
+
+  // Execute events up to simulated time t_end (events at t <= t_end), or until *stop becomes
+  // true (checked between events). Returns why it returned.
+  StopReason run_until(double t_end, const std::atomic<bool>* stop = nullptr);
+  // Execute exactly `count` more events (tests and benchmarks).
+  void run_events(std::uint64_t count);
+
+  double time() const;
+  const Config& config() const { return config_; }
+  const Scene& scene() const { return scene_; }
+  std::span<const Particle> particles() const;
+  const Totals& totals() const;
+  EngineState state() const;
+  // Particles streamed to the current time (copies).
+  std::vector<Particle> streamed_particles() const;
+
+  // Restart the pressure measurement (periodic scenes) from the current time.
+  void reset_pressure_measurement();
+  // Compressibility Z = P/(n kT) from the collision virial since the last reset, and P.
+  double compressibility() const;
+  double pressure() const;
+
+ private:
+  Config config_;
+  Scene scene_;
+  std::unique_ptr<EngineBase> engine_;
+};
+
+// Kinetic energies of a set of particles.
+double translational_energy(std::span<const Particle> particles);
+double rotational_energy(std::span<const Particle> particles);
+// Total y angular momentum about the cell axis, orbital + spin.
+double angular_momentum_y(std::span<const Particle> particles);
+
+}  // namespace shearcell

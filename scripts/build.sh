@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Configure and build (Release by default). Usage: scripts/build.sh [BUILD_DIR] [extra cmake args]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${1:-$root/build}
+shift || true
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=${BUILD_TYPE:-Release} "$@" >/dev/null
+cmake --build "$build" -j"$(nproc)"
+echo "build: programs in $build/bin"
