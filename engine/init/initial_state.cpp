@@ -1,8 +1,6 @@
 #include "engine/init/initial_state.hpp"
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -76,7 +74,9 @@ class Packer {
   long relax(Rng& rng, double spacing) {
     for (Vec3& p : pos_) p += 0.25 * spacing * Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
     for (std::size_t i = 0; i < n_; ++i) wrap_or_clamp(pos_[i], i);
-    const double inflate = 1.0 + 1e-6;
+    const double margin = 1e-6;
+    const double inflate = 1.0 + margin;
+    const double accept = 0.5 * margin * 2.0 * *std::min_element(radius_.begin(), radius_.end());
     std::vector<Vec3> vel(n_, Vec3::Zero()), force(n_);
     double dt = 0.02, alpha = 0.1;
     const double dt_max = 0.2;
@@ -85,7 +85,9 @@ class Packer {
     double overlap = 0.0;
     for (long step = 0; step < max_steps; ++step) {
       overlap = forces(force, inflate);
-      if (overlap <= 0.0) return step;
+      // Done when the inflated spheres overlap by less than half the margin: the true spheres
+      // are then apart by at least half the margin (forces of 1e-16 cannot resolve the rest).
+      if (overlap <= accept) return step;
       double power = 0.0, v2 = 0.0, f2 = 0.0;
       for (std::size_t i = 0; i < n_; ++i) {
         power += force[i].dot(vel[i]);

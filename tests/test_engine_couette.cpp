@@ -1,0 +1,116 @@
+// The engine in the Couette cell: rough inelastic particles, rotating top wall, fixed bottom.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "engine/core/error.hpp"
+#include "engine/scene/config.hpp"
+#include "engine/simulation/simulation.hpp"
+#include "tests/support/brute_force.hpp"
+
+namespace shearcell {
+namespace {
+
+// Checks, at every sample, that no pair overlaps and no particle is outside the cell.
+class Inspector : public Observer {
+ public:
+  Inspector(const Scene& s, double dt) : scene_(s), dt_(dt) {}
+  double sample_interval() const override { return dt_; }
+  void sample(double, std::span<const Particle> ps) override {
+    worst_pair = std::max(worst_pair, testing::worst_pair_overlap(scene_, ps));
+    worst_wall = std::max(worst_wall, testing::worst_wall_overlap(scene_, ps));
+    for (const Particle& p : ps) all_finite = all_finite && p.r.allFinite() && p.v.allFinite() && p.w.allFinite();
+    ++samples;
+  }
+  double worst_pair = -1e300, worst_wall = -1e300;
+  bool all_finite = true;
+  int samples = 0;
+
+ private:
+  const Scene& scene_;
+  double dt_;
+};
+
+TEST(EngineCouette, NoOverlapNoEscapeOverAMillionEvents) {
+  const Config c = parse_config_text("", {"run.seed=7"});  // the typical cell
+  Simulation sim(c);
+  Inspector inspect(sim.scene(), 0.02);
+  sim.add_observer(&inspect);
+  while (sim.totals().events < 1'000'000) sim.run_events(50000);
+  const std::vector<Particle> ps = sim.streamed_particles();
+  inspect.sample(sim.time(), ps);
+  std::printf("%d samples over %.3f s: worst pair overlap %.3g, worst wall overlap %.3g <d>\n", inspect.samples,
+              sim.time(), inspect.worst_pair, inspect.worst_wall);
+  EXPECT_GT(inspect.samples, 50);
+  EXPECT_LT(inspect.worst_pair, 1e-10);
+  EXPECT_LT(inspect.worst_wall, 1e-10);
+  EXPECT_TRUE(inspect.all_finite);
+  // Every kind of wall was hit.
+  for (int w = 0; w < 4; ++w) EXPECT_GT(sim.totals().wall_collisions[w], 0u) << "wall " << w;
+}
+
+TEST(EngineCouette, NextCollisionMatchesBruteForce) {
+  const Config c = parse_config_text("", {"run.seed=9", "particles.n=400", "cell.r_inner=3", "cell.r_outer=7"});
+  Simulation sim(c);
+  for (int trial = 0; trial < 150; ++trial) {
+    sim.run_events(101 + 7 * trial);
+    const std::vector<Particle> now = sim.streamed_particles();
+    const testing::BruteEvent ref = testing::earliest_collision(sim.scene(), now, sim.time());
+    ASSERT_TRUE(std::isfinite(ref.t));
+    Simulation a(c, sim.state());
+    auto collisions = [](const Totals& t) {
+      return t.pair_collisions + t.wall_collisions[0] + t.wall_collisions[1] + t.wall_collisions[2] + t.wall_collisions[3];
+    };
+    const auto before = collisions(a.totals());
+    a.run_until(ref.t - 1e-9);
+    ASSERT_EQ(collisions(a.totals()), before) << "trial " << trial << ": collision before t = " << ref.t;
+    a.run_until(ref.t + 1e-9);
+    ASSERT_GE(collisions(a.totals()), before + 1) << "trial " << trial << ": missed " << ref.i << "/" << ref.j;
+    EXPECT_NE(a.streamed_particles()[ref.i].v, now[ref.i].v) << "trial " << trial;
+  }
+}
+
+TEST(EngineCouette, SameSeedTwiceGivesIdenticalRuns) {
+  const Config c = parse_config_text("", {"run.seed=3"});
+  Simulation a(c), b(c);
+  a.run_until(0.3);
+  b.run_until(0.3);
+  ASSERT_EQ(a.totals().events, b.totals().events);
+  ASSERT_EQ(a.totals().pair_collisions, b.totals().pair_collisions);
+  for (std::size_t i = 0; i < a.particles().size(); ++i) {
+    ASSERT_EQ(a.particles()[i].r, b.particles()[i].r) << i;
+    ASSERT_EQ(a.particles()[i].v, b.particles()[i].v) << i;
+    ASSERT_EQ(a.particles()[i].w, b.particles()[i].w) << i;
+    ASSERT_EQ(a.particles()[i].t, b.particles()[i].t) << i;
+  }
+  // A different seed gives a different run.
+  Simulation d(parse_config_text("", {"run.seed=4"}));
+  d.run_until(0.3);
+  EXPECT_NE(d.particles()[0].r, a.particles()[0].r);
+}
+
+TEST(EngineCouette, DenseInitialPackingFiftyFivePercent) {
+  const Config c = parse_config_text("", {"cell.nu=0.55", "run.seed=2"});
+  Simulation sim(c);
+  const std::vector<Particle> ps = sim.streamed_particles();
+  EXPECT_LT(testing::worst_pair_overlap(sim.scene(), ps), 0.0);
+  EXPECT_LT(testing::worst_wall_overlap(sim.scene(), ps), 0.0);
+  // The volume fraction is the requested one: H from nu.
+  double v = 0;
+  for (const Particle& p : ps) v += 4.0 / 3.0 * M_PI * p.radius * p.radius * p.radius;
+  EXPECT_NEAR(v / (sim.scene().annulus_area() * sim.scene().height), 0.55, 1e-12);
+}
+
+TEST(EngineCouette, InfeasiblePackingIsRefusedWithAClearMessage) {
+  const Config c = parse_config_text("", {"cell.nu=0.70", "particles.n=300", "cell.r_inner=3", "cell.r_outer=7"});
+  try {
+    Simulation sim(c);
+    FAIL() << "a 70% packing in the cell should be refused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("infeasible packing"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace shearcell
