@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <numeric>
@@ -683,6 +684,15 @@ void File::flush() {
 
 void File::flush_and_sync() {
   flush();
+  // fsync through the open file's own descriptor: the file may have been renamed since opening.
+  void* handle = nullptr;
+  if (H5Fget_vfd_handle(id_.get(), H5P_DEFAULT, &handle) >= 0 && handle != nullptr) {
+    const char* v = std::getenv("SHEARCELL_NO_FSYNC");
+    if (v != nullptr && *v != '\0' && *v != '0') return;
+    if (::fsync(*static_cast<int*>(handle)) != 0)
+      fail_file(ref_->name, std::string("cannot sync to disk (") + std::strerror(errno) + ")");
+    return;
+  }
   sync_path(ref_->name);
 }
 
@@ -698,6 +708,13 @@ void File::close() {
 }
 
 void sync_path(const std::filesystem::path& path) {
+  // SHEARCELL_NO_FSYNC=1 (tests, scratch runs) skips the fsync: files still survive a killed
+  // process (the kernel holds the pages), only a machine crash could lose the newest ones.
+  static const bool skip = [] {
+    const char* v = std::getenv("SHEARCELL_NO_FSYNC");
+    return v != nullptr && *v != '\0' && *v != '0';
+  }();
+  if (skip) return;
   const bool dir = std::filesystem::is_directory(path);
   const int fd = ::open(path.c_str(), dir ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
   if (fd < 0) throw FileError(path.string() + ": cannot open to sync (" + std::strerror(errno) + ")");

@@ -44,7 +44,11 @@ double reduced_phase(double omega, double t, double phi) {
 
 OscillatingPlaneGap::OscillatingPlaneGap(double y0, double vy, double radius, double amplitude,
                                          double angular_frequency, double phase0)
-    : y0_(y0), vy_(vy), radius_(radius), amplitude_(amplitude), omega_(angular_frequency),
+    : y0_(y0),
+      vy_(vy),
+      radius_(radius),
+      amplitude_(amplitude),
+      omega_(angular_frequency),
       phase0_(phase0) {}
 
 GapSample OscillatingPlaneGap::operator()(double s) const {
@@ -108,10 +112,18 @@ std::optional<long double> OscillatingPlaneGap::reference_earliest_root(long dou
 
 GluedSphereGap::GluedSphereGap(const Vec3& r0, const Vec3& v, const Vec3& c0, double omega,
                                double contact_distance)
-    : r0_(r0), v_(v), c0_(c0), omega_(omega), sigma_(contact_distance),
+    : r0_(r0),
+      v_(v),
+      c0_(c0),
+      omega_(omega),
+      sigma_(contact_distance),
       glued_radius_(std::hypot(c0.x(), c0.z())) {
   const double vh = std::hypot(v.x(), v.z()) + std::abs(omega) * glued_radius_;
   speed_bound_ = std::sqrt(v.y() * v.y() + vh * vh);
+  reference_radius_ =
+      std::hypot(static_cast<long double>(c0.x()), static_cast<long double>(c0.z()));
+  reference_theta0_ =
+      std::atan2(static_cast<long double>(c0.z()), static_cast<long double>(c0.x()));
 }
 
 GapSample GluedSphereGap::operator()(double s) const {
@@ -122,25 +134,25 @@ GapSample GluedSphereGap::operator()(double s) const {
   return {D - sigma_, dr.dot(dv) / D};
 }
 
-GapBounds GluedSphereGap::bounds() const {
-  return {speed_bound_, omega_ * omega_ * glued_radius_};
-}
+GapBounds GluedSphereGap::bounds() const { return {speed_bound_, omega_ * omega_ * glued_radius_}; }
 
 double GluedSphereGap::curvature_upper_bound() const {
   return speed_bound_ * speed_bound_ / sigma_ + omega_ * omega_ * glued_radius_;
 }
 
 long double GluedSphereGap::reference_gap_squared(long double s) const {
-  const long double R = std::hypot(static_cast<long double>(c0_.x()),
-                                   static_cast<long double>(c0_.z()));
-  const long double theta =
-      std::atan2(static_cast<long double>(c0_.z()), static_cast<long double>(c0_.x())) -
-      static_cast<long double>(omega_) * s;
+  const long double R = reference_radius_;
+  const long double theta = reference_theta0_ - static_cast<long double>(omega_) * s;
   const long double dx = r0_.x() + v_.x() * s - R * std::cos(theta);
   const long double dy = r0_.y() + v_.y() * s - static_cast<long double>(c0_.y());
   const long double dz = r0_.z() + v_.z() * s - R * std::sin(theta);
   const long double sig = sigma_;
   return dx * dx + dy * dy + dz * dz - sig * sig;
+}
+
+long double GluedSphereGap::reference_gap(long double s) const {
+  const long double F = reference_gap_squared(s), sig = sigma_;
+  return F / (std::sqrt(F + sig * sig) + sig);
 }
 
 GluedSphereGap::Reference GluedSphereGap::reference_earliest_root(long double s_lo,

@@ -83,19 +83,21 @@ class GluedSphereGap {
     bool ambiguous = false;
   };
   long double reference_gap_squared(long double s) const;
+  long double reference_gap(long double s) const;  // D - sigma = F / (sqrt(F + sigma^2) + sigma)
   Reference reference_earliest_root(long double s_lo, long double s_hi) const;
 
  private:
   Vec3 r0_, v_, c0_;
   double omega_, sigma_;
-  double glued_radius_;  // R_g
-  double speed_bound_;   // V
+  double glued_radius_;                              // R_g
+  double speed_bound_;                               // V
+  long double reference_radius_, reference_theta0_;  // R_g and theta0 = atan2(c0z, c0x)
 };
 
 // earliest_root with the contact function's own bounds.
 template <class Gap>
-std::optional<double> earliest_contact(const Gap& gap, double s_lo, double s_hi,
-                                       double tolerance, RootSearchStats* stats = nullptr) {
+std::optional<double> earliest_contact(const Gap& gap, double s_lo, double s_hi, double tolerance,
+                                       RootSearchStats* stats = nullptr) {
   const GapBounds b = gap.bounds();
   return earliest_root(gap, s_lo, s_hi, b.slope, b.curvature, tolerance, stats);
 }

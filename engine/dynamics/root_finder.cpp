@@ -33,14 +33,13 @@ std::string format_g(double x) {
 }
 }  // namespace
 
-void throw_no_convergence(double t, double value, double slope, double t_lo, double t_hi,
-                          double F1, double F2, double tolerance) {
-  throw SimulationError("earliest_root: no convergence after " +
-                        std::to_string(max_evaluations) + " evaluations at t = " + format_g(t) +
-                        " (gap " + format_g(value) + ", slope " + format_g(slope) +
-                        ") on [" + format_g(t_lo) + ", " + format_g(t_hi) + "], |f'| <= " +
-                        format_g(F1) + ", f'' >= -" + format_g(F2) +
-                        ", tolerance " + format_g(tolerance));
+void throw_no_convergence(double t, double value, double slope, double t_lo, double t_hi, double F1,
+                          double F2, double tolerance) {
+  throw SimulationError("earliest_root: no convergence after " + std::to_string(max_evaluations) +
+                        " evaluations at t = " + format_g(t) + " (gap " + format_g(value) +
+                        ", slope " + format_g(slope) + ") on [" + format_g(t_lo) + ", " +
+                        format_g(t_hi) + "], |f'| <= " + format_g(F1) + ", f'' >= -" +
+                        format_g(F2) + ", tolerance " + format_g(tolerance));
 }
 
 void throw_not_finite(double t, double value, double slope) {
@@ -57,7 +56,8 @@ void check_arguments(double t_lo, double t_hi, double F1, double F2, double tole
   if (!(t_hi >= t_lo) || !std::isfinite(t_hi)) bad("t_hi", t_hi, "finite and >= t_lo");
   if (!(F1 >= 0.0)) bad("fprime_bound", F1, ">= 0");
   if (!(F2 >= 0.0) || !std::isfinite(F2)) bad("fsecond_bound", F2, "finite and >= 0");
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) bad("tolerance", tolerance, "finite and > 0 (in <d>)");
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance))
+    bad("tolerance", tolerance, "finite and > 0 (in <d>)");
 }
 
 }  // namespace shearcell::root_detail

@@ -14,9 +14,9 @@
 // starts overlapping but separating is left alone until it comes back, and an exactly tangent
 // touch (f = 0 with f' = 0, no normal velocity) is not an event.
 //
-// Method: from a point t where f(t) > L >= 0 the function cannot reach L before
+// Method: from a point t where f(t) > L >= 0 the function cannot reach the level L before
 // t + h, where h is the first positive root of the lower bound
-//   L(s) = f(t) - L + ∫_0^s max(f'(t) - F2 u, -F1) du
+//   B(s) = f(t) - L + ∫_0^s max(f'(t) - F2 u, -F1) du
 // (quadratic while the slope bound f' >= f'(t) - F2 s is the stronger one, then linear). Steps of
 // that length never jump over a root, converge quadratically onto a simple root and, for a
 // near-tangent pass, resolve the minimum exactly as far as the bounds require: the iteration
@@ -64,7 +64,8 @@ void check_arguments(double t_lo, double t_hi, double F1, double F2, double tole
 
 }  // namespace root_detail
 
-// The earliest t in [t_lo, t_hi] (a finite interval) at which f is within `tolerance` of contact and approaching.
+// The earliest t in [t_lo, t_hi] (a finite interval) at which f is within `tolerance` of contact
+// and approaching.
 //
 // f(t) must return a GapSample. Guarantees, given valid bounds (F1, F2) on [t_lo, t_hi] and up to
 // round-off in evaluating f (which the tolerance / 2 margin absorbs while |error| < tolerance / 2):

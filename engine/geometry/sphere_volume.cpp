@@ -51,8 +51,8 @@ double segment_area(double r, double h, double x) {
   if (alpha >= 0.5) return r * r * alpha - h * x;
   const double y = 2.0 * alpha, y2 = y * y;
   double p = 1.0 / 355687428096000.0;  // 1/17!
-  for (double f : {1.0 / 1307674368000.0, 1.0 / 6227020800.0, 1.0 / 39916800.0,
-                   1.0 / 362880.0, 1.0 / 5040.0, 1.0 / 120.0, 1.0 / 6.0})
+  for (double f : {1.0 / 1307674368000.0, 1.0 / 6227020800.0, 1.0 / 39916800.0, 1.0 / 362880.0,
+                   1.0 / 5040.0, 1.0 / 120.0, 1.0 / 6.0})
     p = f - y2 * p;
   return 0.5 * r * r * y * y2 * p;
 }
@@ -80,9 +80,7 @@ struct Cut {
   double u;
   bool kink;  // a tangency of the cross-section with the circle rho = R
 };
-Cut cut_at_u(double a, double u) {
-  return {std::atan2(u, std::sqrt((a - u) * (a + u))), u, false};
-}
+Cut cut_at_u(double a, double u) { return {std::atan2(u, std::sqrt((a - u) * (a + u))), u, false}; }
 
 // Integral over theta in [t0, t1] of disk_overlap_area(a cos(theta), R, d) a cos(theta), a piece
 // lying between kinks. An end that is a kink carries an (s - k)^{3/2} singularity; the map
@@ -112,8 +110,8 @@ double lens_rule(double a, double d, double R, double mid, double half, int kink
 // Order 16, checked against order 8: Gauss rules square their error when the order doubles,
 // so |G16 - G8| <= 1e-7 a^3 leaves G16 within ~1e-14 a^3; otherwise the piece is halved (a
 // singularity close to it, e.g. near the axis or near a degenerate tangency).
-double lens_piece(double a, double d, double R, double t0, double t1, bool kink_lo,
-                  bool kink_hi, int depth) {
+double lens_piece(double a, double d, double R, double t0, double t1, bool kink_lo, bool kink_hi,
+                  int depth) {
   const double mid = 0.5 * (t0 + t1), half = 0.5 * (t1 - t0);
   if (kink_lo && kink_hi) {
     // The integrand is even in theta: a piece symmetric about the equator is twice its half.
@@ -189,7 +187,7 @@ double cut_volume(double a, double d, double R, double u0, double u1) {
     if (d >= s_mid + R) continue;  // cross-section outside the disk
     if (s_mid + d <= R) {          // cross-section inside the disk
       volume += slab_part(a, p, q);
-    } else if (s_mid >= R + d) {   // cross-section covers the disk
+    } else if (s_mid >= R + d) {  // cross-section covers the disk
       volume += pi * R * R * (q - p);
     } else {
       volume += lens_between(a, d, R, lo, hi, p, q);

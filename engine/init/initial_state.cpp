@@ -31,7 +31,7 @@ class Packer {
       lo_ = Vec3::Zero();
       hi_ = s.box;
     } else {
-      lo_ = Vec3(-s.r_outer, 0.0, -s.r_outer);
+      lo_ = Vec3(-s.r_outer, s.y_bottom_start, -s.r_outer);
       hi_ = Vec3(s.r_outer, s.y_top, s.r_outer);
     }
     grid_ = CellGrid(lo_, hi_, s.d_max, {periodic_, periodic_, periodic_});
@@ -72,8 +72,25 @@ class Packer {
   // overlap energy of spheres inflated by a relative margin, from the randomised lattice. Below
   // jamming it reaches zero overlap, which leaves every true gap >= margin * contact distance.
   long relax(Rng& rng, double spacing) {
+    randomise(rng, spacing);
+    return minimise();
+  }
+
+  // The random displacement of the lattice sites (all the generator's draws of relax).
+  void randomise(Rng& rng, double spacing) {
     for (Vec3& p : pos_) p += 0.25 * spacing * Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
     for (std::size_t i = 0; i < n_; ++i) wrap_or_clamp(pos_[i], i);
+  }
+
+  // Fixed spheres the particles must keep clear of (glued particles); none by default.
+  void set_obstacles(std::vector<Obstacle> obstacles) {
+    obstacles_ = std::move(obstacles);
+    obstacle_radius_max_ = 0.0;
+    for (const Obstacle& o : obstacles_) obstacle_radius_max_ = std::max(obstacle_radius_max_, o.radius);
+  }
+
+  // The deterministic part of relax (no random draws).
+  long minimise() {
     const double margin = 1e-6;
     const double inflate = 1.0 + margin;
     const double accept = 0.5 * margin * 2.0 * *std::min_element(radius_.begin(), radius_.end());
@@ -137,12 +154,13 @@ class Packer {
       return out;
     }
     const double h = 0.5 * spacing;
-    const int ny = static_cast<int>(std::floor(s_.y_top / spacing));
+    const double y0 = s_.y_bottom_start, height = s_.y_top - y0;
+    const int ny = static_cast<int>(std::floor(height / spacing));
     const int nx = static_cast<int>(std::floor(2.0 * s_.r_outer / spacing));
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i)
         for (int k = 0; k < nx; ++k) {
-          const Vec3 p(-s_.r_outer + (i + 0.5) * spacing, (j + 0.5) * s_.y_top / ny, -s_.r_outer + (k + 0.5) * spacing);
+          const Vec3 p(-s_.r_outer + (i + 0.5) * spacing, y0 + (j + 0.5) * height / ny, -s_.r_outer + (k + 0.5) * spacing);
           const double rho = std::hypot(p.x(), p.z());
           if (rho >= s_.r_inner + h && rho <= s_.r_outer - h) out.push_back(p);
         }
@@ -150,7 +168,7 @@ class Packer {
   }
 
   double container_volume() const {
-    return periodic_ ? s_.box.prod() : s_.annulus_area() * s_.y_top;
+    return periodic_ ? s_.box.prod() : s_.annulus_area() * (s_.y_top - s_.y_bottom_start);
   }
   double target_fraction() const {
     double vol = 0.0;
@@ -172,7 +190,7 @@ class Packer {
     }
     // Keep centres where the overlap force with the walls can act on them.
     const double a = radius_[i];
-    p.y() = std::clamp(p.y(), 0.5 * a, s_.y_top - 0.5 * a);
+    p.y() = std::clamp(p.y(), s_.y_bottom_start + 0.5 * a, s_.y_top - 0.5 * a);
     const double rho = std::hypot(p.x(), p.z());
     const double lo = s_.r_inner + 0.5 * a, hi = s_.r_outer - 0.5 * a;
     if (rho < lo || rho > hi) {
@@ -200,7 +218,7 @@ class Packer {
       if (!periodic_) {
         const Vec3& p = pos_[i];
         const double rho = std::hypot(p.x(), p.z());
-        const double ov_b = a - p.y(), ov_t = p.y() + a - s_.y_top;
+        const double ov_b = s_.y_bottom_start + a - p.y(), ov_t = p.y() + a - s_.y_top;
         const double ov_i = s_.r_inner + a - rho, ov_o = rho + a - s_.r_outer;
         worst = std::max({worst, ov_b, ov_t, ov_i, ov_o});
         if (ov_b > 0) f[i].y() += ov_b;
@@ -209,6 +227,17 @@ class Packer {
           const Vec3 radial(p.x() / rho, 0.0, p.z() / rho);
           if (ov_i > 0) f[i] += ov_i * radial;
           if (ov_o > 0) f[i] -= ov_o * radial;
+        }
+        if (!obstacles_.empty() && p.y() + a + inflate * obstacle_radius_max_ > s_.y_top) {
+          for (const Obstacle& o : obstacles_) {
+            const Vec3 d = p - o.centre;
+            const double sigma = a + inflate * o.radius;
+            const double r2 = d.squaredNorm();
+            if (r2 >= sigma * sigma) continue;
+            const double r = std::sqrt(r2);
+            worst = std::max(worst, sigma - r);
+            f[i] += r > 0.0 ? Vec3(d / r * (sigma - r)) : Vec3(0.0, -(sigma - r), 0.0);
+          }
         }
       }
     }
@@ -242,7 +271,24 @@ class Packer {
   std::vector<Vec3> pos_;
   std::vector<std::int32_t> cell_;
   CellGrid grid_;
+  std::vector<Obstacle> obstacles_;
+  double obstacle_radius_max_ = 0.0;
 };
+
+}  // namespace
+
+namespace {
+
+std::vector<Particle> make_particles(const std::vector<double>& diameters) {
+  std::vector<Particle> out(diameters.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    Particle& p = out[i];
+    p.radius = 0.5 * diameters[i];
+    p.mass = units::sphere_mass(diameters[i]);
+    p.inertia = units::sphere_inertia(p.mass, diameters[i]);
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -250,14 +296,22 @@ std::vector<Particle> random_packing(const Scene& scene, const std::vector<doubl
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.relax(rng, spacing);
-  std::vector<Particle> out(diameters.size());
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    Particle& p = out[i];
-    p.r = packer.positions()[i];
-    p.radius = 0.5 * diameters[i];
-    p.mass = units::sphere_mass(diameters[i]);
-    p.inertia = units::sphere_inertia(p.mass, diameters[i]);
-  }
+  std::vector<Particle> out = make_particles(diameters);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].r = packer.positions()[i];
+  return out;
+}
+
+std::vector<Particle> initial_particles(const Scene& scene, const std::vector<double>& diameters,
+                                        double temperature, Rng& rng,
+                                        const std::function<std::vector<Obstacle>(Rng&)>& draw_obstacles) {
+  Packer packer(scene, diameters);
+  const double spacing = packer.place_on_lattice(rng);
+  packer.randomise(rng, spacing);
+  std::vector<Particle> out = make_particles(diameters);
+  draw_velocities(out, temperature, rng);
+  if (draw_obstacles) packer.set_obstacles(draw_obstacles(rng));
+  packer.minimise();
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].r = packer.positions()[i];
   return out;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // Initial states (SPEC §5): polydisperse, random, non-overlapping, with random velocities of a
 // given granular temperature and zero total momentum.
+#include <functional>
 #include <vector>
 
 #include "engine/core/rng.hpp"
@@ -17,6 +18,21 @@ std::vector<double> draw_diameters(const Config& config, Rng& rng);
 // fit, then Monte-Carlo moves with growth of the spheres back to full size (a Monte-Carlo analogue
 // of Lubachevsky–Stillinger compression). Throws InputError when the packing cannot be reached.
 std::vector<Particle> random_packing(const Scene& scene, const std::vector<double>& diameters, Rng& rng);
+
+// A fixed sphere the packing keeps clear of (a glued particle at the start time).
+struct Obstacle {
+  Vec3 centre = Vec3::Zero();
+  double radius = 0.5;
+};
+
+// The free particles of a new run: random_packing's positions, kept clear of the obstacles too,
+// with draw_velocities' velocities. The generator is drawn in this order: lattice sites and their
+// randomisation, velocities, then draw_obstacles (the glued particles, drawn after the free
+// particles). The relaxation itself draws nothing, so without obstacles the result is exactly
+// random_packing followed by draw_velocities.
+std::vector<Particle> initial_particles(const Scene& scene, const std::vector<double>& diameters,
+                                        double temperature, Rng& rng,
+                                        const std::function<std::vector<Obstacle>(Rng&)>& draw_obstacles);
 
 // Gaussian velocities with <v^2>/3 = temperature and zero total momentum; zero spins.
 void draw_velocities(std::vector<Particle>& particles, double temperature, Rng& rng);

@@ -22,6 +22,16 @@ struct WallContact {
   double vb = 0.0;              // bottom-wall velocity at t
 };
 
+// One step of the stress-controlled bottom wall (SPEC §4, the /controller rows): from time t on
+// the wall moves with velocity vb from position yb, chosen from sigma, the normal stress on the
+// bottom wall measured over the interval before t.
+struct ControllerStep {
+  double t = 0.0;
+  double yb = 0.0;
+  double vb = 0.0;
+  double sigma = 0.0;
+};
+
 class Observer {
  public:
   virtual ~Observer() = default;
@@ -32,6 +42,8 @@ class Observer {
   // Whether on_wall_contact wants calls, and for which wall.
   virtual bool wants_wall(WallId) const { return false; }
   virtual void on_wall_contact(const WallContact&) {}
+  // Called at every step of the stress-controlled bottom wall.
+  virtual void on_controller(const ControllerStep&) {}
 };
 
 }  // namespace shearcell

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "engine/core/units.hpp"
+#include "engine/dynamics/contact_functions.hpp"
 
 namespace shearcell {
 
@@ -44,7 +45,17 @@ Scene make_scene(const Config& c, const std::vector<double>& diameters) {
     s.amplitude = c.bottom.mode == BottomMode::oscillating ? c.bottom.amplitude : 0.0;
     s.angular_frequency = c.bottom.angular_frequency;
     s.phase = c.bottom.phase;
+    if (c.bottom.mode == BottomMode::stress) {
+      s.stress = c.bottom.stress;
+      s.stress_band = c.bottom.tolerance;
+      s.stress_vmax = c.bottom.vmax;
+      s.dtau = c.bottom.dtau;
+    }
+    if (c.bottom.mode == BottomMode::oscillating)
+      s.y_bottom_start = s.amplitude * std::sin(reduced_phase(s.angular_frequency, c.run.start_time, s.phase));
+    s.glued = c.top.glued;
   }
+  s.root_tolerance = c.run.root_tolerance;
   s.particle_law = ContactLaw(c.particles.material);
   s.top_law = ContactLaw(c.top.material);
   s.bottom_law = ContactLaw(c.bottom.material);

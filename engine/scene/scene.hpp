@@ -20,6 +20,12 @@ struct Scene {
   double top_omega = 0.0, bottom_omega = 0.0;
   BottomMode bottom_mode = BottomMode::fixed;
   double amplitude = 0.0, angular_frequency = 0.0, phase = 0.0;
+  // stress-controlled bottom (SPEC §4): target sigma-bar, dead band delta-sigma, speed v-bar_b,
+  // controller interval dtau
+  double stress = 0.0, stress_band = 0.0, stress_vmax = 0.0, dtau = 0.0;
+  double y_bottom_start = 0.0;  // bottom wall height at run.start_time, where a new run is packed
+  int glued = 0;  // particles glued on the top wall
+  double root_tolerance = 1e-12;  // <d>: earliest-root tolerance (oscillating wall, glued spheres)
   double d_max = 1.0;  // largest free-particle diameter: the contact range of the cell grid
 
   ContactLaw particle_law, top_law, bottom_law, inner_law, outer_law;

@@ -11,7 +11,8 @@ enum class EventKind : std::uint8_t {
   wall = 1,       // collision with a wall (partner = WallId)
   glued = 2,      // collision with a glued particle (partner = glued index)
   cell = 3,       // crossing into a neighbouring cell (partner = 2*axis + (v > 0))
-  none = 4,       // nothing will ever happen to this particle
+  horizon = 4,    // end of a bounded search window: predict again (no state change)
+  none = 5,       // nothing will ever happen to this particle
 };
 
 struct Event {

@@ -1,12 +1,18 @@
 #pragma once
 // The event loop, specialised at compile time for the scene (STYLE 4): Periodic selects the
 // periodic cuboid without walls (minimum-image pairs) or the Couette cell with its walls;
-// Smooth selects the lean elastic smooth-sphere pair rule. One event per particle in an indexed
-// heap; predictions are canonical functions of the stored states (SPEC §7): a pair is predicted
-// from both particles streamed to the later of their local times, lower id first.
+// Smooth selects the lean elastic smooth-sphere pair rule; Bottom is the bottom wall's motion
+// (FixedBottomWall, OscillatingBottomWall, StressBottomWall); Glued adds the top wall's glued
+// particles. One event per particle in an indexed heap; predictions are canonical functions of
+// the stored states (SPEC §7): a pair is predicted from both particles streamed to the later of
+// their local times, lower id first. The stress-controlled wall adds one global event, the
+// controller step at t0 + k dtau, executed before any particle event at the same time.
+// docs/walls.md explains the walls, the glued particles and the collapse guard.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 
 #include "engine/collision/collision_rule.hpp"
 #include "engine/core/error.hpp"
@@ -15,12 +21,31 @@
 #include "engine/scheduler/event_queue.hpp"
 #include "engine/simulation/engine_base.hpp"
 #include "engine/walls/cylinder_wall.hpp"
+#include "engine/walls/glued_particles.hpp"
+#include "engine/walls/oscillating_wall.hpp"
 #include "engine/walls/plane_wall.hpp"
+#include "engine/walls/stress_wall.hpp"
 
 namespace shearcell {
 
-template <bool Periodic, bool Smooth>
+// Limits of the inelastic-collapse guard (docs/walls.md).
+namespace collapse {
+// A particle whose successive collisions come ever closer in time this many times in a row.
+inline constexpr std::uint32_t max_streak = 1000;
+// More than rate_events events within rate_window seconds of simulated time.
+inline constexpr std::uint64_t rate_events = std::uint64_t{1} << 20;
+inline constexpr double rate_window = 1e-9;
+}  // namespace collapse
+
+template <bool Periodic, bool Smooth, class Bottom = FixedBottomWall, bool Glued = false>
 class Engine final : public EngineBase {
+  static constexpr bool kStress = std::is_same_v<Bottom, StressBottomWall>;
+  static constexpr bool kOscillating = std::is_same_v<Bottom, OscillatingBottomWall>;
+  // Predictions that search a root need the particle's flight window in its cell.
+  static constexpr bool kWindow = kOscillating || Glued;
+  static_assert(!Periodic || (std::is_same_v<Bottom, FixedBottomWall> && !Glued),
+                "a periodic scene has no walls");
+
  public:
   Engine(const Scene& scene, EngineState state) : scene_(scene) {
     time = state.time;
@@ -28,20 +53,38 @@ class Engine final : public EngineBase {
     totals = state.totals;
     next_sample = std::move(state.next_sample);
     rng_state = state.rng_state;
+    glued = std::move(state.glued);
+    controller = state.controller;
     box_ = scene.box;
     half_box_ = 0.5 * box_;
     if constexpr (Periodic) {
       grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max, {true, true, true});
     } else {
       const double margin = scene.d_max;
-      const double y_lo = -scene.amplitude - margin;
+      // Room below the rest position for the lowest wall position: the oscillation's trough, or
+      // for the stress-controlled wall an expansion to twice the cell height.
+      const double depth = kStress ? scene.height : scene.amplitude;
+      const double y_lo = -depth - margin;
       grid_ = CellGrid(Vec3(-scene.r_outer - margin, y_lo, -scene.r_outer - margin),
                        Vec3(scene.r_outer + margin, scene.y_top + margin, scene.r_outer + margin),
                        scene.d_max, {false, false, false});
       top_ = TopWall{scene.y_top, scene.top_omega};
-      bottom_ = FixedBottomWall{0.0, scene.bottom_omega};
       inner_ = InnerCylinder{scene.r_inner};
       outer_ = OuterCylinder{scene.r_outer};
+      if constexpr (std::is_same_v<Bottom, FixedBottomWall>) {
+        bottom_ = FixedBottomWall{0.0, scene.bottom_omega};
+      } else if constexpr (kOscillating) {
+        bottom_ = OscillatingBottomWall{scene.amplitude, scene.angular_frequency, scene.phase,
+                                        scene.bottom_omega, scene.root_tolerance};
+      } else {
+        if (controller.steps == 0) controller.origin = time;
+        rule_ = StressRule{scene.stress, scene.stress_band, scene.stress_vmax};
+        bottom_.omega = scene.bottom_omega;
+        sync_stress_wall();
+      }
+      if constexpr (Glued)
+        glued_ = GluedSpheres(glued, scene.top_omega, scene.y_top, scene.r_inner, 0.5 * scene.d_max,
+                              scene.root_tolerance);
     }
     grid_.resize_particles(particles.size());
     for (std::size_t i = 0; i < particles.size(); ++i) {
@@ -49,6 +92,11 @@ class Engine final : public EngineBase {
       if (p.cell < 0) p.cell = grid_.cell_of(p.position_at(time));
       grid_.insert(static_cast<std::int32_t>(i), p.cell);
     }
+    last_collision_.assign(particles.size(), -std::numeric_limits<double>::infinity());
+    last_interval_.assign(particles.size(), std::numeric_limits<double>::infinity());
+    streak_.assign(particles.size(), 0);
+    rate_time_ = time;
+    rate_events_ = totals.events;
     queue_.reset(particles.size());
     for (std::size_t i = 0; i < particles.size(); ++i) predict(static_cast<std::int32_t>(i));
     ke_now_ = ke_trans();
@@ -60,6 +108,13 @@ class Engine final : public EngineBase {
     while (true) {
       const Event& e = queue_.top();
       const double tg = next_sample_time();
+      if constexpr (kStress) {
+        const double tc = next_controller_time();
+        if (tc <= e.t && tc <= tg && tc <= t_end) {
+          controller_step();
+          continue;
+        }
+      }
       if (e.t <= tg && e.t <= t_end) {
         process(e);
         if (stop && (++n & 255) == 0 && stop->load(std::memory_order_relaxed))
@@ -77,17 +132,24 @@ class Engine final : public EngineBase {
   }
 
   void run_events(std::uint64_t count) override {
-    for (std::uint64_t k = 0; k < count; ++k) {
+    for (std::uint64_t k = 0; k < count;) {
       const Event& e = queue_.top();
-      if (e.kind == EventKind::none) return;
       const double tg = next_sample_time();
+      if constexpr (kStress) {
+        const double tc = next_controller_time();
+        if (tc <= e.t && tc <= tg) {
+          controller_step();
+          continue;
+        }
+      }
+      if (e.kind == EventKind::none) return;
       if (tg < e.t) {
         time = std::max(time, tg);
         fire_samples(tg);
-        --k;
         continue;
       }
       process(e);
+      ++k;
     }
   }
 
@@ -122,29 +184,45 @@ class Engine final : public EngineBase {
     if (earlier(candidate, best)) best = candidate;
   }
 
-  // The next event of particle i, from the stored states only.
+  // The next event of particle i, from the stored states only (and, for the stress-controlled
+  // wall, the current controller interval; for glued particles, the time slab of `time`: see
+  // glued_particles.hpp).
   void predict(std::int32_t i) {
     const Particle& a = particles[i];
     Event best;
     best.owner = i;
-    // Cell crossing.
+    // Cell crossing; the flight inside the current cell is [t_in, t_out].
     const auto c = grid_.coords(a.cell);
+    [[maybe_unused]] double t_in = a.t, t_out = flight::never;
     for (int axis = 0; axis < 3; ++axis) {
       const double v = a.v[axis];
       if (v > 0.0) {
         const double t = a.t + (grid_.upper(axis, c[axis]) - a.r[axis]) / v;
         consider(best, Event{t, EventKind::cell, i, 2 * axis + 1, 0});
+        if constexpr (kWindow) {
+          t_out = std::min(t_out, t);
+          t_in = std::max(t_in, a.t + (grid_.lower(axis, c[axis]) - a.r[axis]) / v);
+        }
       } else if (v < 0.0) {
         const double t = a.t + (grid_.lower(axis, c[axis]) - a.r[axis]) / v;
         consider(best, Event{t, EventKind::cell, i, 2 * axis, 0});
+        if constexpr (kWindow) {
+          t_out = std::min(t_out, t);
+          t_in = std::max(t_in, a.t + (grid_.upper(axis, c[axis]) - a.r[axis]) / v);
+        }
       }
     }
     // Walls.
     if constexpr (!Periodic) {
       consider(best, Event{top_.predict(a), EventKind::wall, i, static_cast<int>(WallId::top), 0});
-      consider(best, Event{bottom_.predict(a), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
+      consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
       consider(best, Event{inner_.predict(a), EventKind::wall, i, static_cast<int>(WallId::inner), 0});
       consider(best, Event{outer_.predict(a), EventKind::wall, i, static_cast<int>(WallId::outer), 0});
+    }
+    if constexpr (Glued) {
+      const GluedPrediction g = glued_.predict(a, t_in, t_out, time);
+      if (g.index >= 0) consider(best, Event{g.t, EventKind::glued, i, g.index, 0});
+      consider(best, Event{g.horizon, EventKind::horizon, i, 0, 0});
     }
     // Pairs in the neighbouring cells.
     for (const std::int32_t* cell = grid_.neighbours_begin(a.cell); cell != grid_.neighbours_end(a.cell); ++cell) {
@@ -167,24 +245,34 @@ class Engine final : public EngineBase {
 
   void process(const Event& ev) {
     const Event e = ev;  // the queue slot is overwritten below
+    // A stale prediction is a queue artefact (a resumed run has none of the old ones), so it is
+    // not counted among the events: the count is part of the reproducible trajectory.
+    if (e.kind == EventKind::pair && particles[e.partner].counter != e.partner_counter) {
+      ++totals.stale_events;
+      time = std::max(time, e.t);
+      predict(e.owner);
+      return;
+    }
     ++totals.events;
+    guard_rate(e);
     switch (e.kind) {
       case EventKind::pair: {
-        if (particles[e.partner].counter != e.partner_counter) {
-          ++totals.stale_events;
-          predict(e.owner);
-          return;
-        }
         collide(e.lo(), e.hi(), e.t);
         return;
       }
       case EventKind::wall:
         if constexpr (!Periodic) collide_wall(e.owner, static_cast<WallId>(e.partner), e.t);
         return;
+      case EventKind::glued:
+        if constexpr (Glued) collide_glued(e.owner, e.partner, e.t);
+        return;
       case EventKind::cell:
         cross(e.owner, e.partner, e.t);
         return;
-      case EventKind::glued:
+      case EventKind::horizon:
+        time = std::max(time, e.t);
+        predict(e.owner);
+        return;
       case EventKind::none:
         return;
     }
@@ -194,7 +282,8 @@ class Engine final : public EngineBase {
     Particle& a = particles[i];
     Particle& b = particles[j];
     time = std::max(time, t);
-    guard_collapse(i, j, t);
+    guard_collision(i, t, j);
+    guard_collision(j, t, i);
     const double ke_before = Smooth ? 0.0 : 0.5 * (a.mass * a.v.squaredNorm() + b.mass * b.v.squaredNorm());
     if constexpr (!Smooth) {
       totals.ke_integral += ke_now_ * (t - ke_time_);
@@ -224,37 +313,75 @@ class Engine final : public EngineBase {
     predict(j);
   }
 
-  void collide_wall(std::int32_t i, WallId wall, double t) {
-    Particle& p = particles[i];
-    time = std::max(time, t);
-    p.stream_to(t);
-    SurfaceContact c;
-    const ContactLaw* law = nullptr;
-    switch (wall) {
-      case WallId::top: c = top_.contact(p); law = &scene_.top_law; break;
-      case WallId::bottom: c = bottom_.contact(p); law = &scene_.bottom_law; break;
-      case WallId::inner: c = inner_.contact(p); law = &scene_.inner_law; break;
-      case WallId::outer: c = outer_.contact(p); law = &scene_.outer_law; break;
-    }
+  // Particle i against an infinitely massive surface: the collision rule, the bookkeeping of
+  // energy and angular impulse (about the cell axis, at the contact point), the TC model.
+  CollisionResult hit_surface(Particle& p, const SurfaceContact& c, const ContactLaw& law, double t,
+                              double* work, double* dissipated, double* torque) {
     const double e_before = 0.5 * (p.mass * p.v.squaredNorm() + p.inertia * p.w.squaredNorm());
     const double ke_before = 0.5 * p.mass * p.v.squaredNorm();
     const bool tc = scene_.tc > 0.0 && t - p.t_collision < scene_.tc;
-    const CollisionResult r = collide_with_surface(p, c.normal, c.velocity, *law, tc);
+    const CollisionResult r = collide_with_surface(p, c.normal, c.velocity, law, tc);
     const double e_after = 0.5 * (p.mass * p.v.squaredNorm() + p.inertia * p.w.squaredNorm());
-    const int w = static_cast<int>(wall);
     if constexpr (!Smooth) {
       totals.ke_integral += ke_now_ * (t - ke_time_);
       ke_time_ = t;
       ke_now_ += 0.5 * p.mass * p.v.squaredNorm() - ke_before;
     }
-    totals.work[w] += e_after - e_before;
-    totals.dissipated_wall[w] += r.dissipated;
-    totals.torque[w] += c.point.z() * r.impulse.x() - c.point.x() * r.impulse.z();
-    ++totals.wall_collisions[w];
+    *work += e_after - e_before;
+    *dissipated += r.dissipated;
+    *torque += c.point.z() * r.impulse.x() - c.point.x() * r.impulse.z();
     p.t_collision = t;
     ++p.counter;
+    return r;
+  }
+
+  void collide_wall(std::int32_t i, WallId wall, double t) {
+    Particle& p = particles[i];
+    time = std::max(time, t);
+    const int w = static_cast<int>(wall);
+    guard_collision(i, t, -1 - w);
+    p.stream_to(t);
+    SurfaceContact c;
+    const ContactLaw* law = nullptr;
+    switch (wall) {
+      case WallId::top: c = top_.contact(p); law = &scene_.top_law; break;
+      case WallId::bottom: c = bottom_.contact(p, t); law = &scene_.bottom_law; break;
+      case WallId::inner: c = inner_.contact(p); law = &scene_.inner_law; break;
+      case WallId::outer: c = outer_.contact(p); law = &scene_.outer_law; break;
+    }
+    const CollisionResult r =
+        hit_surface(p, c, *law, t, &totals.work[w], &totals.dissipated_wall[w], &totals.torque[w]);
+    ++totals.wall_collisions[w];
+    if constexpr (kStress)
+      if (wall == WallId::bottom) controller.impulse += r.impulse.y();
     if (!wall_observers[w].empty()) {
-      WallContact wc{t, wall, false, i, 2.0 * p.radius, c.point, r.impulse, bottom_.velocity(t)};
+      const WallContact wc{t, wall, false, i, 2.0 * p.radius, c.point, r.impulse, bottom_.velocity(t)};
+      for (Observer* o : wall_observers[w]) o->on_wall_contact(wc);
+    }
+    predict(i);
+  }
+
+  // Particle i against glued particle g: the glued sphere's centre on its circle at t (from the
+  // same expression the root search used), its surface velocity Omega_top y-hat x r_c at the
+  // contact point, the particles' material. The impulse is a top-wall impulse.
+  void collide_glued(std::int32_t i, std::int32_t g, double t) {
+    Particle& p = particles[i];
+    time = std::max(time, t);
+    guard_collision(i, t, -5 - g);
+    const GluedParticle& s = glued_[static_cast<std::size_t>(g)];
+    const double omega = glued_.omega();
+    const Vec3 c0 = rotate_about_y(s.c0, reduced_phase(omega, p.t, 0.0));
+    const Vec3 centre = rotate_about_y(c0, omega * (t - p.t));
+    p.stream_to(t);
+    const Vec3 n = (p.r - centre).normalized();
+    const Vec3 point = centre + s.radius * n;
+    const SurfaceContact c{n, point, rotating_surface_velocity(omega, point)};
+    const CollisionResult r = hit_surface(p, c, scene_.particle_law, t, &totals.work_glued,
+                                          &totals.dissipated_glued, &totals.torque_glued);
+    ++totals.glued_collisions;
+    constexpr int w = static_cast<int>(WallId::top);
+    if (!wall_observers[w].empty()) {
+      const WallContact wc{t, WallId::top, true, i, 2.0 * p.radius, point, r.impulse, bottom_.velocity(t)};
       for (Observer* o : wall_observers[w]) o->on_wall_contact(wc);
     }
     predict(i);
@@ -291,23 +418,132 @@ class Engine final : public EngineBase {
     predict(i);
   }
 
-  // Inelastic collapse: the same pair colliding again and again with vanishing intervals.
-  void guard_collapse(std::int32_t i, std::int32_t j, double t) {
-    if (i == last_i_ && j == last_j_ && t - last_t_ < 1e-12) {
-      if (++repeats_ > 100000) {
+  // ---- stress-controlled bottom wall ------------------------------------------------------
+
+  double next_controller_time() const {
+    return controller.origin + static_cast<double>(controller.steps) * scene_.dtau;
+  }
+
+  // The wall's current interval from the controller state (the same in a resumed run).
+  void sync_stress_wall() {
+    bottom_.t_start = controller.origin + static_cast<double>(controller.steps - 1) * scene_.dtau;
+    bottom_.t_end = next_controller_time();
+    bottom_.y = controller.y;
+    bottom_.v = controller.v;
+  }
+
+  // One controller step at t_k = t0 + k dtau (SPEC §4).
+  void controller_step() {
+    const double t = next_controller_time();
+    time = std::max(time, t);
+    const double sigma = controller.impulse / (scene_.annulus_area() * scene_.dtau);
+    const double y = controller.steps == 0 ? controller.y : bottom_.position(t);
+    const double v = rule_.velocity(sigma);
+    const double y_reach_lo = y + std::min(v, 0.0) * scene_.dtau;
+    const double y_reach_hi = y + std::max(v, 0.0) * scene_.dtau;
+    if (y_reach_lo < grid_.lower(1, 0) + scene_.d_max || y_reach_hi > scene_.y_top - scene_.d_max) {
+      std::ostringstream msg;
+      msg.precision(17);
+      msg << "stress-controlled bottom wall at y = " << y << " <d> (t = " << t << " s, sigma = " << sigma
+          << ") would leave the range [" << grid_.lower(1, 0) + scene_.d_max << ", "
+          << scene_.y_top - scene_.d_max << "]: the cell " << (v < 0.0 ? "expanded" : "collapsed")
+          << " too far; check bottom.stress = " << scene_.stress;
+      throw SimulationError(msg.str());
+    }
+    controller.y = y;
+    controller.v = v;
+    controller.impulse = 0.0;
+    ++controller.steps;
+    sync_stress_wall();
+    const ControllerStep row{t, y, v, sigma};
+    for (Observer* o : observers) o->on_controller(row);
+    repredict_near_bottom();
+  }
+
+  // After a controller step every prediction against the bottom wall has expired (they were
+  // bounded by the interval's end). Which particles can touch the wall before t_end and before
+  // their own next event t_e: until t_e a particle stays in its cell (its crossing is among the
+  // candidates of its prediction), so one whose cell layer starts above the highest wall
+  // position plus a_max cannot; within the low layers a particle can only if its lowest point
+  // over [t_start, min(t_end, t_e)], at one end of the straight flight, comes down to that
+  // height. Every other prediction is what a fresh one would be.
+  void repredict_near_bottom() {
+    const double t0 = bottom_.t_start, t1 = bottom_.t_end;
+    const double reach = bottom_.y + std::max(bottom_.v, 0.0) * (t1 - t0) + 1e-9;
+    const double a_max = 0.5 * scene_.d_max;
+    int iy = static_cast<int>(std::floor((bottom_.y - scene_.d_max - grid_.lower(1, 0)) / grid_.size(1)));
+    iy = std::max(iy, 0);
+    redo_.clear();
+    for (; iy < grid_.dim(1) && grid_.lower(1, iy) - a_max <= reach; ++iy)
+      for (int iz = 0; iz < grid_.dim(2); ++iz)
+        for (int ix = 0; ix < grid_.dim(0); ++ix)
+          for (std::int32_t j = grid_.head(grid_.index(ix, iy, iz)); j >= 0; j = grid_.next(j)) {
+            const Particle& p = particles[j];
+            const double te = std::min(t1, queue_.of(j).t);
+            const double y_low = std::min(p.r.y() + p.v.y() * (t0 - p.t), p.r.y() + p.v.y() * (te - p.t));
+            if (y_low - p.radius <= reach) redo_.push_back(j);
+          }
+    for (std::int32_t j : redo_) predict(j);
+  }
+
+  // ---- inelastic-collapse guard (docs/walls.md) --------------------------------------------
+
+  // A particle whose successive collisions (with any partner: particle, wall or glued sphere)
+  // come ever closer in time, max_streak times in a row.
+  void guard_collision(std::int32_t i, double t, std::int32_t partner) {
+    const double dt = t - last_collision_[i];
+    if (dt < last_interval_[i] || dt == 0.0) {
+      if (++streak_[i] >= collapse::max_streak) {
         std::ostringstream msg;
         msg.precision(17);
-        msg << "inelastic collapse: particles " << i << " and " << j << " collided " << repeats_
-            << " times in a row within 1e-12 s at t = " << t << " s (event " << totals.events
+        msg << "inelastic collapse: particle " << i << " collided " << streak_[i]
+            << " times in a row at ever shorter intervals (last " << dt << " s, with "
+            << partner_name(partner) << ") at t = " << t << " s (event " << totals.events
             << "); enable the TC model (run.tc) or raise the restitution";
         throw SimulationError(msg.str());
       }
     } else {
-      repeats_ = 0;
+      streak_[i] = 0;
     }
-    last_i_ = i;
-    last_j_ = j;
-    last_t_ = t;
+    last_interval_[i] = dt;
+    last_collision_[i] = t;
+  }
+
+  // More than rate_events events within rate_window of simulated time.
+  void guard_rate(const Event& e) {
+    recent_[totals.events % recent_.size()] = e.owner;
+    if (totals.events - rate_events_ < collapse::rate_events) return;
+    if (e.t - rate_time_ < collapse::rate_window) {
+      // The particles most often involved in the recent events.
+      std::array<std::int32_t, 64> ids = recent_;
+      std::sort(ids.begin(), ids.end());
+      std::ostringstream who;
+      int shown = 0;
+      for (std::size_t k = 0; k < ids.size() && shown < 4;) {
+        std::size_t m = k;
+        while (m < ids.size() && ids[m] == ids[k]) ++m;
+        if (m - k >= 8) {
+          who << (shown++ ? ", " : "") << "particle " << ids[k] << " (" << m - k << " of the last 64)";
+        }
+        k = m;
+      }
+      std::ostringstream msg;
+      msg.precision(17);
+      msg << "inelastic collapse: " << totals.events - rate_events_ << " events within "
+          << e.t - rate_time_ << " s of simulated time, up to t = " << e.t << " s (event "
+          << totals.events << "; last event of particle " << e.owner << ", "
+          << (e.kind == EventKind::pair ? partner_name(e.partner) : std::string("not a pair"))
+          << (shown ? "; most involved: " + who.str() : std::string()) << ")";
+      throw SimulationError(msg.str());
+    }
+    rate_events_ = totals.events;
+    rate_time_ = e.t;
+  }
+
+  static std::string partner_name(std::int32_t partner) {
+    if (partner >= 0) return "particle " + std::to_string(partner);
+    if (partner >= -4) return std::string(wall_name(static_cast<WallId>(-1 - partner))) + " wall";
+    return "glued particle " + std::to_string(-5 - partner);
   }
 
   Scene scene_;
@@ -315,13 +551,19 @@ class Engine final : public EngineBase {
   CellGrid grid_;
   EventQueue queue_;
   TopWall top_;
-  FixedBottomWall bottom_;
+  Bottom bottom_;
   InnerCylinder inner_;
   OuterCylinder outer_;
+  GluedSpheres glued_;
+  StressRule rule_;
+  std::vector<std::int32_t> redo_;
   double ke_now_ = 0.0, ke_time_ = 0.0;
-  std::int32_t last_i_ = -1, last_j_ = -1;
-  double last_t_ = 0.0;
-  std::uint64_t repeats_ = 0;
+  // Collapse guard (diagnostics only: never read by the dynamics).
+  std::vector<double> last_collision_, last_interval_;
+  std::vector<std::uint32_t> streak_;
+  std::array<std::int32_t, 64> recent_{};
+  double rate_time_ = 0.0;
+  std::uint64_t rate_events_ = 0;
 };
 
 }  // namespace shearcell

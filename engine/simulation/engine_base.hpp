@@ -26,6 +26,8 @@ class EngineBase {
   std::vector<std::int64_t> next_sample;  // per observer
   std::array<std::vector<Observer*>, 4> wall_observers;
   std::array<std::uint64_t, 4> rng_state{};
+  std::vector<GluedParticle> glued;  // on the top wall (never change)
+  ControllerState controller;        // stress-controlled bottom wall
 
  protected:
   // Earliest pending sample time, or +inf.

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "engine/core/error.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/simulation/engine.hpp"
 
@@ -44,13 +45,28 @@ void EngineBase::fire_samples(double t) {
 
 namespace {
 
+// The Couette engine for the bottom wall's mode, with or without glued particles (STYLE 4).
+template <class Bottom>
+std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) {
+  if (!state.glued.empty()) return std::make_unique<Engine<false, false, Bottom, true>>(scene, std::move(state));
+  return std::make_unique<Engine<false, false, Bottom, false>>(scene, std::move(state));
+}
+
 std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
   const bool smooth = scene.particle_law.elastic_smooth();
   if (scene.geometry == Geometry::periodic) {
     if (smooth) return std::make_unique<Engine<true, true>>(scene, std::move(state));
     return std::make_unique<Engine<true, false>>(scene, std::move(state));
   }
-  return std::make_unique<Engine<false, false>>(scene, std::move(state));
+  if (static_cast<int>(state.glued.size()) != scene.glued)
+    throw InputError("top.glued = " + std::to_string(scene.glued) + ": the state to continue holds " +
+                     std::to_string(state.glued.size()) + " glued particles");
+  switch (scene.bottom_mode) {
+    case BottomMode::fixed: return make_couette<FixedBottomWall>(scene, std::move(state));
+    case BottomMode::oscillating: return make_couette<OscillatingBottomWall>(scene, std::move(state));
+    case BottomMode::stress: return make_couette<StressBottomWall>(scene, std::move(state));
+  }
+  throw InputError("bottom.mode: unknown mode " + std::to_string(static_cast<int>(scene.bottom_mode)));
 }
 
 }  // namespace
@@ -60,11 +76,21 @@ Simulation::Simulation(const Config& config) : config_(config) {
   const std::vector<double> d = draw_diameters(config, rng);
   scene_ = make_scene(config, d);
   EngineState state;
-  state.particles = random_packing(scene_, d, rng);
-  draw_velocities(state.particles, config.particles.temperature, rng);
   state.time = config.run.start_time;
+  // The glued particles are drawn after the free particles; the packing keeps clear of them
+  // where they are at the start time.
+  auto draw_glued = [&](Rng& r) {
+    std::vector<Obstacle> obstacles;
+    if (scene_.geometry != Geometry::couette || scene_.glued == 0) return obstacles;
+    state.glued = place_glued_particles(config, scene_, r);
+    for (const GluedParticle& g : state.glued)
+      obstacles.push_back({glued_centre(g, scene_.top_omega, state.time), g.radius});
+    return obstacles;
+  };
+  state.particles = initial_particles(scene_, d, config.particles.temperature, rng, draw_glued);
   for (Particle& p : state.particles) p.t = state.time;
   state.totals.measure_from = state.time;
+  state.controller.origin = state.time;
   state.rng_state = rng.state();
   engine_ = make_engine(scene_, std::move(state));
 }
@@ -100,6 +126,8 @@ EngineState Simulation::state() const {
   s.totals.ke_integral = engine_->ke_integral();
   s.next_sample = engine_->next_sample;
   s.rng_state = engine_->rng_state;
+  s.glued = engine_->glued;
+  s.controller = engine_->controller;
   return s;
 }
 

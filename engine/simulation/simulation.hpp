@@ -14,6 +14,8 @@
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/totals.hpp"
+#include "engine/walls/glued_particles.hpp"
+#include "engine/walls/stress_wall.hpp"
 
 namespace shearcell {
 
@@ -24,6 +26,12 @@ struct EngineState {
   Totals totals;
   std::vector<std::int64_t> next_sample;  // per observer, index k of its next sample t = k dt
   std::array<std::uint64_t, 4> rng_state{};
+  // The top wall's glued particles (index = the `partner` of glued events and contacts); their
+  // number must equal the configuration's top.glued.
+  std::vector<GluedParticle> glued;
+  // The stress-controlled bottom wall (bottom.mode = stress); a state with controller.steps = 0
+  // starts controlling at its own time.
+  ControllerState controller;
 };
 
 enum class StopReason { reached_end, stop_requested };

@@ -1,0 +1,886 @@
+#include "analysis/analyze_commands.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+#include "analysis/cli_options.hpp"
+#include "analysis/correlation.hpp"
+#include "analysis/energy_analysis.hpp"
+#include "analysis/n_fit.hpp"
+#include "analysis/result_writer.hpp"
+#include "analysis/run_fits.hpp"
+#include "analysis/run_input.hpp"
+#include "analysis/snapshot_profiles.hpp"
+#include "analysis/stress_binner.hpp"
+#include "analysis/stress_statistics.hpp"
+#include "analysis/table_export.hpp"
+#include "analysis/widths_table.hpp"
+#include "engine/core/error.hpp"
+#include "engine/core/json.hpp"
+
+namespace shearcell::analysis {
+
+namespace {
+
+const char* const usage_text = R"(shearcell-analyze — offline analysis of shearcell run files (docs/analysis.md)
+
+usage: shearcell-analyze SUBCOMMAND RUNFILE... [options] [--out FILE] [--summary json]
+
+subcommands:
+  stress    RUN   binned normal/tangential stresses on a sensor layout, their PDFs and statistics
+  nfit      RUN   n-fit of the non-zero stress PDF (maximum likelihood and least squares)
+  widths    RUN   widths vs sector area and averaging time (sector counts x dt), slopes, collapse
+  corr      RUN   auto- and cross-correlation of sigma~_n and sigma~_t (FFT)
+  energy    RUN   scaled energy: steady level, t_c and t_e by the tangent method
+  profiles  RUN   velocity / volume-fraction / diameter profiles (online or from snapshots)
+  fit KIND  RUN...  across runs: bagnold (<sigma> = a V^b), transition (t_c = a/(mu-mu_c)^2),
+                  te (t_e = a/V), cp (nu from the settled bottom wall vs V)
+  export    FILE  CSV of any dataset or group of a run or result file; --xdmf: XDMF for snapshots
+
+common options:
+  --wall top|bottom|inner|outer   (bottom)      --glued include|exclude   (include)
+  --sensors square:D_S|sector:M|ring:K|wall     (square:1.09)
+  --from T, --to T   time range in s (the run's [t_start, t_end])
+  --dt T             averaging time in s (T_w/10)
+  --bins N           histogram bins (50)
+  --summary json     print one JSON object of scalar results on stdout
+  --out FILE         HDF5 result (written to FILE.tmp, renamed when complete); CSV/XDMF for export
+stress:   --fit none|mle|lsq|both (none)   --no-series (omit the per-window arrays)
+nfit:     --component normal|tangential (normal)
+widths:   --sectors LIST (2-252)  --dts LIST (0.01Tw,0.1Tw,1Tw,10Tw,20Tw)  --threads N
+corr:     --max-lag T (half the range)
+energy:   --steady-fraction F (0.25)  --smooth N samples (series length / 50)
+profiles: --source online|snapshots  --ybins N --rbins N (snapshots; 10, 4)
+fit:      --x V|CONFIG.KEY (V = |top_omega - bottom_omega|; transition: top.mu)
+          --steady-fraction F (0.25)  --wall, --glued (bagnold)
+export:   --dataset PATH (/log/walls)  --xdmf
+
+exit status: 0 done; 2 bad input (command line, missing/foreign/truncated run file, wrong format
+version, empty range, impossible sensors, dt <= 0); 4 the result could not be written; 1 internal.
+)";
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(12);
+  s << v;
+  return s.str();
+}
+
+const std::set<std::string> common_valued{"wall", "glued", "sensors", "from", "to", "dt", "bins", "summary", "out"};
+
+std::set<std::string> with(std::set<std::string> a, std::initializer_list<const char*> more) {
+  for (const char* m : more) a.insert(m);
+  return a;
+}
+
+// What every subcommand shares: the resolved options, the summary and the output.
+struct Context {
+  std::string subcommand;
+  std::string command_line;
+  const CliOptions* opts = nullptr;
+  std::ostream* out = nullptr;
+  JsonObject summary;
+
+  bool json() const { return opts->get("summary", "") == "json"; }
+  void check_outputs() const {
+    const auto s = opts->get("summary");
+    if (s && *s != "json") throw InputError("--summary = '" + *s + "': the only summary format is json");
+    if (!opts->has("out") && !json()) throw InputError(subcommand + ": --out FILE is required (or --summary json)");
+    if (opts->has("out") && opts->get("out", "").empty()) throw InputError(subcommand + ": --out needs a file name");
+  }
+  std::unique_ptr<ResultWriter> writer() const {
+    std::unique_ptr<ResultWriter> w;
+    if (opts->has("out")) {
+      w = std::make_unique<ResultWriter>(opts->get("out", ""), subcommand, command_line);
+      for (const auto& [k, v] : opts->all()) w->parameters().set_attr("--" + k, v);
+    }
+    return w;
+  }
+  void finish(std::unique_ptr<ResultWriter>& w) {
+    if (w) w->commit();
+    if (json()) *out << summary.str() << "\n";
+  }
+};
+
+const RunInput& single_run(const std::vector<std::unique_ptr<RunInput>>& runs, const std::string& sub) {
+  if (runs.size() != 1)
+    throw InputError(sub + ": takes exactly one run file (" + std::to_string(runs.size()) + " given)");
+  return *runs.front();
+}
+
+// The resolved stress options of a run.
+struct StressOptions {
+  WallSelection wall;
+  std::string sensors;
+  double t_from, t_to, dt;
+  int bins;
+};
+
+StressOptions stress_options(const CliOptions& o, const RunInput& run) {
+  StressOptions s;
+  s.wall.wall = parse_wall(o.get("wall", "bottom"));
+  s.wall.include_glued = parse_glued(o.get("glued", "include"));
+  s.sensors = o.get("sensors", "square:1.09");
+  s.t_from = o.number("from", run.header().t_start);
+  s.t_to = o.number("to", run.header().t_end);
+  run.check_range(s.t_from, s.t_to);
+  const double t_w = run.header().wall_period;
+  const auto dt = o.number("dt");
+  if (!dt && !(t_w > 0.0)) throw InputError("--dt: no default (the run's wall_period is 0); give --dt in s");
+  s.dt = dt.value_or(t_w / 10.0);
+  s.bins = o.integer("bins", 50);
+  if (s.bins < 1) throw InputError("--bins = " + std::to_string(s.bins) + ": must be >= 1");
+  return s;
+}
+
+void put_stress_parameters(h5::Group& p, const StressOptions& s, const SensorLayout& layout, const StressSeries& series) {
+  p.set_attr("wall", to_string(s.wall.wall));
+  p.set_attr("glued", s.wall.include_glued ? "include" : "exclude");
+  p.set_attr("sensors", layout.spec());
+  p.set_attr("t_from", s.t_from);
+  p.set_attr("t_to", s.t_to);
+  p.set_attr("dt", s.dt);
+  p.set_attr("bins", s.bins);
+  p.set_attr("n_windows", static_cast<std::int64_t>(series.n_windows));
+}
+
+StressSeries bin_stresses(const RunInput& run, const SensorLayout& layout, const StressOptions& s) {
+  const CellGeometry cell = run.cell();
+  StressBinner b(layout, cell, {s.wall, s.t_from, s.t_to, s.dt});
+  run.for_each_wall(s.t_from, b.grid().end(), [&](const WallRecord& r) { b.add(r); });
+  if (b.series().total_records == 0)
+    throw InputError(run.path() + ": no collisions with the " + to_string(s.wall.wall) + " wall" +
+                     (s.wall.include_glued ? "" : " (glued excluded)") + " in [" + fmt(s.t_from) + ", " +
+                     fmt(b.grid().end()) + ") s");
+  return b.take();
+}
+
+void write_sensors(ResultWriter& w, const SensorLayout& layout) {
+  h5::Group g = w.group("sensors");
+  std::vector<double> a0, a1, b0, b1, area;
+  for (const auto& s : layout.shapes()) {
+    a0.push_back(s.a0);
+    a1.push_back(s.a1);
+    b0.push_back(s.b0);
+    b1.push_back(s.b1);
+    area.push_back(s.area);
+  }
+  g.set_attr("layout", layout.spec());
+  g.set_attr("bounds", "square: x in [a0,a1), z in [b0,b1); sector: theta in [a0,a1), rho or y in [b0,b1]; "
+                       "ring: rho (or y on a side wall) in [a0,a1); wall: [a0,a1]");
+  g.write_dataset<double>("a0", a0);
+  g.write_dataset<double>("a1", a1);
+  g.write_dataset<double>("b0", b0);
+  g.write_dataset<double>("b1", b1);
+  g.write_dataset<double>("area", area);
+}
+
+void write_histogram(h5::Group g, const Histogram& h) {
+  g.write_dataset<double>("edges", h.edges);
+  g.write_dataset<double>("counts", h.counts);
+  g.write_dataset<double>("density", h.density);
+  g.set_attr("total", static_cast<std::uint64_t>(h.total));
+  g.set_attr("outside", static_cast<std::uint64_t>(h.outside));
+}
+
+void write_nfit(h5::Group g, const NFit& f, const Histogram& h) {
+  g.set_attr("n", f.n);
+  g.set_attr("n_error", f.n_error);
+  g.set_attr("sigma0", f.sigma0);
+  g.set_attr("c", f.c);
+  g.set_attr("mean_nz", f.mean_nz);
+  g.set_attr("predicted_width", f.predicted_width);
+  g.set_attr("objective", f.objective);
+  g.set_attr("n_samples", static_cast<std::uint64_t>(f.n_samples));
+  std::vector<double> x, p;
+  for (std::size_t b = 0; b < h.counts.size(); ++b) {
+    x.push_back(h.centre(b));
+    p.push_back(nfit_density(h.centre(b), f.n, f.mean_nz));
+  }
+  g.write_dataset<double>("model_x", x);
+  g.write_dataset<double>("model_density", p);
+}
+
+void add_stress_summary(JsonObject& j, const SensorLayout& layout, const StressOptions& s, const StressSeries& series,
+                        const StressStatistics& st) {
+  j.add("n_sensors", layout.size());
+  j.add("sensor_area", layout.area(0));
+  j.add("t_from", s.t_from);
+  j.add("t_to", series.t_from + series.span());
+  j.add("dt", s.dt);
+  j.add("n_windows", static_cast<long long>(series.n_windows));
+  j.add("mean_sigma_n", st.mean_sigma_n);
+  j.add("mean_sigma_t", st.mean_sigma_t);
+  j.add("mean_nz", st.mean_nz_n);
+  j.add("width", st.width_n);
+  j.add("zero_fraction", st.zero_fraction);
+  j.add("mean_contacts", st.mean_contacts);
+  j.add("mean_nz_t", st.mean_nz_t);
+  j.add("width_t", st.width_t);
+  j.add("records", static_cast<unsigned long long>(series.total_records));
+}
+
+void write_stress_summary(h5::Group g, const StressStatistics& st) {
+  g.set_attr("mean_sigma_n", st.mean_sigma_n);
+  g.set_attr("mean_sigma_t", st.mean_sigma_t);
+  g.set_attr("mean_nz", st.mean_nz_n);
+  g.set_attr("width", st.width_n);
+  g.set_attr("mean_nz_t", st.mean_nz_t);
+  g.set_attr("width_t", st.width_t);
+  g.set_attr("zero_fraction", st.zero_fraction);
+  g.set_attr("mean_contacts", st.mean_contacts);
+  g.set_attr("n_values", static_cast<std::uint64_t>(st.n_values));
+  g.set_attr("n_nonzero", static_cast<std::uint64_t>(st.n_nonzero));
+}
+
+// ------------------------------------------------------------------------------ stress, nfit
+
+int cmd_stress(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs, bool nfit_only) {
+  const CliOptions& o = *c.opts;
+  const RunInput& run = single_run(runs, c.subcommand);
+  const StressOptions s = stress_options(o, run);
+  const SensorLayout layout = SensorLayout::parse(s.sensors, run.cell(), s.wall.wall);
+  const std::string fit = nfit_only ? "both" : o.get("fit", "none");
+  if (fit != "none" && fit != "mle" && fit != "lsq" && fit != "both")
+    throw InputError("--fit = '" + fit + "': must be none, mle, lsq or both");
+  const std::string comp = o.get("component", "normal");
+  if (comp != "normal" && comp != "tangential")
+    throw InputError("--component = '" + comp + "': must be normal or tangential");
+  const Component component = comp == "normal" ? Component::normal : Component::tangential;
+  c.check_outputs();
+
+  const StressSeries series = bin_stresses(run, layout, s);
+  const StressStatistics st = compute_statistics(series);
+  const std::vector<double> nz_n = nonzero_scaled_values(series, Component::normal);
+  const std::vector<double> nz_t = nonzero_scaled_values(series, Component::tangential);
+  const Histogram h_n = make_histogram(nz_n, s.bins), h_t = make_histogram(nz_t, s.bins);
+  add_stress_summary(c.summary, layout, s, series, st);
+
+  std::optional<NFit> mle, lsq;
+  if (fit != "none") {
+    const std::vector<double>& v = component == Component::normal ? nz_n : nz_t;
+    const Histogram& h = component == Component::normal ? h_n : h_t;
+    if (fit == "mle" || fit == "both") mle = fit_n_mle(v);
+    if (fit == "lsq" || fit == "both") {
+      double sum = 0.0;
+      std::uint64_t n = 0;
+      for (double x : v)
+        if (x > 0.0) {
+          sum += x;
+          ++n;
+        }
+      if (n == 0) throw InputError("n-fit: no positive stress values");
+      lsq = fit_n_lsq(h, sum / static_cast<double>(n), n);
+    }
+    const NFit& main = mle ? *mle : *lsq;
+    c.summary.add("n", main.n);
+    c.summary.add("n_error", main.n_error);
+    c.summary.add("sigma0", main.sigma0);
+    c.summary.add("c", main.c);
+    c.summary.add("predicted_width", main.predicted_width);
+    c.summary.add("fit_method", main.method);
+    if (mle && lsq) {
+      c.summary.add("n_lsq", lsq->n);
+      c.summary.add("n_lsq_error", lsq->n_error);
+    }
+  }
+
+  auto w = c.writer();
+  if (w) {
+    w->provenance({&run});
+    put_stress_parameters(w->parameters(), s, layout, series);
+    write_sensors(*w, layout);
+    h5::Group g = w->group("stress");
+    g.set_attr("mean_sigma_n", st.mean_sigma_n);
+    g.set_attr("mean_sigma_t", st.mean_sigma_t);
+    g.set_attr("units", "rho_s <d>^2/s^2; sigma~ = sigma / mean_sigma");
+    if (!o.flag("no-series") && !nfit_only) {
+      std::vector<double> sn(series.jn.size()), stt(series.jn.size());
+      std::vector<std::int32_t> cnt(series.jn.size());
+      for (int k = 0; k < series.n_sensors; ++k)
+        for (std::int64_t t = 0; t < series.n_windows; ++t) {
+          const std::size_t i = static_cast<std::size_t>(k) * static_cast<std::size_t>(series.n_windows) + t;
+          sn[i] = series.sigma_n(k, t);
+          stt[i] = series.sigma_t(k, t);
+          cnt[i] = static_cast<std::int32_t>(series.count[series.at(k, t)]);
+        }
+      const std::vector<hsize_t> dims{static_cast<hsize_t>(series.n_sensors), static_cast<hsize_t>(series.n_windows)};
+      g.write_dataset<double>("sigma_n", sn, dims);
+      g.write_dataset<double>("sigma_t", stt, dims);
+      g.write_dataset<std::int32_t>("count", cnt, dims);
+      std::vector<double> t0;
+      for (std::int64_t t = 0; t < series.n_windows; ++t) t0.push_back(series.t_from + static_cast<double>(t) * series.dt);
+      g.write_dataset<double>("t", t0);
+    }
+    write_histogram(w->group("pdf").require_group("normal"), h_n);
+    write_histogram(w->group("pdf").require_group("tangential"), h_t);
+    write_stress_summary(w->group("summary"), st);
+    if (mle) write_nfit(w->group("nfit").require_group("mle"), *mle, component == Component::normal ? h_n : h_t);
+    if (lsq) write_nfit(w->group("nfit").require_group("lsq"), *lsq, component == Component::normal ? h_n : h_t);
+    if (mle || lsq) w->group("nfit").set_attr("component", comp);
+  }
+  c.finish(w);
+  return 0;
+}
+
+// ------------------------------------------------------------------------------------ widths
+
+int cmd_widths(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
+  const CliOptions& o = *c.opts;
+  const RunInput& run = single_run(runs, c.subcommand);
+  if (o.has("sensors")) throw InputError("widths: uses sector sensors; give --sectors LIST instead of --sensors");
+  if (o.has("dt")) throw InputError("widths: give the averaging times as --dts LIST instead of --dt");
+  WidthsSpec spec;
+  spec.wall.wall = parse_wall(o.get("wall", "bottom"));
+  spec.wall.include_glued = parse_glued(o.get("glued", "include"));
+  spec.t_from = o.number("from", run.header().t_start);
+  spec.t_to = o.number("to", run.header().t_end);
+  run.check_range(spec.t_from, spec.t_to);
+  spec.sectors = o.integer_list("sectors", "2-252");
+  spec.dts = o.time_list("dts", "0.01Tw,0.1Tw,1Tw,10Tw,20Tw", run.header().wall_period);
+  spec.threads = o.integer("threads", 0);
+  c.check_outputs();
+
+  WidthsTableBuilder builder(run.cell(), spec);
+  std::vector<WallRecord> chunk;
+  chunk.reserve(1 << 16);
+  run.for_each_wall(spec.t_from, spec.t_to, [&](const WallRecord& r) {
+    chunk.push_back(r);
+    if (chunk.size() == chunk.capacity()) {
+      builder.add(std::span<const WallRecord>(chunk));
+      chunk.clear();
+    }
+  });
+  builder.add(std::span<const WallRecord>(chunk));
+  const WidthsTable t = builder.finish();
+  if (t.records == 0)
+    throw InputError(run.path() + ": no collisions with the " + to_string(spec.wall.wall) + " wall in [" +
+                     fmt(spec.t_from) + ", " + fmt(spec.t_to) + ") s");
+  const Collapse col = t.collapse();
+  c.summary.add("n_dts", static_cast<int>(t.dts.size()));
+  c.summary.add("n_sectors", static_cast<int>(t.sectors.size()));
+  c.summary.add("rows", static_cast<int>(t.rows.size()));
+  c.summary.add("records", static_cast<unsigned long long>(t.records));
+  c.summary.add("t_from", spec.t_from);
+  c.summary.add("t_to", spec.t_to);
+  double wmin = std::numeric_limits<double>::infinity(), wmax = -wmin;
+  for (const auto& r : t.rows)
+    if (std::isfinite(r.width_n)) {
+      wmin = std::min(wmin, r.width_n);
+      wmax = std::max(wmax, r.width_n);
+    }
+  c.summary.add("min_width", wmin);
+  c.summary.add("max_width", wmax);
+
+  auto w = c.writer();
+  if (w) {
+    w->provenance({&run});
+    auto& p = w->parameters();
+    p.set_attr("wall", to_string(spec.wall.wall));
+    p.set_attr("glued", spec.wall.include_glued ? "include" : "exclude");
+    p.set_attr("t_from", spec.t_from);
+    p.set_attr("t_to", spec.t_to);
+    p.set_attr("dts", std::span<const double>(t.dts));
+    std::vector<double> ms(t.sectors.begin(), t.sectors.end());
+    p.set_attr("sectors", std::span<const double>(ms));
+    h5::Group g = w->group("widths");
+    g.set_attr("rows", "dt-major, then m ascending; see docs/analysis.md");
+    std::vector<double> dt, m, area, width_n, mean_nz_n, width_t, mean_nz_t, zf, mc, slope, dta, msn, mst;
+    std::vector<std::int64_t> nw;
+    std::vector<std::uint8_t> agg;
+    for (const auto& r : t.rows) {
+      dt.push_back(r.dt);
+      m.push_back(r.m);
+      area.push_back(r.area);
+      width_n.push_back(r.width_n);
+      mean_nz_n.push_back(r.mean_nz_n);
+      width_t.push_back(r.width_t);
+      mean_nz_t.push_back(r.mean_nz_t);
+      zf.push_back(r.zero_fraction);
+      mc.push_back(r.mean_contacts);
+      slope.push_back(r.slope);
+      dta.push_back(r.dt_area());
+      msn.push_back(r.mean_sigma_n);
+      mst.push_back(r.mean_sigma_t);
+      nw.push_back(r.n_windows);
+      agg.push_back(r.aggregated ? 1 : 0);
+    }
+    g.write_dataset<double>("dt", dt);
+    g.write_dataset<double>("m", m);
+    g.write_dataset<double>("area", area);
+    g.write_dataset<std::int64_t>("n_windows", nw);
+    g.write_dataset<std::uint8_t>("aggregated", agg);
+    g.write_dataset<double>("width", width_n);
+    g.write_dataset<double>("mean_nz", mean_nz_n);
+    g.write_dataset<double>("width_t", width_t);
+    g.write_dataset<double>("mean_nz_t", mean_nz_t);
+    g.write_dataset<double>("zero_fraction", zf);
+    g.write_dataset<double>("mean_contacts", mc);
+    g.write_dataset<double>("slope", slope);
+    g.write_dataset<double>("dt_area", dta);
+    g.write_dataset<double>("mean_sigma_n", msn);
+    g.write_dataset<double>("mean_sigma_t", mst);
+    h5::Group k = w->group("collapse");
+    k.write_dataset<double>("x", col.x);
+    k.write_dataset<double>("width", col.width);
+    k.write_dataset<double>("bin_x", col.bin_x);
+    k.write_dataset<double>("bin_width", col.bin_width);
+    k.write_dataset<double>("bin_slope", col.bin_slope);
+  }
+  c.finish(w);
+  return 0;
+}
+
+// -------------------------------------------------------------------------------------- corr
+
+int cmd_corr(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
+  const CliOptions& o = *c.opts;
+  const RunInput& run = single_run(runs, c.subcommand);
+  const StressOptions s = stress_options(o, run);
+  const SensorLayout layout = SensorLayout::parse(s.sensors, run.cell(), s.wall.wall);
+  c.check_outputs();
+  const StressSeries series = bin_stresses(run, layout, s);
+  std::int64_t max_lag = series.n_windows / 2;
+  if (const auto ml = o.number("max-lag")) {
+    if (!(*ml >= 0.0)) throw InputError("--max-lag = " + fmt(*ml) + ": must be >= 0 (in s)");
+    max_lag = static_cast<std::int64_t>(std::floor(*ml / s.dt * (1.0 + 1e-9)));
+    if (max_lag >= series.n_windows)
+      throw InputError("--max-lag = " + fmt(*ml) + " s: must be shorter than the range (" + std::to_string(series.n_windows) +
+                       " windows of " + fmt(s.dt) + " s)");
+  }
+  if (!(series.mean_sigma_t() != 0.0)) throw InputError("corr: <sigma_t> = 0 on this wall; sigma~_t is undefined");
+  const Correlation corr = stress_correlations(series, max_lag);
+  // Decay time: first lag where C_nn - 1 falls below (C_nn(0) - 1)/e.
+  double decay = std::nan("");
+  for (std::size_t i = 0; i < corr.nn.size(); ++i)
+    if (corr.nn[i] - 1.0 < (corr.nn[0] - 1.0) / std::exp(1.0)) {
+      decay = corr.lag[i];
+      break;
+    }
+  c.summary.add("n_sensors", layout.size());
+  c.summary.add("dt", s.dt);
+  c.summary.add("n_windows", static_cast<long long>(series.n_windows));
+  c.summary.add("max_lag", corr.lag.back());
+  c.summary.add("nn0", corr.nn.front());
+  c.summary.add("nt0", corr.nt.front());
+  c.summary.add("nn_end", corr.nn.back());
+  c.summary.add("nt_end", corr.nt.back());
+  c.summary.add("decay_time", decay);
+  auto w = c.writer();
+  if (w) {
+    w->provenance({&run});
+    put_stress_parameters(w->parameters(), s, layout, series);
+    write_sensors(*w, layout);
+    h5::Group g = w->group("corr");
+    g.write_dataset<double>("lag", corr.lag);
+    g.write_dataset<double>("nn", corr.nn);
+    g.write_dataset<double>("nt", corr.nt);
+    g.write_dataset<std::uint64_t>("pairs", corr.pairs);
+    g.set_attr("decay_time", decay);
+    g.set_attr("definition", "<s~_n(t0) s~_x(t0+lag)> over t0 and sensors, / overlapping pairs; uncorrelated = 1");
+  }
+  c.finish(w);
+  return 0;
+}
+
+// ------------------------------------------------------------------------------------ energy
+
+struct EnergySeries {
+  std::vector<double> t, e;
+};
+
+EnergySeries energy_series(const RunInput& run) {
+  EnergySeries s;
+  try {
+    for (const SeriesRow& r : run.reader().series()) {
+      s.t.push_back(r.t);
+      s.e.push_back(r.scaled_energy);
+    }
+  } catch (const FileError& e) {
+    throw InputError(e.what());
+  }
+  if (s.t.size() < 3) throw InputError(run.path() + ": /series has " + std::to_string(s.t.size()) + " samples; need at least 3");
+  return s;
+}
+
+TangentSpec tangent_spec(const CliOptions& o) {
+  TangentSpec t;
+  t.steady_fraction = o.number("steady-fraction", 0.25);
+  t.smooth = o.integer("smooth", 0);
+  if (t.smooth < 0) throw InputError("--smooth = " + std::to_string(t.smooth) + ": must be >= 0 samples");
+  return t;
+}
+
+// The tangent method, or only the steady level when the energy never rises.
+TangentResult tangent_or_steady(const EnergySeries& s, const TangentSpec& spec, bool* has_tangent) {
+  try {
+    *has_tangent = true;
+    return tangent_method(s.t, s.e, spec);
+  } catch (const InputError&) {
+    *has_tangent = false;
+    TangentResult r;
+    r.steady = steady_level(s.t, s.e, spec.steady_fraction);
+    r.t_c = r.t_e = r.slope = r.t_max_slope = r.e_max_slope = std::nan("");
+    return r;
+  }
+}
+
+int cmd_energy(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
+  const RunInput& run = single_run(runs, c.subcommand);
+  const TangentSpec spec = tangent_spec(*c.opts);
+  c.check_outputs();
+  const EnergySeries s = energy_series(run);
+  bool has = false;
+  const TangentResult r = tangent_or_steady(s, spec, &has);
+  c.summary.add("steady", r.steady.mean);
+  c.summary.add("steady_error", r.steady.error);
+  c.summary.add("steady_from", r.steady.t_from);
+  c.summary.add("t_c", r.t_c);
+  c.summary.add("t_e", r.t_e);
+  c.summary.add("t_max_slope", r.t_max_slope);
+  c.summary.add("max_slope", r.slope);
+  c.summary.add("smooth", r.smooth);
+  c.summary.add("samples", static_cast<int>(s.t.size()));
+  auto w = c.writer();
+  if (w) {
+    w->provenance({&run});
+    w->parameters().set_attr("steady_fraction", spec.steady_fraction);
+    w->parameters().set_attr("smooth", r.smooth);
+    h5::Group g = w->group("energy");
+    g.write_dataset<double>("t", s.t);
+    g.write_dataset<double>("scaled_energy", s.e);
+    g.write_dataset<double>("smoothed", moving_average(s.e, r.smooth));
+    std::vector<double> line;
+    for (double t : s.t) line.push_back(has ? r.e_max_slope + r.slope * (t - r.t_max_slope) : std::nan(""));
+    g.write_dataset<double>("tangent", line);
+    g.set_attr("steady", r.steady.mean);
+    g.set_attr("steady_error", r.steady.error);
+    g.set_attr("steady_from", r.steady.t_from);
+    g.set_attr("t_c", r.t_c);
+    g.set_attr("t_e", r.t_e);
+    g.set_attr("t_max_slope", r.t_max_slope);
+    g.set_attr("e_max_slope", r.e_max_slope);
+    g.set_attr("max_slope", r.slope);
+    g.set_attr("tangent", has ? "found" : "none (the energy never rises before the steady window)");
+  }
+  c.finish(w);
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------- profiles
+
+int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
+  const CliOptions& o = *c.opts;
+  const RunInput& run = single_run(runs, c.subcommand);
+  const double t0 = run.header().t_start, t1 = run.header().t_end;
+  ProfileSpec spec;
+  spec.t_from = o.number("from", t1 - 0.25 * (t1 - t0));
+  spec.t_to = o.number("to", t1);
+  run.check_range(spec.t_from, spec.t_to);
+  spec.ybins = o.integer("ybins", 10);
+  spec.rbins = o.integer("rbins", 4);
+  std::string source = o.get("source", "");
+  c.check_outputs();
+  ProfileResult p;
+  try {
+    if (source.empty()) source = run.lengths().profiles > 0 ? "online" : "snapshots";
+    if (source == "online") {
+      if (o.has("ybins") || o.has("rbins")) throw InputError("profiles: --ybins/--rbins apply to --source snapshots only");
+      p = online_profiles(run, spec);
+    } else if (source == "snapshots") {
+      p = snapshot_profiles(run, spec);
+    } else {
+      throw InputError("--source = '" + source + "': must be online or snapshots");
+    }
+  } catch (const FileError& e) {
+    throw InputError(e.what());
+  }
+  c.summary.add("source", source);
+  c.summary.add("ybins", static_cast<int>(p.y_edges.size()) - 1);
+  c.summary.add("rbins", static_cast<int>(p.r_edges.size()) - 1);
+  c.summary.add("samples", static_cast<long long>(p.steady_samples));
+  c.summary.add("t_from", spec.t_from);
+  c.summary.add("t_to", spec.t_to);
+  double nu = 0.0;
+  for (double v : p.steady.y.nu) nu += v;
+  c.summary.add("mean_y_nu", p.steady.y.nu.empty() ? std::nan("") : nu / static_cast<double>(p.steady.y.nu.size()));
+  auto w = c.writer();
+  if (w) {
+    w->provenance({&run});
+    w->parameters().set_attr("source", source);
+    w->parameters().set_attr("t_from", spec.t_from);
+    w->parameters().set_attr("t_to", spec.t_to);
+    write_profiles(w->group("profiles"), p);
+  }
+  c.finish(w);
+  return 0;
+}
+
+// --------------------------------------------------------------------------------------- fit
+
+double shear_rate(const RunInput& run) { return std::abs(run.header().top_omega - run.header().bottom_omega); }
+
+double abscissa(const RunInput& run, const std::string& key) {
+  if (key == "V") return shear_rate(run);
+  const std::string v = run.config_value(key);
+  if (v.empty()) throw InputError(run.path() + ": configuration has no key '" + key + "' for --x");
+  std::size_t used = 0;
+  double x = 0.0;
+  try {
+    x = std::stod(v, &used);
+  } catch (...) {
+    used = 0;
+  }
+  if (used != v.size()) throw InputError(run.path() + ": configuration key " + key + " = '" + v + "' is not a number");
+  return x;
+}
+
+int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::vector<std::unique_ptr<RunInput>>& runs) {
+  const CliOptions& o = *c.opts;
+  const std::string kind = positional.empty() ? "" : positional.front();
+  if (kind != "bagnold" && kind != "transition" && kind != "te" && kind != "cp")
+    throw InputError("fit: kind '" + kind + "': must be bagnold, transition, te or cp (shearcell-analyze fit KIND RUN...)");
+  if (runs.empty()) throw InputError("fit " + kind + ": no run files");
+  const std::string xkey = o.get("x", kind == "transition" ? "top.mu" : "V");
+  const double frac = o.number("steady-fraction", 0.25);
+  if (!(frac > 0.0 && frac <= 1.0)) throw InputError("--steady-fraction = " + fmt(frac) + ": must be in (0, 1]");
+  c.check_outputs();
+  std::vector<double> x, y, y_err;
+  for (const auto& run : runs) {
+    x.push_back(abscissa(*run, xkey));
+    const double t0 = run->header().t_start, t1 = run->header().t_end;
+    if (kind == "bagnold") {
+      WallSelection wall{parse_wall(o.get("wall", "bottom")), parse_glued(o.get("glued", "include"))};
+      const double from = o.number("from", t1 - frac * (t1 - t0)), to = o.number("to", t1);
+      run->check_range(from, to);
+      const CellGeometry cell = run->cell();
+      const bool horizontal = wall.horizontal();
+      double jn = 0.0;
+      std::uint64_t n = 0;
+      run->for_each_wall(from, to, [&](const WallRecord& r) {
+        if (!wall.accepts(r)) return;
+        jn += impulse_parts(horizontal, cell.tangent_sign(), r.x, r.z, r.jx, r.jy, r.jz).n;
+        ++n;
+      });
+      if (n == 0) throw InputError(run->path() + ": no collisions with the " + to_string(wall.wall) + " wall in [" + fmt(from) + ", " + fmt(to) + ")");
+      y.push_back(jn / (wall.surface_area(cell) * (to - from)));
+      y_err.push_back(y.back() / std::sqrt(static_cast<double>(n)));
+    } else if (kind == "transition" || kind == "te") {
+      TangentSpec spec = tangent_spec(o);
+      spec.steady_fraction = frac;
+      const EnergySeries s = energy_series(*run);
+      const TangentResult r = tangent_method(s.t, s.e, spec);
+      y.push_back(kind == "transition" ? r.t_c : r.t_e);
+      y_err.push_back(std::nan(""));
+    } else {
+      std::vector<double> t, yb;
+      try {
+        if (run->lengths().controller > 0) {
+          for (const ControllerRow& r : run->reader().controller()) {
+            t.push_back(r.t);
+            yb.push_back(r.yb);
+          }
+        } else {
+          for (const SeriesRow& r : run->reader().series()) {
+            t.push_back(r.t);
+            yb.push_back(r.yb);
+          }
+        }
+      } catch (const FileError& e) {
+        throw InputError(e.what());
+      }
+      if (t.size() < 2) throw InputError(run->path() + ": no bottom-wall positions (/controller and /series are empty)");
+      const SteadyLevel settled = steady_level(t, yb, frac);
+      std::vector<double> d;
+      try {
+        d = run->reader().snapshot_diameters();
+      } catch (const FileError& e) {
+        throw InputError(e.what());
+      }
+      if (d.empty()) throw InputError(run->path() + ": no particle diameters (/snapshots/d) to compute V_free");
+      double v_free = 0.0;
+      for (double di : d) v_free += units::sphere_volume(di);
+      const CellGeometry cell = run->cell();
+      const double nu = volume_fraction(v_free, cell.r_inner, cell.r_outer, run->header().y_top, settled.mean);
+      y.push_back(nu);
+      // d nu / d y_b = nu / (y_top - y_b).
+      y_err.push_back(nu / (run->header().y_top - settled.mean) * settled.error);
+    }
+  }
+  auto w = c.writer();
+  c.summary.add("kind", kind);
+  c.summary.add("runs", static_cast<int>(runs.size()));
+  std::optional<PowerLawFit> pl;
+  std::optional<TransitionFit> tf;
+  std::optional<InverseFit> inv;
+  if (kind == "bagnold") pl = fit_power_law(x, y);
+  if (kind == "transition") tf = fit_transition(x, y);
+  if (kind == "te") {
+    inv = fit_inverse(x, y);
+    if (x.size() >= 3) pl = fit_power_law(x, y);
+  }
+  if (kind == "cp" && x.size() >= 3) pl = fit_power_law(x, y);
+  if (pl) {
+    c.summary.add(kind == "bagnold" ? "a" : "power_a", pl->a);
+    c.summary.add(kind == "bagnold" ? "a_error" : "power_a_error", pl->a_error);
+    c.summary.add(kind == "bagnold" ? "b" : "power_b", pl->b);
+    c.summary.add(kind == "bagnold" ? "b_error" : "power_b_error", pl->b_error);
+  }
+  if (tf) {
+    c.summary.add("a", tf->a);
+    c.summary.add("a_error", tf->a_error);
+    c.summary.add("mu_c", tf->mu_c);
+    c.summary.add("mu_c_error", tf->mu_c_error);
+  }
+  if (inv) {
+    c.summary.add("a", inv->a);
+    c.summary.add("a_error", inv->a_error);
+  }
+  if (w) {
+    w->provenance([&] {
+      std::vector<const RunInput*> v;
+      for (const auto& r : runs) v.push_back(r.get());
+      return v;
+    }());
+    w->parameters().set_attr("kind", kind);
+    w->parameters().set_attr("x", xkey);
+    w->parameters().set_attr("steady_fraction", frac);
+    h5::Group g = w->group("fit");
+    g.write_dataset<double>("x", x);
+    g.write_dataset<double>("y", y);
+    g.write_dataset<double>("y_error", y_err);
+    g.set_attr("y", kind == "bagnold" ? "mean normal stress (eq. avs), rho_s <d>^2/s^2"
+                    : kind == "transition" ? "t_c, s" : kind == "te" ? "t_e, s" : "volume fraction nu");
+    if (pl) {
+      h5::Group f = g.require_group("power_law");
+      f.set_attr("a", pl->a);
+      f.set_attr("a_error", pl->a_error);
+      f.set_attr("b", pl->b);
+      f.set_attr("b_error", pl->b_error);
+      f.set_attr("cov_lna_b", pl->cov_lna_b);
+    }
+    if (tf) {
+      h5::Group f = g.require_group("transition");
+      f.set_attr("a", tf->a);
+      f.set_attr("a_error", tf->a_error);
+      f.set_attr("mu_c", tf->mu_c);
+      f.set_attr("mu_c_error", tf->mu_c_error);
+      f.set_attr("cov", tf->cov);
+    }
+    if (inv) {
+      h5::Group f = g.require_group("inverse");
+      f.set_attr("a", inv->a);
+      f.set_attr("a_error", inv->a_error);
+    }
+  }
+  c.finish(w);
+  return 0;
+}
+
+// ------------------------------------------------------------------------------------ export
+
+int cmd_export(Context& c, const std::vector<std::string>& files) {
+  const CliOptions& o = *c.opts;
+  if (files.size() != 1) throw InputError("export: takes exactly one file (" + std::to_string(files.size()) + " given)");
+  if (!o.has("out")) throw InputError("export: --out FILE is required");
+  const std::string out = o.get("out", "");
+  if (o.flag("xdmf")) {
+    if (o.has("dataset")) throw InputError("export: --xdmf writes the snapshots; --dataset does not apply");
+    export_xdmf(files.front(), out);
+  } else {
+    const ExportInfo info = export_csv(files.front(), o.get("dataset", "/log/walls"), out);
+    c.summary.add("rows", static_cast<unsigned long long>(info.rows));
+    c.summary.add("columns", static_cast<int>(info.columns));
+  }
+  c.summary.add("out", out);
+  if (c.json()) *c.out << c.summary.str() << "\n";
+  return 0;
+}
+
+}  // namespace
+
+const char* analyze_usage() { return usage_text; }
+
+int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  const auto fail = [&](const std::string& msg, int code) {
+    err << "shearcell-analyze: " << msg << "\n";
+    return code;
+  };
+  try {
+    if (args.empty()) return fail("missing subcommand (see shearcell-analyze --help)", 2);
+    const std::string sub = args.front();
+    if (sub == "--help" || sub == "-h" || sub == "help") {
+      out << usage_text;
+      return 0;
+    }
+    if (sub == "--version") {
+      out << "shearcell-analyze " << SHEARCELL_VERSION << "\n";
+      return 0;
+    }
+    const std::vector<std::string> rest(args.begin() + 1, args.end());
+    std::set<std::string> valued, flags;
+    if (sub == "stress" || sub == "nfit") {
+      valued = with(common_valued, {"fit", "component"});
+      if (sub == "nfit") valued.erase("fit");
+      flags = {"no-series"};
+    } else if (sub == "widths") {
+      valued = with(common_valued, {"sectors", "dts", "threads"});
+    } else if (sub == "corr") {
+      valued = with(common_valued, {"max-lag"});
+    } else if (sub == "energy") {
+      valued = {"summary", "out", "steady-fraction", "smooth"};
+    } else if (sub == "profiles") {
+      valued = {"summary", "out", "from", "to", "source", "ybins", "rbins"};
+    } else if (sub == "fit") {
+      valued = {"summary", "out", "x", "steady-fraction", "smooth", "wall", "glued", "from", "to"};
+    } else if (sub == "export") {
+      valued = {"summary", "out", "dataset"};
+      flags = {"xdmf"};
+    } else {
+      return fail("unknown subcommand '" + sub + "' (valid: stress, nfit, widths, corr, energy, profiles, fit, export)", 2);
+    }
+    const CliOptions opts(sub, rest, valued, flags);
+    Context c;
+    c.subcommand = sub;
+    c.opts = &opts;
+    c.out = &out;
+    for (const auto& a : args) c.command_line += (c.command_line.empty() ? "" : " ") + a;
+    if (sub == "export") return cmd_export(c, opts.positional());
+
+    std::vector<std::string> files = opts.positional();
+    std::vector<std::string> kind;
+    if (sub == "fit" && !files.empty()) {
+      kind.push_back(files.front());
+      files.erase(files.begin());
+      if (kind.front() != "bagnold" && kind.front() != "transition" && kind.front() != "te" && kind.front() != "cp")
+        throw InputError("fit: kind '" + kind.front() + "': must be bagnold, transition, te or cp (shearcell-analyze fit KIND RUN...)");
+    }
+    if (files.empty()) throw InputError(sub + ": no run file given");
+    std::vector<std::unique_ptr<RunInput>> runs;
+    for (const auto& f : files) runs.push_back(std::make_unique<RunInput>(f));
+    if (sub == "stress") return cmd_stress(c, runs, false);
+    if (sub == "nfit") return cmd_stress(c, runs, true);
+    if (sub == "widths") return cmd_widths(c, runs);
+    if (sub == "corr") return cmd_corr(c, runs);
+    if (sub == "energy") return cmd_energy(c, runs);
+    if (sub == "profiles") return cmd_profiles(c, runs);
+    return cmd_fit(c, kind, runs);
+  } catch (const InputError& e) {
+    return fail(e.what(), 2);
+  } catch (const FileError& e) {
+    return fail(e.what(), 4);
+  } catch (const std::bad_alloc&) {
+    return fail("out of memory (use a larger --dt or a shorter range)", 1);
+  } catch (const std::exception& e) {
+    return fail(std::string("internal error: ") + e.what(), 1);
+  }
+}
+
+}  // namespace shearcell::analysis

@@ -1,0 +1,43 @@
+#pragma once
+// An analysis result file (HDF5). Written to FILE.tmp and renamed onto FILE by commit(), so a
+// half-written result never looks valid; a writer destroyed without commit() removes FILE.tmp.
+// Root attributes: format = "shearcell-analysis", result_format_version = 1, program_version,
+// subcommand, command_line. /provenance: input_files (one per line), datasets input_log_length,
+// input_t_start, input_t_end, and input_program_versions; /parameters: one attribute per option.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "checkpoints/h5.hpp"
+
+namespace shearcell::analysis {
+
+inline constexpr int result_format_version = 1;
+
+class RunInput;
+
+class ResultWriter {
+ public:
+  ResultWriter(const std::filesystem::path& out, const std::string& subcommand, const std::string& command_line);
+  ~ResultWriter();
+  ResultWriter(const ResultWriter&) = delete;
+  ResultWriter& operator=(const ResultWriter&) = delete;
+
+  h5::Group& root() { return file_.root(); }
+  h5::Group group(const std::string& name) { return file_.root().require_group(name); }
+  void provenance(const std::vector<const RunInput*>& inputs);
+  h5::Group& parameters() { return *parameters_; }
+
+  // Flush, close and rename FILE.tmp -> FILE.
+  void commit();
+
+ private:
+  std::filesystem::path out_, tmp_;
+  h5::File file_;
+  std::optional<h5::Group> parameters_;
+  bool committed_ = false;
+};
+
+}  // namespace shearcell::analysis

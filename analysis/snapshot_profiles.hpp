@@ -1,0 +1,40 @@
+#pragma once
+// Profiles (SPEC §8): velocity, volume fraction and mean diameter per y bin and radial shell,
+// for the steady window [t_from, t_to) and transiently for every twelfth of the run.
+//  * online: the run's /profiles windows; a window counts for the steady profile when it lies
+//    inside [t_from, t_to), for twelfth k when its centre lies in that twelfth; windows are
+//    averaged weighted by their n_samples (bin by bin, skipping undefined values).
+//  * snapshots: re-binned from /snapshots with the exact sphere volumes of
+//    engine/geometry/sphere_volume.hpp: y bins = ybins equal slabs of [0, H] (over the whole
+//    annulus), shells = rbins equal shells of [R_i, R_o] (over the whole height). Per snapshot
+//    nu = solid volume in the bin / the bin's volume inside the cell at that instant (a moving
+//    bottom wall at y_b cuts the slabs; y_b from the oscillation law or the /controller log);
+//    nu is the mean over snapshots, v_theta = (v_x z - v_z x)/rho and v_theta/(Omega_top rho)
+//    and d are volume-weighted means, count the mean number of centres per snapshot.
+#include <cstdint>
+#include <vector>
+
+#include "checkpoints/h5.hpp"
+#include "checkpoints/run_file.hpp"
+
+namespace shearcell::analysis {
+
+class RunInput;
+
+struct ProfileSpec {
+  double t_from = 0.0, t_to = 0.0;  // s: steady window
+  int ybins = 10, rbins = 4;        // snapshots only
+};
+
+struct ProfileResult {
+  std::vector<double> y_edges, r_edges;
+  ProfileWindow steady;                  // t_from/t_to/n_samples describe what was averaged
+  std::vector<ProfileWindow> transient;  // 12, one per twelfth of the run (n_samples 0: none)
+  std::int64_t steady_samples = 0;
+};
+
+ProfileResult online_profiles(const RunInput& run, const ProfileSpec& spec);
+ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec);
+void write_profiles(h5::Group g, const ProfileResult& p);
+
+}  // namespace shearcell::analysis

@@ -1,0 +1,175 @@
+#include "analysis/table_export.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "analysis/run_input.hpp"
+#include "checkpoints/h5.hpp"
+#include "engine/core/error.hpp"
+
+namespace shearcell::analysis {
+
+namespace {
+
+struct Column {
+  std::string name;
+  std::unique_ptr<h5::Dataset> ds;
+  std::size_t width = 1;
+};
+
+// Writes to OUT.tmp; commit() renames it onto OUT, otherwise the destructor removes it.
+class AtomicText {
+ public:
+  explicit AtomicText(const std::string& out) : out_(out), tmp_(out + ".tmp"), f_(tmp_) {
+    if (!f_) throw FileError(out + ": cannot write " + tmp_);
+  }
+  ~AtomicText() {
+    if (!done_) {
+      f_.close();
+      std::error_code ec;
+      std::filesystem::remove(tmp_, ec);
+    }
+  }
+  std::ofstream& stream() { return f_; }
+  void commit() {
+    f_.close();
+    if (!f_) throw FileError(out_ + ": write failed");
+    std::error_code ec;
+    std::filesystem::rename(tmp_, out_, ec);
+    if (ec) throw FileError(out_ + ": cannot rename " + tmp_ + " onto it: " + ec.message());
+    done_ = true;
+  }
+
+ private:
+  std::string out_, tmp_;
+  std::ofstream f_;
+  bool done_ = false;
+};
+
+std::unique_ptr<h5::Dataset> try_dataset(const h5::File& f, const std::string& path) {
+  try {
+    return std::make_unique<h5::Dataset>(f.dataset(path));
+  } catch (const FileError&) {
+    return nullptr;
+  }
+}
+
+}  // namespace
+
+ExportInfo export_csv(const std::string& file, const std::string& path, const std::string& out) {
+  if (!std::filesystem::exists(file)) throw InputError(file + ": no such file");
+  std::vector<Column> cols;
+  std::uint64_t rows = 0;
+  std::unique_ptr<h5::File> f;
+  try {
+    f = std::make_unique<h5::File>(h5::File::open_read(file));
+    if (!f->exists(path)) throw InputError(file + ": no dataset or group '" + path + "'");
+    if (auto ds = try_dataset(*f, path)) {
+      const std::string base = path.substr(path.find_last_of('/') + 1);
+      rows = ds->rows();
+      cols.push_back({base.empty() ? "value" : base, std::move(ds), 0});
+    } else {
+      const h5::Group g = f->group(path);
+      std::map<std::uint64_t, int> lengths;
+      std::vector<Column> all;
+      for (const std::string& name : g.children()) {
+        const std::string child = (path == "/" ? "" : path) + "/" + name;
+        if (auto d = try_dataset(*f, child)) {
+          lengths[d->rows()]++;
+          all.push_back({name, std::move(d), 0});
+        }
+      }
+      if (all.empty()) throw InputError(file + ": group '" + path + "' holds no dataset");
+      int best = 0;
+      for (const auto& [len, n] : lengths)
+        if (n >= best) {
+          best = n;
+          rows = len;
+        }
+      for (auto& c : all)
+        if (c.ds->rows() == rows) cols.push_back(std::move(c));
+    }
+  } catch (const FileError& e) {
+    throw InputError(e.what());
+  }
+  for (auto& c : cols) c.width = c.ds->row_size();
+
+  AtomicText text(out);
+  std::ofstream& os = text.stream();
+  bool first = true;
+  for (const auto& c : cols) {
+    for (std::size_t j = 0; j < c.width; ++j) {
+      os << (first ? "" : ",") << c.name;
+      if (c.width > 1 || c.ds->row_dims().size() > 0) os << "[" << j << "]";
+      first = false;
+    }
+  }
+  os << "\n";
+  const std::uint64_t chunk = 65536;
+  std::vector<std::vector<double>> buf(cols.size());
+  char num[40];
+  for (std::uint64_t i0 = 0; i0 < rows; i0 += chunk) {
+    const std::uint64_t i1 = std::min(rows, i0 + chunk);
+    try {
+      for (std::size_t k = 0; k < cols.size(); ++k) buf[k] = cols[k].ds->read<double>(i0, i1);
+    } catch (const FileError& e) {
+      throw InputError(e.what());
+    }
+    for (std::uint64_t i = 0; i < i1 - i0; ++i) {
+      bool first_value = true;
+      for (std::size_t k = 0; k < cols.size(); ++k)
+        for (std::size_t j = 0; j < cols[k].width; ++j) {
+          std::snprintf(num, sizeof num, "%.17g", buf[k][i * cols[k].width + j]);
+          os << (first_value ? "" : ",") << num;
+          first_value = false;
+        }
+      os << "\n";
+    }
+  }
+  std::size_t ncols = 0;
+  for (const auto& c : cols) ncols += c.width;
+  text.commit();
+  return {rows, ncols};
+}
+
+void export_xdmf(const std::string& run_file, const std::string& out) {
+  const RunInput run(run_file);
+  const std::vector<double> t = run.reader().snapshot_times();
+  if (t.empty()) throw InputError(run_file + ": /snapshots is empty; nothing to describe in XDMF");
+  const std::size_t n = run.reader().snapshot_diameters().size();
+  const std::filesystem::path out_dir = std::filesystem::absolute(out).parent_path();
+  std::string h5 = std::filesystem::relative(std::filesystem::absolute(run_file), out_dir).string();
+  if (h5.empty()) h5 = std::filesystem::absolute(run_file).string();
+  const std::string K = std::to_string(t.size()), N = std::to_string(n);
+  AtomicText text(out);
+  std::ofstream& os = text.stream();
+  os.precision(17);
+  os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+     << "  <Grid Name=\"snapshots\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  const auto slab = [&](std::size_t k, const char* ds) {
+    return "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " + N + " 3\" Type=\"HyperSlab\">"
+           "<DataItem Dimensions=\"3 3\" Format=\"XML\">" + std::to_string(k) + " 0 0 1 1 1 1 " + N + " 3</DataItem>"
+           "<DataItem Dimensions=\"" + K + " " + N + " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5 +
+           ":/snapshots/" + ds + "</DataItem></DataItem>";
+  };
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    os << "   <Grid Name=\"t" << k << "\" GridType=\"Uniform\">\n"
+       << "    <Time Value=\"" << t[k] << "\"/>\n"
+       << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\"/>\n"
+       << "    <Geometry GeometryType=\"XYZ\">" << slab(k, "r") << "</Geometry>\n"
+       << "    <Attribute Name=\"diameter\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << N
+       << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":/snapshots/d</DataItem></Attribute>\n"
+       << "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">" << slab(k, "v") << "</Attribute>\n"
+       << "    <Attribute Name=\"spin\" AttributeType=\"Vector\" Center=\"Node\">" << slab(k, "w") << "</Attribute>\n"
+       << "   </Grid>\n";
+  }
+  os << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  text.commit();
+}
+
+}  // namespace shearcell::analysis

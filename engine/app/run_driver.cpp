@@ -1,0 +1,290 @@
+#include "engine/app/run_driver.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "checkpoints/checkpoint_file.hpp"
+#include "checkpoints/run_file.hpp"
+#include "engine/app/state_io.hpp"
+#include "engine/core/error.hpp"
+#include "engine/observers/run_observers.hpp"
+#include "engine/simulation/simulation.hpp"
+
+namespace fs = std::filesystem;
+
+namespace shearcell {
+
+namespace {
+
+std::atomic<bool> g_interrupt{false};  // makes run_until return at the next event boundary
+std::atomic<bool> g_signal{false};     // SIGINT/SIGTERM received
+
+extern "C" void on_stop_signal(int) {
+  g_signal.store(true);
+  g_interrupt.store(true);
+}
+
+// Wakes the event loop once a second for the progress line and wall-clock checkpoints.
+class Ticker {
+ public:
+  Ticker() : thread_([this] {
+      while (!done_.load()) {
+        for (int k = 0; k < 20 && !done_.load(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        g_interrupt.store(true);
+      }
+    }) {}
+  ~Ticker() {
+    done_.store(true);
+    thread_.join();
+  }
+
+ private:
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
+double bottom_at(const Scene& s, double t) {
+  return s.bottom_mode == BottomMode::oscillating ? s.amplitude * std::sin(s.angular_frequency * t + s.phase) : 0.0;
+}
+
+RunHeader make_header(const Config& c, const std::string& config_text, const Simulation& sim) {
+  const Scene& s = sim.scene();
+  RunHeader h;
+  h.program_version = SHEARCELL_VERSION;
+  h.config = config_text;
+  h.geometry = std::string(geometry_name(c.cell.geometry));
+  h.n_particles = static_cast<int>(sim.particles().size());
+  h.r_inner = s.r_inner;
+  h.r_outer = s.r_outer;
+  h.height = s.height;
+  h.y_top = s.y_top;
+  h.box = {s.box.x(), s.box.y(), s.box.z()};
+  h.top_omega = s.top_omega;
+  h.bottom_omega = s.bottom_omega;
+  h.bottom_mode = std::string(bottom_mode_name(c.bottom.mode));
+  h.bottom_amplitude = c.bottom.amplitude;
+  h.bottom_angular_frequency = c.bottom.angular_frequency;
+  h.bottom_phase = c.bottom.phase;
+  h.wall_period = c.wall_period();
+  h.t_start = sim.time();
+  h.t_end = sim.time();
+  std::string walls;
+  for (int w = 0; w < 4; ++w)
+    if (c.output.log_walls[w]) walls += (walls.empty() ? "" : ",") + std::string(wall_name(static_cast<WallId>(w)));
+  h.walls_logged = walls;
+  return h;
+}
+
+// One run in progress: the simulation, the run file and its observers.
+class Run {
+ public:
+  Run(fs::path dir, Config config, std::string config_text, Simulation sim, RunFileWriter writer)
+      : dir_(std::move(dir)), config_(std::move(config)), config_text_(std::move(config_text)),
+        sim_(std::move(sim)), writer_(std::move(writer)), store_(dir_, config_.run.checkpoint_keep) {
+    const Scene& s = sim_.scene();
+    auto bottom = [&s](double t) { return bottom_at(s, t); };
+    // Observers are added in a fixed order: a checkpoint stores their sampling indices in it.
+    if (s.geometry == Geometry::couette) {
+      wall_log_ = std::make_unique<WallLogObserver>(writer_, config_.output.log_walls);
+      sim_.add_observer(wall_log_.get());
+    }
+    series_ = std::make_unique<SeriesObserver>(writer_, s, sim_.totals(), config_.output.series_dt, bottom);
+    sim_.add_observer(series_.get());
+    if (s.geometry == Geometry::couette) {
+      profiles_ = std::make_unique<ProfileObserver>(writer_, s, profile_y_edges(s, config_.output.ybins),
+                                                    profile_r_edges(s, config_.output.rbins),
+                                                    config_.output.profile_window, config_.output.profile_dt, bottom);
+      sim_.add_observer(profiles_.get());
+    }
+    if (config_.output.snapshot_dt > 0.0) {
+      snapshots_ = std::make_unique<SnapshotObserver>(writer_, config_.output.snapshot_dt);
+      sim_.add_observer(snapshots_.get());
+    }
+  }
+
+  void restore_observers(const CheckpointData& data) {
+    if (profiles_) profiles_->load(data);
+  }
+
+  void checkpoint() {
+    writer_.set_t_end(sim_.time());
+    CheckpointData data;
+    data.t = sim_.time();
+    data.config = config_text_;
+    data.run_lengths = writer_.flush();
+    store_engine_state(sim_.state(), data);
+    if (profiles_) profiles_->save(data);
+    store_.save(data);
+  }
+
+  int go(double t_end, bool progress) {
+    install_stop_handlers();
+    const bool tty = progress && isatty(STDERR_FILENO);
+    const double every = config_.run.checkpoint_every;
+    double next_ckpt = every > 0.0 ? (std::floor(sim_.time() / every) + 1.0) * every : INFINITY;
+    const auto start = std::chrono::steady_clock::now();
+    auto last_ckpt_wall = start;
+    const double t0 = sim_.time();
+    const std::uint64_t e0 = sim_.totals().events;
+    std::unique_ptr<Ticker> ticker;
+    if (tty || config_.run.checkpoint_wall > 0.0) ticker = std::make_unique<Ticker>();
+    while (true) {
+      const double segment_end = std::min(t_end, next_ckpt);
+      const StopReason why = sim_.run_until(segment_end, &g_interrupt);
+      if (why == StopReason::reached_end) {
+        if (sim_.time() >= t_end) break;
+        checkpoint();
+        next_ckpt += every;
+        continue;
+      }
+      g_interrupt.store(false);
+      if (g_signal.load()) {
+        ticker.reset();
+        checkpoint();
+        writer_.close();
+        if (tty) std::cerr << "\n";
+        std::cerr << "shearcell: stopped by signal at t = " << sim_.time() << " s; checkpoint written, continue with "
+                  << "`shearcell resume " << dir_.string() << "`\n";
+        return kExitStopped;
+      }
+      const auto now = std::chrono::steady_clock::now();
+      if (config_.run.checkpoint_wall > 0.0 &&
+          std::chrono::duration<double>(now - last_ckpt_wall).count() >= config_.run.checkpoint_wall) {
+        checkpoint();
+        last_ckpt_wall = now;
+      }
+      if (tty) {
+        const double wall = std::chrono::duration<double>(now - start).count();
+        const double rate = (sim_.totals().events - e0) / std::max(wall, 1e-9);
+        const double speed = (sim_.time() - t0) / std::max(wall, 1e-9);
+        const double eta = speed > 0.0 ? (t_end - sim_.time()) / speed : INFINITY;
+        std::fprintf(stderr, "\rshearcell: t = %.4g / %.4g s  %.3g events/s  ETA %.0f s   ", sim_.time(), t_end, rate,
+                     eta);
+      }
+    }
+    ticker.reset();
+    checkpoint();
+    writer_.close();
+    if (tty) std::fprintf(stderr, "\n");
+    return 0;
+  }
+
+  const Simulation& sim() const { return sim_; }
+
+ private:
+  fs::path dir_;
+  Config config_;
+  std::string config_text_;
+  Simulation sim_;
+  RunFileWriter writer_;
+  CheckpointStore store_;
+  std::unique_ptr<WallLogObserver> wall_log_;
+  std::unique_ptr<SeriesObserver> series_;
+  std::unique_ptr<ProfileObserver> profiles_;
+  std::unique_ptr<SnapshotObserver> snapshots_;
+};
+
+RunLayout make_layout(const Config& c, const Simulation& sim) {
+  RunLayout layout;
+  const Scene& s = sim.scene();
+  if (s.geometry == Geometry::couette) {
+    layout.y_edges = profile_y_edges(s, c.output.ybins);
+    layout.r_edges = profile_r_edges(s, c.output.rbins);
+  }
+  for (const Particle& p : sim.particles()) layout.diameters.push_back(2.0 * p.radius);
+  return layout;
+}
+
+double end_time(const Config& c, const RunOptions& o) {
+  return o.until ? *o.until : c.run.start_time + c.run.duration;
+}
+
+}  // namespace
+
+void install_stop_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+int start_run(const RunOptions& o) {
+  const Config config = load_config(o.config_path, o.overrides);
+  const fs::path dir(o.out_dir);
+  const fs::path file = dir / "run.h5";
+  std::error_code ec;
+  if (fs::exists(file, ec))
+    throw InputError("--out " + o.out_dir + " already holds a run (run.h5): continue it with `shearcell resume " +
+                     o.out_dir + "` or choose another directory");
+  fs::create_directories(dir, ec);
+  if (ec) throw FileError("cannot create output directory " + o.out_dir + ": " + ec.message());
+  const double t_end = end_time(config, o);
+  if (!(t_end >= config.run.start_time))
+    throw InputError("--until " + std::to_string(t_end) + ": must be >= run.start_time (" +
+                     std::to_string(config.run.start_time) + " s)");
+  const std::string text = to_ini(config);
+  Simulation sim(config);
+  // The run file takes its name only after the first checkpoint exists, so a run killed while
+  // starting leaves no run.h5 and can simply be started again; one that has a run.h5 can always
+  // be resumed.
+  const fs::path part = dir / "run.h5.part";
+  RunFileWriter writer = RunFileWriter::create(part, make_header(config, text, sim), make_layout(config, sim));
+  Run run(dir, config, text, std::move(sim), std::move(writer));
+  run.checkpoint();
+  fs::rename(part, file, ec);
+  if (ec) throw FileError("cannot rename " + part.string() + " to " + file.string() + ": " + ec.message());
+  return run.go(t_end, o.progress);
+}
+
+int resume_run(const RunOptions& o) {
+  const fs::path dir(o.out_dir);
+  const fs::path file = dir / "run.h5";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw FileError(file.string() + ": no run here (no run.h5)");
+  const RunHeader header = RunFileReader(file).header();
+  const Config stored = parse_config_text(header.config, {});
+  CheckpointStore store(dir, stored.run.checkpoint_keep);
+  std::optional<LoadedCheckpoint> loaded;
+  try {
+    loaded = store.load_newest_valid();
+  } catch (const FileError& e) {
+    std::cerr << "shearcell: no usable checkpoint (" << e.what() << "); starting again from t = "
+              << stored.run.start_time << " s with the stored configuration\n";
+  }
+  if (!loaded) {
+    Simulation sim(stored);
+    RunFileWriter writer = RunFileWriter::open_append(file);
+    writer.truncate_to(RunLengths{});
+    Run run(dir, stored, header.config, std::move(sim), std::move(writer));
+    run.checkpoint();
+    return run.go(end_time(stored, o), o.progress);
+  }
+  for (const auto& s : loaded->skipped)
+    std::cerr << "shearcell: skipped checkpoint " << s.path.filename().string() << ": " << s.reason << "\n";
+  if (!loaded->skipped.empty())
+    std::cerr << "shearcell: resuming from " << loaded->entry.path.filename().string() << " (t = " << loaded->data.t
+              << " s)\n";
+  const Config config = parse_config_text(loaded->data.config, {});
+  RunFileWriter writer = RunFileWriter::open_append(file);
+  writer.truncate_to(loaded->data.run_lengths);
+  Simulation sim(config, load_engine_state(loaded->data));
+  Run run(dir, config, loaded->data.config, std::move(sim), std::move(writer));
+  run.restore_observers(loaded->data);
+  const double t_end = end_time(config, o);
+  if (!(t_end >= run.sim().time())) {
+    std::cerr << "shearcell: the run is already at t = " << run.sim().time() << " s (>= " << t_end << " s)\n";
+    return 0;
+  }
+  return run.go(t_end, o.progress);
+}
+
+}  // namespace shearcell

@@ -1,0 +1,126 @@
+#include "engine/app/state_io.hpp"
+
+#include <string>
+
+#include "engine/core/error.hpp"
+
+namespace shearcell {
+
+namespace {
+
+template <class Map>
+const auto& field(const Map& m, const std::string& name, std::size_t size) {
+  const auto it = m.find(name);
+  if (it == m.end()) throw FileError("checkpoint: missing field '" + name + "'");
+  if (size != static_cast<std::size_t>(-1) && it->second.size() != size)
+    throw FileError("checkpoint: field '" + name + "' has " + std::to_string(it->second.size()) +
+                    " values, expected " + std::to_string(size));
+  return it->second;
+}
+constexpr std::size_t any = static_cast<std::size_t>(-1);
+
+}  // namespace
+
+void store_engine_state(const EngineState& s, CheckpointData& d) {
+  const std::size_t n = s.particles.size();
+  std::vector<double> r(3 * n), v(3 * n), w(3 * n), t(n), radius(n), mass(n), inertia(n), tc(n);
+  std::vector<std::uint64_t> counter(n);
+  std::vector<std::int64_t> cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Particle& p = s.particles[i];
+    for (int k = 0; k < 3; ++k) {
+      r[3 * i + k] = p.r[k];
+      v[3 * i + k] = p.v[k];
+      w[3 * i + k] = p.w[k];
+    }
+    t[i] = p.t;
+    radius[i] = p.radius;
+    mass[i] = p.mass;
+    inertia[i] = p.inertia;
+    tc[i] = p.t_collision;
+    counter[i] = p.counter;
+    cell[i] = p.cell;
+  }
+  d.f64["engine.time"] = {s.time};
+  d.f64["particles.r"] = r;
+  d.f64["particles.v"] = v;
+  d.f64["particles.w"] = w;
+  d.f64["particles.t"] = t;
+  d.f64["particles.radius"] = radius;
+  d.f64["particles.mass"] = mass;
+  d.f64["particles.inertia"] = inertia;
+  d.f64["particles.t_collision"] = tc;
+  d.u64["particles.counter"] = counter;
+  d.i64["particles.cell"] = cell;
+  d.i64["engine.next_sample"] = s.next_sample;
+  d.u64["engine.rng_state"] = {s.rng_state.begin(), s.rng_state.end()};
+  const Totals& tt = s.totals;
+  d.u64["totals.counts"] = {tt.events, tt.pair_collisions, tt.wall_collisions[0], tt.wall_collisions[1],
+                            tt.wall_collisions[2], tt.wall_collisions[3], tt.glued_collisions, tt.cell_crossings,
+                            tt.stale_events};
+  d.f64["totals.work"] = {tt.work.begin(), tt.work.end()};
+  d.f64["totals.dissipated_wall"] = {tt.dissipated_wall.begin(), tt.dissipated_wall.end()};
+  d.f64["totals.torque"] = {tt.torque.begin(), tt.torque.end()};
+  d.f64["totals.scalars"] = {tt.work_glued, tt.dissipated_glued, tt.dissipated_pp, tt.torque_glued,
+                             tt.virial, tt.ke_integral, tt.measure_from};
+}
+
+EngineState load_engine_state(const CheckpointData& d) {
+  EngineState s;
+  s.time = field(d.f64, "engine.time", 1)[0];
+  const std::size_t n = field(d.f64, "particles.t", any).size();
+  const auto& r = field(d.f64, "particles.r", 3 * n);
+  const auto& v = field(d.f64, "particles.v", 3 * n);
+  const auto& w = field(d.f64, "particles.w", 3 * n);
+  const auto& t = field(d.f64, "particles.t", n);
+  const auto& radius = field(d.f64, "particles.radius", n);
+  const auto& mass = field(d.f64, "particles.mass", n);
+  const auto& inertia = field(d.f64, "particles.inertia", n);
+  const auto& tc = field(d.f64, "particles.t_collision", n);
+  const auto& counter = field(d.u64, "particles.counter", n);
+  const auto& cell = field(d.i64, "particles.cell", n);
+  s.particles.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    Particle& p = s.particles[i];
+    p.r = Vec3(r[3 * i], r[3 * i + 1], r[3 * i + 2]);
+    p.v = Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    p.w = Vec3(w[3 * i], w[3 * i + 1], w[3 * i + 2]);
+    p.t = t[i];
+    p.radius = radius[i];
+    p.mass = mass[i];
+    p.inertia = inertia[i];
+    p.t_collision = tc[i];
+    p.counter = counter[i];
+    p.cell = static_cast<std::int32_t>(cell[i]);
+  }
+  s.next_sample = field(d.i64, "engine.next_sample", any);
+  const auto& rng = field(d.u64, "engine.rng_state", 4);
+  for (int k = 0; k < 4; ++k) s.rng_state[k] = rng[k];
+  const auto& c = field(d.u64, "totals.counts", 9);
+  Totals& tt = s.totals;
+  tt.events = c[0];
+  tt.pair_collisions = c[1];
+  for (int k = 0; k < 4; ++k) tt.wall_collisions[k] = c[2 + k];
+  tt.glued_collisions = c[6];
+  tt.cell_crossings = c[7];
+  tt.stale_events = c[8];
+  const auto& work = field(d.f64, "totals.work", 4);
+  const auto& dw = field(d.f64, "totals.dissipated_wall", 4);
+  const auto& tq = field(d.f64, "totals.torque", 4);
+  for (int k = 0; k < 4; ++k) {
+    tt.work[k] = work[k];
+    tt.dissipated_wall[k] = dw[k];
+    tt.torque[k] = tq[k];
+  }
+  const auto& sc = field(d.f64, "totals.scalars", 7);
+  tt.work_glued = sc[0];
+  tt.dissipated_glued = sc[1];
+  tt.dissipated_pp = sc[2];
+  tt.torque_glued = sc[3];
+  tt.virial = sc[4];
+  tt.ke_integral = sc[5];
+  tt.measure_from = sc[6];
+  return s;
+}
+
+}  // namespace shearcell

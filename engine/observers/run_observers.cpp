@@ -1,0 +1,191 @@
+#include "engine/observers/run_observers.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "engine/core/units.hpp"
+#include "engine/simulation/simulation.hpp"
+
+namespace shearcell {
+
+void WallLogObserver::on_wall_contact(const WallContact& c) {
+  out_.append_wall(WallRecord{c.t, static_cast<std::uint8_t>(c.wall), static_cast<std::uint8_t>(c.glued ? 1 : 0),
+                              c.pid, c.d, c.point.x(), c.point.y(), c.point.z(), c.impulse.x(), c.impulse.y(),
+                              c.impulse.z(), c.vb});
+}
+
+void SeriesObserver::sample(double t, std::span<const Particle> ps) {
+  SeriesRow row;
+  row.t = t;
+  row.ke_trans = translational_energy(ps);
+  row.ke_rot = rotational_energy(ps);
+  const double v = scene_.characteristic_speed();
+  const double unit = 0.5 * units::sphere_mass(units::mean_diameter) * v * v;
+  row.scaled_energy = unit > 0.0 ? (row.ke_trans + row.ke_rot) / static_cast<double>(ps.size()) / unit : 0.0;
+  row.Ly = angular_momentum_y(ps);
+  row.work_top = totals_.work[0];
+  row.work_bottom = totals_.work[1];
+  row.work_inner = totals_.work[2];
+  row.work_outer = totals_.work[3];
+  row.work_glued = totals_.work_glued;
+  row.dissipated_pp = totals_.dissipated_pp;
+  row.torque_top = totals_.torque[0];
+  row.torque_bottom = totals_.torque[1];
+  row.torque_inner = totals_.torque[2];
+  row.torque_outer = totals_.torque[3];
+  row.torque_glued = totals_.torque_glued;
+  row.events = static_cast<std::int64_t>(totals_.events);
+  row.collisions_pp = static_cast<std::int64_t>(totals_.pair_collisions);
+  std::uint64_t walls = totals_.glued_collisions;
+  for (auto w : totals_.wall_collisions) walls += w;
+  row.collisions_wall = static_cast<std::int64_t>(walls);
+  row.yb = bottom_(t);
+  out_.append_series(row);
+}
+
+std::vector<double> profile_y_edges(const Scene& s, int bins) {
+  std::vector<double> e(static_cast<std::size_t>(bins) + 1);
+  for (int k = 0; k <= bins; ++k) e[k] = s.height * k / bins;
+  return e;
+}
+std::vector<double> profile_r_edges(const Scene& s, int bins) {
+  std::vector<double> e(static_cast<std::size_t>(bins) + 1);
+  for (int k = 0; k <= bins; ++k) e[k] = s.r_inner + (s.r_outer - s.r_inner) * k / bins;
+  return e;
+}
+
+void ProfileObserver::Family::resize(std::size_t n) {
+  for (auto* v : {&nu, &vol, &vtheta, &vscaled, &dsum, &count}) v->assign(n, 0.0);
+}
+void ProfileObserver::Family::clear() { resize(nu.size()); }
+
+ProfileObserver::ProfileObserver(RunFileWriter& out, const Scene& scene, std::vector<double> y_edges,
+                                 std::vector<double> r_edges, double window, double dt,
+                                 std::function<double(double)> bottom)
+    : out_(out), scene_(scene), y_edges_(std::move(y_edges)), r_edges_(std::move(r_edges)), window_(window),
+      dt_(dt), bottom_(std::move(bottom)) {
+  y_.resize(y_edges_.size() - 1);
+  r_.resize(r_edges_.size() - 1);
+}
+
+void ProfileObserver::sample(double t, std::span<const Particle> ps) {
+  // Sample k belongs to window floor(t / window); a sample in a new window closes the previous.
+  const auto w = static_cast<std::int64_t>(std::floor(t / window_ * (1.0 + 1e-12)));
+  if (w != window_index_) {
+    if (window_index_ >= 0 && samples_ > 0) emit();
+    window_index_ = w;
+    samples_ = 0;
+    y_.clear();
+    r_.clear();
+  }
+  const double yb = bottom_(t);
+  const std::size_t ny = y_.nu.size(), nr = r_.nu.size();
+  std::vector<double> vy(ny, 0.0), vr(nr, 0.0);
+  const double all_y[2] = {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  for (const Particle& p : ps) {
+    const double rho = std::hypot(p.r.x(), p.r.z());
+    const double vtheta = rho > 0.0 ? (p.v.x() * p.r.z() - p.v.z() * p.r.x()) / rho : 0.0;
+    const double scaled = rho > 0.0 && scene_.top_omega != 0.0 ? vtheta / (scene_.top_omega * rho) : 0.0;
+    const double d = 2.0 * p.radius;
+    sphere_slab_bin_volumes(p.r, p.radius, y_edges_, scratch_);
+    for (const BinVolume& b : scratch_) {
+      vy[b.iy] += b.volume;
+      y_.vtheta[b.iy] += b.volume * vtheta;
+      y_.vscaled[b.iy] += b.volume * scaled;
+    }
+    sphere_bin_volumes(p.r, p.radius, all_y, r_edges_, scratch_);
+    for (const BinVolume& b : scratch_) {
+      vr[b.ir] += b.volume;
+      r_.vtheta[b.ir] += b.volume * vtheta;
+      r_.vscaled[b.ir] += b.volume * scaled;
+    }
+    const auto iy = std::upper_bound(y_edges_.begin(), y_edges_.end(), p.r.y()) - y_edges_.begin() - 1;
+    if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
+      y_.dsum[iy] += d;
+      y_.count[iy] += 1.0;
+    }
+    const auto ir = std::upper_bound(r_edges_.begin(), r_edges_.end(), rho) - r_edges_.begin() - 1;
+    if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
+      r_.dsum[ir] += d;
+      r_.count[ir] += 1.0;
+    }
+  }
+  // Bin volumes inside the cell at this instant.
+  const double area = scene_.annulus_area();
+  for (std::size_t k = 0; k < ny; ++k) {
+    const double lo = std::max(y_edges_[k], yb), hi = std::min(y_edges_[k + 1], scene_.y_top);
+    const double v = hi > lo ? area * (hi - lo) : 0.0;
+    y_.nu[k] += v > 0.0 ? vy[k] / v : 0.0;
+    y_.vol[k] += vy[k];
+  }
+  const double height = scene_.y_top - yb;
+  for (std::size_t k = 0; k < nr; ++k) {
+    const double v = units::pi * (r_edges_[k + 1] * r_edges_[k + 1] - r_edges_[k] * r_edges_[k]) * height;
+    r_.nu[k] += v > 0.0 ? vr[k] / v : 0.0;
+    r_.vol[k] += vr[k];
+  }
+  ++samples_;
+}
+
+void ProfileObserver::emit() {
+  ProfileWindow w;
+  w.t_from = static_cast<double>(window_index_) * window_;
+  w.t_to = w.t_from + window_;
+  w.n_samples = samples_;
+  auto fill = [&](const Family& f, ProfileBins& out) {
+    const std::size_t n = f.nu.size();
+    for (auto* v : {&out.nu, &out.vtheta, &out.vtheta_scaled, &out.d, &out.count}) v->assign(n, 0.0);
+    for (std::size_t k = 0; k < n; ++k) {
+      out.nu[k] = f.nu[k] / static_cast<double>(samples_);
+      out.vtheta[k] = f.vol[k] > 0.0 ? f.vtheta[k] / f.vol[k] : 0.0;
+      out.vtheta_scaled[k] = f.vol[k] > 0.0 ? f.vscaled[k] / f.vol[k] : 0.0;
+      out.d[k] = f.count[k] > 0.0 ? f.dsum[k] / f.count[k] : 0.0;
+      out.count[k] = f.count[k] / static_cast<double>(samples_);
+    }
+  };
+  fill(y_, w.y);
+  fill(r_, w.r);
+  out_.append_profile(w);
+}
+
+void ProfileObserver::save(CheckpointData& data) const {
+  data.i64["profile.window_index"] = {window_index_};
+  data.i64["profile.samples"] = {samples_};
+  for (const auto& [name, f] : {std::pair{"y", &y_}, std::pair{"r", &r_}}) {
+    const std::string p = std::string("profile.") + name + ".";
+    data.f64[p + "nu"] = f->nu;
+    data.f64[p + "vol"] = f->vol;
+    data.f64[p + "vtheta"] = f->vtheta;
+    data.f64[p + "vscaled"] = f->vscaled;
+    data.f64[p + "dsum"] = f->dsum;
+    data.f64[p + "count"] = f->count;
+  }
+}
+
+void ProfileObserver::load(const CheckpointData& data) {
+  window_index_ = data.i64.at("profile.window_index").at(0);
+  samples_ = data.i64.at("profile.samples").at(0);
+  for (const auto& [name, f] : {std::pair{"y", &y_}, std::pair{"r", &r_}}) {
+    const std::string p = std::string("profile.") + name + ".";
+    f->nu = data.f64.at(p + "nu");
+    f->vol = data.f64.at(p + "vol");
+    f->vtheta = data.f64.at(p + "vtheta");
+    f->vscaled = data.f64.at(p + "vscaled");
+    f->dsum = data.f64.at(p + "dsum");
+    f->count = data.f64.at(p + "count");
+  }
+}
+
+void SnapshotObserver::sample(double t, std::span<const Particle> ps) {
+  std::vector<double> r(3 * ps.size()), v(3 * ps.size()), w(3 * ps.size());
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      r[3 * i + k] = ps[i].r[k];
+      v[3 * i + k] = ps[i].v[k];
+      w[3 * i + k] = ps[i].w[k];
+    }
+  out_.append_snapshot(t, r, v, w);
+}
+
+}  // namespace shearcell

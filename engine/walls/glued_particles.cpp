@@ -1,0 +1,199 @@
+#include "engine/walls/glued_particles.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "engine/core/error.hpp"
+#include "engine/core/units.hpp"
+#include "engine/dynamics/contact_functions.hpp"
+#include "engine/scene/config.hpp"
+#include "engine/scene/scene.hpp"
+
+namespace shearcell {
+
+namespace {
+
+constexpr double two_pi = 2.0 * units::pi;
+
+// The search window of a particle (see the header); false when there is nothing to search.
+bool search_window(const Particle& p, double t_in, double t_out, double now, double zone,
+                   double slab, double* lo_out, double* hi_out, double* horizon) {
+  const double vy = p.v.y();
+  double lo = std::max(p.t, t_in), hi = t_out;
+  if (vy > 0.0) lo = std::max(lo, p.t + (zone - p.r.y()) / vy);
+  else if (vy < 0.0) hi = std::min(hi, p.t + (zone - p.r.y()) / vy);
+  else if (!(p.r.y() > zone)) return false;
+  if (!(hi >= lo)) return false;
+  if (std::isfinite(slab)) {
+    const double ref = std::max(now, lo);
+    double m = std::floor(ref / slab);
+    if (m * slab > ref) m -= 1.0;
+    if ((m + 1.0) * slab <= ref) m += 1.0;
+    lo = std::max(lo, m * slab);
+    const double end = (m + 1.0) * slab;
+    if (hi > end) {
+      hi = end;
+      *horizon = end;
+    }
+    if (!(hi >= lo)) return false;  // out of the zone before now
+  }
+  if (!std::isfinite(hi)) hi = lo;  // at rest under a resting wall: nothing will change
+  *lo_out = lo;
+  *hi_out = hi;
+  return true;
+}
+
+}  // namespace
+
+Vec3 glued_centre(const GluedParticle& g, double omega_top, double t) {
+  return rotate_about_y(g.c0, reduced_phase(omega_top, t, 0.0));
+}
+
+std::vector<GluedParticle> place_glued_particles(const Config& c, const Scene& s, Rng& rng) {
+  const int n = c.top.glued;
+  std::vector<GluedParticle> out;
+  out.reserve(static_cast<std::size_t>(n));
+  constexpr int max_attempts = 100000;
+  double area = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double d = c.particles.d_min == c.particles.d_max ? c.particles.d_min
+                                                            : rng.uniform(c.particles.d_min, c.particles.d_max);
+    const double a = 0.5 * d;
+    const double r_lo = s.r_inner + a, r_hi = s.r_outer - a;
+    bool placed = false;
+    for (int attempt = 0; attempt < max_attempts && !placed; ++attempt) {
+      // Uniform over the annulus area.
+      const double rho = std::sqrt(rng.uniform(r_lo * r_lo, r_hi * r_hi));
+      const double theta = rng.uniform(0.0, two_pi);
+      const Vec3 c0(rho * std::cos(theta), s.y_top, rho * std::sin(theta));
+      placed = std::none_of(out.begin(), out.end(), [&](const GluedParticle& g) {
+        return (g.c0 - c0).squaredNorm() < (g.radius + a) * (g.radius + a);
+      });
+      if (placed) out.push_back(GluedParticle{c0, a});
+    }
+    if (!placed) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "top.glued = " << n << ": cannot place glued particle " << k
+        << " without overlap after " << max_attempts << " attempts (area fraction reached "
+        << area / s.annulus_area() << "); lower top.glued";
+      throw InputError(m.str());
+    }
+    area += units::pi * a * a;
+  }
+  return out;
+}
+
+GluedSpheres::GluedSpheres(std::vector<GluedParticle> glued, double omega_top, double y_top,
+                           double r_inner, double free_radius_max, double tolerance)
+    : glued_(std::move(glued)), omega_(omega_top), y_top_(y_top), tolerance_(tolerance) {
+  const std::size_t n = glued_.size();
+  rho_.resize(n);
+  std::vector<double> theta(n);
+  for (std::size_t g = 0; g < n; ++g) {
+    const Vec3& c = glued_[g].c0;
+    rho_[g] = std::hypot(c.x(), c.z());
+    double th = std::atan2(c.z(), c.x());
+    if (th < 0.0) th += two_pi;
+    if (th >= two_pi) th = 0.0;
+    theta[g] = th;
+    max_radius_ = std::max(max_radius_, glued_[g].radius);
+  }
+  order_.resize(n);
+  std::iota(order_.begin(), order_.end(), 0);
+  std::stable_sort(order_.begin(), order_.end(),
+                   [&](std::int32_t a, std::int32_t b) { return theta[a] < theta[b]; });
+  angle_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) angle_[k] = theta[order_[k]];
+  const double sigma_max = free_radius_max + max_radius_;
+  const double x = r_inner > 0.0 ? sigma_max / (2.0 * r_inner) : 1.0;
+  half_width_ = x >= 1.0 ? units::pi : 2.0 * std::asin(x) + 1e-9;
+  if (omega_ != 0.0) slab_ = 1.0 / std::abs(omega_);
+}
+
+GluedPrediction GluedSpheres::predict(const Particle& p, double t_in, double t_out, double now) const {
+  GluedPrediction out;
+  if (glued_.empty()) return out;
+  double lo, hi;
+  if (!search_window(p, t_in, t_out, now, y_top_ - p.radius - max_radius_, slab_, &lo, &hi, &out.horizon))
+    return out;
+  const Vec3 ra = p.r + p.v * (lo - p.t), rb = p.r + p.v * (hi - p.t);
+  const double y_max = std::max(ra.y(), rb.y());
+  // Radii the segment covers: the largest at an end, the smallest at the closest approach.
+  const double dx = rb.x() - ra.x(), dz = rb.z() - ra.z();
+  const double dd = dx * dx + dz * dz;
+  const double u = dd > 0.0 ? std::clamp(-(ra.x() * dx + ra.z() * dz) / dd, 0.0, 1.0) : 0.0;
+  const double rho_min = std::hypot(ra.x() + u * dx, ra.z() + u * dz);
+  const double rho_max = std::max(std::hypot(ra.x(), ra.z()), std::hypot(rb.x(), rb.z()));
+  // Rotating-frame azimuths the particle sweeps, widened by the contact half-width.
+  const double theta_a = std::atan2(ra.z(), ra.x());
+  const double dtheta = std::remainder(std::atan2(rb.z(), rb.x()) - theta_a, two_pi);
+  const double sweep = omega_ * (hi - lo);
+  const double psi_a = reduced_phase(omega_, lo, theta_a);
+  const double off_lo = std::min(0.0, dtheta) + std::min(0.0, sweep) - half_width_;
+  const double off_hi = std::max(0.0, dtheta) + std::max(0.0, sweep) + half_width_;
+
+  const double alpha = reduced_phase(omega_, p.t, 0.0);  // wall rotation at the particle's t
+  const double ca = std::cos(alpha), sa = std::sin(alpha);
+  auto consider = [&](std::int32_t g) {
+    const GluedParticle& s = glued_[g];
+    const double sigma = p.radius + s.radius;
+    if (rho_[g] < rho_min - sigma || rho_[g] > rho_max + sigma || y_max < y_top_ - sigma) return;
+    const Vec3 c(s.c0.x() * ca + s.c0.z() * sa, s.c0.y(), -s.c0.x() * sa + s.c0.z() * ca);
+    const GluedSphereGap gap(p.r, p.v, c, omega_, sigma);
+    const double end = out.index < 0 ? hi : out.t;
+    const auto root = earliest_contact(gap, lo - p.t, end - p.t, tolerance_);
+    if (root && (out.index < 0 || p.t + *root < out.t)) {
+      out.t = p.t + *root;
+      out.index = g;
+    }
+  };
+  const std::size_t n = angle_.size();
+  if (off_hi - off_lo >= two_pi) {
+    // The whole ring, from the particle's own angle in the direction the rotation sweeps.
+    const std::size_t k0 = static_cast<std::size_t>(std::lower_bound(angle_.begin(), angle_.end(), psi_a) - angle_.begin());
+    for (std::size_t j = 0; j < n; ++j)
+      consider(order_[omega_ >= 0.0 ? (k0 + j) % n : (k0 + n - 1 - j) % n]);
+    return out;
+  }
+  double a0 = std::fmod(psi_a + off_lo, two_pi);
+  if (a0 < 0.0) a0 += two_pi;
+  const double a1 = a0 + (off_hi - off_lo);  // < a0 + 2 pi
+  // Indices [k_lo, n) and, past 2 pi, [0, k_wrap).
+  const std::size_t k_lo = static_cast<std::size_t>(std::lower_bound(angle_.begin(), angle_.end(), a0) - angle_.begin());
+  const std::size_t k_hi = static_cast<std::size_t>(std::upper_bound(angle_.begin(), angle_.end(), a1) - angle_.begin());
+  const std::size_t k_wrap = a1 >= two_pi
+      ? static_cast<std::size_t>(std::upper_bound(angle_.begin(), angle_.end(), a1 - two_pi) - angle_.begin())
+      : 0;
+  if (omega_ >= 0.0) {
+    for (std::size_t k = k_lo; k < k_hi; ++k) consider(order_[k]);
+    for (std::size_t k = 0; k < std::min(k_wrap, k_lo); ++k) consider(order_[k]);
+  } else {
+    for (std::size_t k = std::min(k_wrap, k_lo); k-- > 0;) consider(order_[k]);
+    for (std::size_t k = k_hi; k-- > k_lo;) consider(order_[k]);
+  }
+  return out;
+}
+
+GluedPrediction GluedSpheres::predict_brute_force(const Particle& p, double t_in, double t_out,
+                                                  double now) const {
+  GluedPrediction out;
+  double lo, hi;
+  if (!search_window(p, t_in, t_out, now, y_top_ - p.radius - max_radius_, slab_, &lo, &hi, &out.horizon))
+    return out;
+  const double alpha = reduced_phase(omega_, p.t, 0.0);
+  for (std::size_t g = 0; g < glued_.size(); ++g) {
+    const GluedSphereGap gap(p.r, p.v, rotate_about_y(glued_[g].c0, alpha), omega_,
+                             p.radius + glued_[g].radius);
+    const auto root = earliest_contact(gap, lo - p.t, hi - p.t, tolerance_);
+    if (root && (out.index < 0 || p.t + *root < out.t)) {
+      out.t = p.t + *root;
+      out.index = static_cast<std::int32_t>(g);
+    }
+  }
+  return out;
+}
+
+}  // namespace shearcell

@@ -1,0 +1,72 @@
+// Energy: the steady level with its blocking error, and the tangent method on a sigmoid of
+// known tangent: E = L / (1 + exp(-(t - t0)/tau)) has its maximum slope L/(4 tau) at t0, where
+// E = L/2, so the tangent crosses 0 at t_c = t0 - 2 tau and L at t_e = t0 + 2 tau.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "analysis/energy_analysis.hpp"
+#include "engine/core/error.hpp"
+
+using namespace shearcell;
+using namespace shearcell::analysis;
+
+namespace {
+struct Series {
+  std::vector<double> t, e;
+};
+Series sigmoid(double L, double t0, double tau, double t_end, double dt, double noise, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0.0, noise);
+  Series s;
+  for (double t = 0.0; t <= t_end; t += dt) {
+    s.t.push_back(t);
+    s.e.push_back(L / (1.0 + std::exp(-(t - t0) / tau)) + (noise > 0.0 ? g(rng) : 0.0));
+  }
+  return s;
+}
+}  // namespace
+
+TEST(AnalysisEnergy, TangentOfANoiseFreeSigmoid) {
+  const Series s = sigmoid(1.5, 60.0, 5.0, 200.0, 0.01, 0.0, 1);
+  const TangentResult r = tangent_method(s.t, s.e, {.steady_fraction = 0.25, .smooth = 11});
+  EXPECT_NEAR(r.t_max_slope, 60.0, 0.011);
+  EXPECT_NEAR(r.slope, 1.5 / 20.0, 1e-5);
+  EXPECT_NEAR(r.t_c, 50.0, 0.01);
+  EXPECT_NEAR(r.t_e, 70.0, 0.01);
+  EXPECT_NEAR(r.steady.mean, 1.5, 1e-6);
+}
+
+TEST(AnalysisEnergy, TangentOfANoisySigmoid) {
+  // Noise 0.01 on every sample; a 2 s moving average. Smoothing bias on t_c, t_e: ~0.07 s.
+  const Series s = sigmoid(1.5, 60.0, 5.0, 200.0, 0.01, 0.01, 2);
+  const TangentResult r = tangent_method(s.t, s.e, {.steady_fraction = 0.25, .smooth = 201});
+  EXPECT_NEAR(r.t_c, 50.0, 0.3);
+  EXPECT_NEAR(r.t_e, 70.0, 0.3);
+  EXPECT_NEAR(r.steady.mean, 1.5, 3.0 * r.steady.error);
+  EXPECT_NEAR(r.steady.error, 0.01 / std::sqrt(5000.0), 0.3 * 0.01 / std::sqrt(5000.0));
+}
+
+TEST(AnalysisEnergy, BlockingErrorSeesCorrelations) {
+  // AR(1) with phi = 0.9: the naive error underestimates by sqrt((1+phi)/(1-phi)) = 4.36.
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const int n = 1 << 17;
+  std::vector<double> x(n);
+  double y = 0.0;
+  for (auto& v : x) {
+    y = 0.9 * y + g(rng);
+    v = y;
+  }
+  const double var = 1.0 / (1.0 - 0.81);
+  const double expected = std::sqrt(var / n * (1.9 / 0.1));
+  EXPECT_NEAR(blocking_error(x), expected, 0.25 * expected);
+}
+
+TEST(AnalysisEnergy, BadSeriesAreInputErrors) {
+  const std::vector<double> t{0.0, 1.0, 2.0, 3.0}, flat{1.0, 1.0, 1.0, 1.0};
+  EXPECT_THROW(tangent_method(t, flat), InputError);
+  EXPECT_THROW(steady_level(t, std::vector<double>{1.0}, 0.25), InputError);
+  EXPECT_THROW(steady_level(t, flat, 0.0), InputError);
+}

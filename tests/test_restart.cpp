@@ -1,0 +1,262 @@
+// Exact restart (SPEC §7): a run stopped and resumed, or killed with SIGKILL at random moments
+// and resumed, writes the same wall log and reaches the same final state, bit for bit, as one
+// that ran straight through; observing never changes the trajectory; damaged checkpoints and
+// files from the future are handled.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "checkpoints/checkpoint_file.hpp"
+#include "checkpoints/h5.hpp"
+#include "checkpoints/run_file.hpp"
+#include "engine/app/state_io.hpp"
+#include "engine/observers/run_observers.hpp"
+#include "engine/simulation/simulation.hpp"
+#include "tests/support/programs.hpp"
+
+namespace fs = std::filesystem;
+
+namespace shearcell {
+namespace {
+
+using testing::run_command;
+using testing::shearcell_bin;
+
+// A short typical-cell run with every observer on, checkpoints every 0.05 s.
+const std::string kSettings =
+    " --set run.seed=5 --set run.duration=0.4 --set run.checkpoint_every=0.05 --set run.checkpoint_wall=0"
+    " --set output.profile_window=0.1 --set output.profile_dt=0.01 --set output.snapshot_dt=0.1";
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("shearcell-restart-" + std::to_string(::getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+std::string empty_config() {
+  const fs::path p = fs::temp_directory_path() / ("shearcell-empty-" + std::to_string(::getpid()) + ".ini");
+  std::ofstream(p) << "";
+  return p.string();
+}
+
+void expect_same_log(const fs::path& a, const fs::path& b) {
+  RunFileReader ra(a / "run.h5"), rb(b / "run.h5");
+  const RunLengths la = ra.lengths(), lb = rb.lengths();
+  ASSERT_EQ(la, lb) << a << " vs " << b;
+  ASSERT_GT(la.walls, 1000u);
+  const WallColumns ca = ra.read_walls(0, la.walls), cb = rb.read_walls(0, lb.walls);
+  for (std::size_t i = 0; i < ca.size(); ++i) ASSERT_EQ(ca[i], cb[i]) << "wall record " << i;
+  const auto sa = ra.series(), sb = rb.series();
+  ASSERT_EQ(sa.size(), sb.size());
+  for (std::size_t i = 0; i < sa.size(); ++i) ASSERT_EQ(sa[i], sb[i]) << "series row " << i;
+  const Profiles pa = ra.profiles(), pb = rb.profiles();
+  ASSERT_EQ(pa.windows.size(), pb.windows.size());
+  for (std::size_t i = 0; i < pa.windows.size(); ++i) ASSERT_EQ(pa.windows[i], pb.windows[i]) << "profile " << i;
+}
+
+EngineState final_state(const fs::path& dir) {
+  return load_engine_state(CheckpointStore(dir).load_newest_valid().data);
+}
+
+void expect_same_state(const EngineState& a, const EngineState& b) {
+  ASSERT_EQ(a.time, b.time);
+  ASSERT_EQ(a.totals.events, b.totals.events);
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    ASSERT_EQ(a.particles[i].r, b.particles[i].r) << i;
+    ASSERT_EQ(a.particles[i].v, b.particles[i].v) << i;
+    ASSERT_EQ(a.particles[i].w, b.particles[i].w) << i;
+    ASSERT_EQ(a.particles[i].t, b.particles[i].t) << i;
+  }
+}
+
+class Restart : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    straight_ = new fs::path(scratch("straight"));
+    const auto r = run_command(shearcell_bin() + " run " + empty_config() + kSettings + " --out " + straight_->string());
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  static void TearDownTestSuite() { delete straight_; }
+  static fs::path* straight_;
+};
+fs::path* Restart::straight_ = nullptr;
+
+TEST_F(Restart, StopAndResumeAtSeveralPointsIsBitIdentical) {
+  const fs::path dir = scratch("stepwise");
+  auto r = run_command(shearcell_bin() + " run " + empty_config() + kSettings + " --until 0.07 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* until : {"0.13", "0.2101", "0.33"}) {
+    r = run_command(shearcell_bin() + " resume " + dir.string() + " --until " + until);
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  r = run_command(shearcell_bin() + " resume " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_same_log(*straight_, dir);
+  expect_same_state(final_state(*straight_), final_state(dir));
+}
+
+// kill -9 at random moments (fixed seed), then resume until done: nothing is lost but the work
+// since the last checkpoint, and the result is the straight run's.
+TEST_F(Restart, SigkillAtRandomMomentsThenResumeIsBitIdentical) {
+  std::mt19937_64 rng(20261213);
+  std::uniform_int_distribution<int> delay_ms(20, 900);
+  const int trials = 10;
+  for (int trial = 0; trial < trials; ++trial) {
+    const fs::path dir = scratch("killed-" + std::to_string(trial));
+    int kills = 0;
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      const bool fresh = !fs::exists(dir / "run.h5");
+      const std::string cmd = fresh ? shearcell_bin() + " run " + empty_config() + kSettings + " --out " + dir.string()
+                                    : shearcell_bin() + " resume " + dir.string();
+      const pid_t pid = ::fork();
+      ASSERT_GE(pid, 0);
+      if (pid == 0) {
+        ::execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+        ::_exit(127);
+      }
+      const int wait_ms = attempt < 2 ? delay_ms(rng) : 1000000;  // at most two kills per trial
+      int status = 0;
+      bool exited = false;
+      for (int waited = 0; waited < wait_ms; waited += 5) {
+        if (::waitpid(pid, &status, WNOHANG) == pid) {
+          exited = true;
+          break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      if (!exited) {
+        ::kill(pid, SIGKILL);
+        ::waitpid(pid, &status, 0);
+        ++kills;
+        continue;
+      }
+      ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "trial " << trial << " attempt " << attempt;
+      break;
+    }
+    SCOPED_TRACE("trial " + std::to_string(trial) + " with " + std::to_string(kills) + " kills");
+    expect_same_log(*straight_, dir);
+    expect_same_state(final_state(*straight_), final_state(dir));
+  }
+}
+
+TEST_F(Restart, SigtermCheckpointsAndExitsWithTheRequeueStatus) {
+  const fs::path dir = scratch("term");
+  const std::string cmd = shearcell_bin() + " run " + empty_config() + kSettings + " --set run.duration=50 --out " + dir.string();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  while (!fs::exists(dir / "run.h5")) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 75);
+  const EngineState s = final_state(dir);
+  EXPECT_GT(s.time, 0.0);
+  EXPECT_EQ(RunFileReader(dir / "run.h5").header().t_end, s.time);
+}
+
+TEST_F(Restart, DamagedNewestCheckpointFallsBackToThePreviousOne) {
+  const fs::path dir = scratch("damaged");
+  auto r = run_command(shearcell_bin() + " run " + empty_config() + kSettings + " --until 0.2 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto list = CheckpointStore(dir).list();
+  ASSERT_GE(list.size(), 2u);
+  // Truncate the newest checkpoint to half its size.
+  const auto size = fs::file_size(list[0].path);
+  fs::resize_file(list[0].path, size / 2);
+  r = run_command(shearcell_bin() + " resume " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("skipped checkpoint"), std::string::npos) << r.output;
+  expect_same_log(*straight_, dir);
+  expect_same_state(final_state(*straight_), final_state(dir));
+}
+
+TEST_F(Restart, RunFileFromTheFutureIsRefused) {
+  const fs::path dir = scratch("future");
+  fs::create_directories(dir);
+  fs::copy_file(*straight_ / "run.h5", dir / "run.h5");
+  {
+    h5::File f = h5::File::open_write(dir / "run.h5");
+    f.root().set_attr("format_version", 2);
+  }
+  for (const std::string& cmd : {shearcell_bin() + " info " + dir.string(), shearcell_bin() + " resume " + dir.string()}) {
+    const auto r = run_command(cmd);
+    EXPECT_NE(r.status, 0) << cmd;
+    EXPECT_NE(r.output.find("newer than this program supports"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+  }
+}
+
+TEST(Observation, AllObserversOnExecutesTheSameEventsAsAllOff) {
+  const Config c = parse_config_text("", {"run.seed=13", "output.snapshot_dt=0.05", "output.profile_dt=0.005"});
+  Simulation quiet(c), watched(c);
+  const fs::path file = scratch("observed") / "run.h5";
+  fs::create_directories(file.parent_path());
+  const Scene& s = watched.scene();
+  RunLayout layout;
+  layout.y_edges = profile_y_edges(s, 10);
+  layout.r_edges = profile_r_edges(s, 4);
+  RunFileWriter writer = RunFileWriter::create(file, RunHeader{}, layout);
+  auto bottom = [](double) { return 0.0; };
+  WallLogObserver log(writer, {true, true, true, true});
+  SeriesObserver series(writer, s, watched.totals(), c.output.series_dt, bottom);
+  ProfileObserver profiles(writer, s, profile_y_edges(s, 10), profile_r_edges(s, 4), 0.05, 0.005, bottom);
+  watched.add_observer(&log);
+  watched.add_observer(&series);
+  watched.add_observer(&profiles);
+  quiet.run_until(0.3);
+  watched.run_until(0.3);
+  writer.close();
+  EXPECT_EQ(quiet.totals().events, watched.totals().events);
+  expect_same_state(quiet.state(), watched.state());
+  EXPECT_GT(RunFileReader(file).lengths().walls, 1000u);
+}
+
+TEST(Profiles, VolumeFractionsSumToTheParticlesVolume) {
+  const Config c = parse_config_text("", {"run.seed=17"});
+  Simulation sim(c);
+  sim.run_until(0.05);
+  const Scene& s = sim.scene();
+  const fs::path file = scratch("profiles") / "run.h5";
+  fs::create_directories(file.parent_path());
+  for (int bins : {1, 7, 10, 33}) {
+    RunLayout layout;
+    layout.y_edges = profile_y_edges(s, bins);
+    layout.r_edges = profile_r_edges(s, bins);
+    RunFileWriter writer = RunFileWriter::create(file, RunHeader{}, layout);
+    ProfileObserver p(writer, s, layout.y_edges, layout.r_edges, 1.0, 1.0, [](double) { return 0.0; });
+    const std::vector<Particle> ps = sim.streamed_particles();
+    p.sample(0.5, ps);
+    p.sample(1.5, ps);  // closes the window [0, 1)
+    writer.close();
+    const Profiles prof = RunFileReader(file).profiles();
+    ASSERT_EQ(prof.windows.size(), 1u);
+    double volume = 0.0;
+    for (const Particle& q : ps) volume += 4.0 / 3.0 * M_PI * q.radius * q.radius * q.radius;
+    double from_y = 0.0, from_r = 0.0;
+    for (int k = 0; k < bins; ++k) {
+      from_y += prof.windows[0].y.nu[k] * s.annulus_area() * (layout.y_edges[k + 1] - layout.y_edges[k]);
+      from_r += prof.windows[0].r.nu[k] * M_PI *
+                (layout.r_edges[k + 1] * layout.r_edges[k + 1] - layout.r_edges[k] * layout.r_edges[k]) * s.height;
+    }
+    EXPECT_NEAR(from_y / volume, 1.0, 1e-12) << bins << " y bins";
+    EXPECT_NEAR(from_r / volume, 1.0, 1e-12) << bins << " radial shells";
+  }
+}
+
+}  // namespace
+}  // namespace shearcell
