@@ -90,7 +90,8 @@ class Gen {
   double log_uniform(double lo, double hi) { return std::exp(uniform(std::log(lo), std::log(hi))); }
   Vec3 unit() {
     std::normal_distribution<double> g;
-    Vec3 u(g(rng_), g(rng_), g(rng_));
+    Vec3 u;
+    for (int a = 0; a < 3; ++a) u[a] = g(rng_);  // drawn in a fixed order
     return u.normalized();
   }
   Vec3 perpendicular_unit(const Vec3& n) {
@@ -98,8 +99,19 @@ class Gen {
     return (t - t.dot(n) * n).normalized();
   }
   Vec3 vec(double scale) { return scale * unit(); }
-  Vec3 point(double half) { return Vec3(uniform(-half, half), uniform(-half, half), uniform(-half, half)); }
-  Material material() { return Material{uniform(0.0, 1.0), uniform(0.0, 2.0), uniform(-1.0, 1.0), v0}; }
+  Vec3 point(double half) {
+    Vec3 r;
+    for (int a = 0; a < 3; ++a) r[a] = uniform(-half, half);
+    return r;
+  }
+  Material material() {
+    Material m;
+    m.epsilon = uniform(0.0, 1.0);
+    m.mu = uniform(0.0, 2.0);
+    m.beta0 = uniform(-1.0, 1.0);
+    m.v0 = v0;
+    return m;
+  }
   bool chance(double p) { return uniform(0.0, 1.0) < p; }
 
  private:
@@ -289,7 +301,11 @@ TEST(CollisionRule, SlidingRollingSwitchIsExactlyAtTheWaltonBoundary) {
   Gen g(seed);
   Worst coulomb{"sliding |J_t| - mu |J_n|"}, jump{"beta jump across the switch"};
   for (int k = 0; k < 10000; ++k) {
-    const Material mat{g.uniform(0.0, 1.0), g.uniform(0.05, 2.0), g.uniform(-0.9, 1.0), v0};
+    Material mat;
+    mat.epsilon = g.uniform(0.0, 1.0);
+    mat.mu = g.uniform(0.05, 2.0);
+    mat.beta0 = g.uniform(-0.9, 1.0);
+    mat.v0 = v0;
     const ContactLaw law(mat);
     const bool surface = k % 2 == 1;
     const Vec3 n = g.unit(), t = g.perpendicular_unit(n);

@@ -180,6 +180,11 @@ TEST(TwoBody, SpheresInASmallPeriodicBoxNeverOverlapThroughAnyImage) {
   std::printf("periodic two-body overlap scan: std::mt19937_64 seed %llu\n", static_cast<unsigned long long>(seed));
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  auto random_vec = [&] {
+    Vec3 x;
+    for (int a = 0; a < 3; ++a) x[a] = uni(rng);  // drawn in a fixed order
+    return x;
+  };
   for (double L : {3.5, 10.0}) {
     const std::string side = std::to_string(L);
     const Config config = parse_config_text(
@@ -190,9 +195,10 @@ TEST(TwoBody, SpheresInASmallPeriodicBoxNeverOverlapThroughAnyImage) {
       SCOPED_TRACE("box " + side + ", trial " + std::to_string(trial) + ", seed " + std::to_string(seed));
       // Roughly aimed at each other, so that they meet early and again through the boundaries.
       const Vec3 r1 = Vec3(0.1, 0.1, 0.1) * L;
-      const Vec3 r2 = Vec3(0.5, 0.5, 0.5) * L + 0.2 * Vec3(uni(rng), uni(rng), uni(rng));
-      const Vec3 v = 5.0 * (r2 - r1).normalized() + Vec3(uni(rng), uni(rng), uni(rng));
-      Simulation sim(config, state_of({sphere(1.0, r1, v), sphere(1.0, r2, -v + 0.3 * Vec3(uni(rng), uni(rng), uni(rng)))}));
+      const Vec3 r2 = Vec3(0.5, 0.5, 0.5) * L + 0.2 * random_vec();
+      const Vec3 v = 5.0 * (r2 - r1).normalized() + random_vec();
+      const Vec3 v2 = -v + 0.3 * random_vec();
+      Simulation sim(config, state_of({sphere(1.0, r1, v), sphere(1.0, r2, v2)}));
       double closest = 1e300;
       for (int k = 1; k <= 10000; ++k) {
         sim.run_until(1e-3 * k);

@@ -224,8 +224,18 @@ class Engine final : public EngineBase {
       if (g.index >= 0) consider(best, Event{g.t, EventKind::glued, i, g.index, 0});
       consider(best, Event{g.horizon, EventKind::horizon, i, 0, 0});
     }
-    // Pairs in the neighbouring cells.
+    // Pairs in the neighbouring cells. In the periodic box the image of a neighbour cell comes
+    // from the cell coordinates (with >= 3 cells per axis two neighbour cells touch through one
+    // image only), not from the minimum image at t_ref, which may be long before the contact.
     for (const std::int32_t* cell = grid_.neighbours_begin(a.cell); cell != grid_.neighbours_end(a.cell); ++cell) {
+      Vec3 image = Vec3::Zero();  // added to the position of a particle in *cell
+      if constexpr (Periodic) {
+        const auto cn = grid_.coords(*cell);
+        for (int axis = 0; axis < 3; ++axis) {
+          if (cn[axis] - c[axis] > 1) image[axis] = -box_[axis];
+          else if (cn[axis] - c[axis] < -1) image[axis] = box_[axis];
+        }
+      }
       for (std::int32_t j = grid_.head(*cell); j >= 0; j = grid_.next(j)) {
         if (j == i) continue;
         const Particle& b = particles[j];
@@ -233,8 +243,13 @@ class Engine final : public EngineBase {
         const Particle& hi = i < j ? b : a;
         const double t_ref = std::max(lo.t, hi.t);
         Vec3 dr = (lo.r + lo.v * (t_ref - lo.t)) - (hi.r + hi.v * (t_ref - hi.t));
-        if constexpr (Periodic) minimum_image(dr);
+        if constexpr (Periodic) dr += i < j ? -image : image;
         const Vec3 dv = lo.v - hi.v;
+        // An approach slower than the round-off of the velocities themselves is no approach: a
+        // collision could not reverse it (the impulse would vanish below the velocities' last
+        // bits), and a touching pair moving fast together would "collide now" forever.
+        const double v_scale = std::max(lo.v.cwiseAbs().maxCoeff(), hi.v.cwiseAbs().maxCoeff());
+        if (dr.dot(dv) >= -flight::resolution * (lo.radius + hi.radius) * v_scale) continue;
         const double dt = flight::pair_contact(dr, dv, lo.radius + hi.radius);
         if (dt == flight::never) continue;
         consider(best, Event{t_ref + dt, EventKind::pair, i, j, b.counter});
@@ -341,6 +356,12 @@ class Engine final : public EngineBase {
     const int w = static_cast<int>(wall);
     guard_collision(i, t, -1 - w);
     p.stream_to(t);
+    if (wall == WallId::outer && outer_.project(p) && !OuterCylinder::approaching(p)) {
+      // Only put back on the circle (no collision): its flight now runs along a chord.
+      ++p.counter;
+      predict(i);
+      return;
+    }
     SurfaceContact c;
     const ContactLaw* law = nullptr;
     switch (wall) {

@@ -1,0 +1,130 @@
+// The `shearcell` program's command line: every bad input gets one clear line on stderr and a
+// non-zero exit status; nothing already written is lost.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+#include "tests/support/programs.hpp"
+
+namespace fs = std::filesystem;
+
+namespace shearcell {
+namespace {
+
+using testing::run_command;
+using testing::shearcell_bin;
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("shearcell-cli-" + std::to_string(::getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const fs::path p = scratch(name);
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+struct BadCall {
+  std::string args;      // after the program name
+  int status;            // expected exit status
+  std::string fragment;  // expected in the message
+};
+
+TEST(Cli, BadInputsGiveOneLineAndTheDocumentedStatus) {
+  const std::string empty = write_file("empty.ini", "");
+  const std::string unknown = write_file("unknown.ini", "[cell]\nradius = 3\n");
+  const std::string malformed = write_file("malformed.ini", "[cell\nnu = 0.4\n");
+  const std::string out = scratch("bad-out").string();
+  const std::string foreign = write_file("foreign.h5", "this is not an HDF5 file\n");
+  const std::vector<BadCall> calls = {
+      {"", 2, "missing command"},
+      {"fly", 2, "unknown command"},
+      {"run", 2, "missing CONFIG"},
+      {"run " + empty, 2, "missing --out"},
+      {"run /nonexistent/x.ini --out " + out, 4, "/nonexistent/x.ini"},
+      {"run " + empty + " --set bottom.amplitude=-1 --out " + out, 2, "bottom.amplitude = -1"},
+      {"run " + empty + " --set particles.n=abc --out " + out, 2, "particles.n"},
+      {"run " + empty + " --set cell.nu=nan --out " + out, 2, "cell.nu"},
+      {"run " + empty + " --set cell.nonsense=1 --out " + out, 2, "cell.nonsense"},
+      {"run " + empty + " --set novalue --out " + out, 2, "novalue"},
+      {"run " + unknown + " --out " + out, 2, "cell.radius"},
+      {"run " + malformed + " --out " + out, 2, "malformed.ini"},
+      {"run " + empty + " --set cell.nu=0.72 --set particles.n=300 --set cell.r_inner=3 --set cell.r_outer=7 --out " +
+           out, 2, "infeasible packing"},
+      {"run " + empty + " --until -1 --out " + out, 2, "--until"},
+      {"run " + empty + " --frobnicate --out " + out, 2, "frobnicate"},
+      {"resume /nonexistent-dir", 4, "no run here"},
+      {"info /nonexistent-dir", 4, "nonexistent"},
+      {"info " + foreign, 4, "not an HDF5 file"},
+      {"keys extra", 2, "keys takes no arguments"},
+  };
+  for (const BadCall& c : calls) {
+    const auto r = run_command(shearcell_bin() + " " + c.args);
+    EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;
+    EXPECT_EQ(lines(r.output), 1) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.fragment), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(fs::path(out) / "run.h5")) << "a failed start leaves no run file";
+}
+
+TEST(Cli, AnExistingRunIsNeverOverwritten) {
+  const std::string empty = write_file("empty2.ini", "");
+  const fs::path dir = scratch("kept");
+  auto r = run_command(shearcell_bin() + " run " + empty + " --set run.duration=0.02 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto size = fs::file_size(dir / "run.h5");
+  r = run_command(shearcell_bin() + " run " + empty + " --set run.duration=0.02 --out " + dir.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("already holds a run"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::file_size(dir / "run.h5"), size);
+}
+
+TEST(Cli, TruncatedRunFileIsReportedInOneLine) {
+  const std::string empty = write_file("empty3.ini", "");
+  const fs::path dir = scratch("truncated");
+  auto r = run_command(shearcell_bin() + " run " + empty + " --set run.duration=0.05 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  fs::resize_file(dir / "run.h5", fs::file_size(dir / "run.h5") / 3);
+  for (const std::string cmd : {" info ", " resume "}) {
+    r = run_command(shearcell_bin() + cmd + dir.string());
+    EXPECT_NE(r.status, 0) << cmd;
+    EXPECT_EQ(lines(r.output), 1) << r.output;
+    EXPECT_NE(r.output.find("run.h5"), std::string::npos) << r.output;
+  }
+}
+
+TEST(Cli, HelpAndKeysDescribeTheInterface) {
+  auto r = run_command(shearcell_bin() + " --help");
+  EXPECT_EQ(r.status, 0);
+  for (const char* word : {"run CONFIG.ini", "resume DIR", "info DIR", "keys", "75"})
+    EXPECT_NE(r.output.find(word), std::string::npos) << word;
+  r = run_command(shearcell_bin() + " keys");
+  EXPECT_EQ(r.status, 0);
+  for (const char* key : {"run.seed", "cell.nu", "bottom.amplitude", "output.log_walls", "top.glued"})
+    EXPECT_NE(r.output.find(key), std::string::npos) << key;
+}
+
+TEST(Cli, InfoReportsTimeEventsAndPressure) {
+  const std::string empty = write_file("empty4.ini", "");
+  const fs::path dir = scratch("periodic");
+  auto r = run_command(shearcell_bin() + " run " + empty +
+                       " --set cell.geometry=periodic --set particles.n=500 --set particles.epsilon=1"
+                       " --set particles.mu=0 --set run.duration=0.5 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_command(shearcell_bin() + " info " + dir.string() + " --json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* key : {"\"time\": 0.5", "\"events\"", "\"collisions\"", "\"pressure\"", "\"compressibility\""})
+    EXPECT_NE(r.output.find(key), std::string::npos) << key << " in " << r.output;
+}
+
+}  // namespace
+}  // namespace shearcell
