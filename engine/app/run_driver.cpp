@@ -90,7 +90,15 @@ class Run {
       : dir_(std::move(dir)), config_(std::move(config)), config_text_(std::move(config_text)),
         sim_(std::move(sim)), writer_(std::move(writer)), store_(dir_, config_.run.checkpoint_keep) {
     const Scene& s = sim_.scene();
-    auto bottom = [&s](double t) { return bottom_at(s, t); };
+    if (s.bottom_mode == BottomMode::stress) {
+      controller_ = std::make_unique<ControllerObserver>(writer_);
+      const EngineState st = sim_.state();
+      const double dtau = config_.bottom.dtau;
+      controller_->set_last({st.controller.steps > 0 ? st.controller.origin + (st.controller.steps - 1) * dtau : st.time,
+                             st.controller.steps > 0 ? st.controller.y : 0.0, st.controller.v, 0.0});
+    }
+    ControllerObserver* ctl = controller_.get();
+    auto bottom = [&s, ctl](double t) { return ctl ? ctl->position(t) : bottom_at(s, t); };
     // Observers are added in a fixed order: a checkpoint stores their sampling indices in it.
     if (s.geometry == Geometry::couette) {
       wall_log_ = std::make_unique<WallLogObserver>(writer_, config_.output.log_walls);
@@ -108,6 +116,7 @@ class Run {
       snapshots_ = std::make_unique<SnapshotObserver>(writer_, config_.output.snapshot_dt);
       sim_.add_observer(snapshots_.get());
     }
+    if (controller_) sim_.add_observer(controller_.get());
   }
 
   void restore_observers(const CheckpointData& data) {
@@ -190,6 +199,7 @@ class Run {
   std::unique_ptr<SeriesObserver> series_;
   std::unique_ptr<ProfileObserver> profiles_;
   std::unique_ptr<SnapshotObserver> snapshots_;
+  std::unique_ptr<ControllerObserver> controller_;
 };
 
 RunLayout make_layout(const Config& c, const Simulation& sim) {
@@ -200,6 +210,12 @@ RunLayout make_layout(const Config& c, const Simulation& sim) {
     layout.r_edges = profile_r_edges(s, c.output.rbins);
   }
   for (const Particle& p : sim.particles()) layout.diameters.push_back(2.0 * p.radius);
+  for (const GluedParticle& g : sim.state().glued) {
+    layout.glued.x.push_back(g.c0.x());
+    layout.glued.y.push_back(g.c0.y());
+    layout.glued.z.push_back(g.c0.z());
+    layout.glued.d.push_back(2.0 * g.radius);
+  }
   return layout;
 }
 

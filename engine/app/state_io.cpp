@@ -61,6 +61,11 @@ void store_engine_state(const EngineState& s, CheckpointData& d) {
   d.f64["totals.work"] = {tt.work.begin(), tt.work.end()};
   d.f64["totals.dissipated_wall"] = {tt.dissipated_wall.begin(), tt.dissipated_wall.end()};
   d.f64["totals.torque"] = {tt.torque.begin(), tt.torque.end()};
+  std::vector<double> glued;
+  for (const GluedParticle& g : s.glued) glued.insert(glued.end(), {g.c0.x(), g.c0.y(), g.c0.z(), g.radius});
+  d.f64["glued"] = glued;
+  d.i64["controller.steps"] = {s.controller.steps};
+  d.f64["controller.state"] = {s.controller.origin, s.controller.y, s.controller.v, s.controller.impulse};
   d.f64["totals.scalars"] = {tt.work_glued, tt.dissipated_glued, tt.dissipated_pp, tt.torque_glued,
                              tt.virial, tt.ke_integral, tt.measure_from};
 }
@@ -120,6 +125,16 @@ EngineState load_engine_state(const CheckpointData& d) {
   tt.virial = sc[4];
   tt.ke_integral = sc[5];
   tt.measure_from = sc[6];
+  const auto& glued = field(d.f64, "glued", any);
+  if (glued.size() % 4 != 0) throw FileError("checkpoint: field 'glued' is not a list of (x, y, z, radius)");
+  for (std::size_t k = 0; k < glued.size(); k += 4)
+    s.glued.push_back(GluedParticle{Vec3(glued[k], glued[k + 1], glued[k + 2]), glued[k + 3]});
+  s.controller.steps = field(d.i64, "controller.steps", 1)[0];
+  const auto& cs = field(d.f64, "controller.state", 4);
+  s.controller.origin = cs[0];
+  s.controller.y = cs[1];
+  s.controller.v = cs[2];
+  s.controller.impulse = cs[3];
   return s;
 }
 

@@ -76,6 +76,23 @@ class ProfileObserver final : public Observer {
   std::vector<BinVolume> scratch_;
 };
 
+// The stress-controlled wall's steps (/controller); it also tells the other observers where the
+// wall is: from t_k on it moves from yb_k with velocity vb_k.
+class ControllerObserver final : public Observer {
+ public:
+  explicit ControllerObserver(RunFileWriter& out) : out_(out) {}
+  void on_controller(const ControllerStep& s) override {
+    out_.append_controller({s.t, s.yb, s.vb, s.sigma});
+    last_ = s;
+  }
+  void set_last(const ControllerStep& s) { last_ = s; }
+  double position(double t) const { return last_.yb + last_.vb * (t - last_.t); }
+
+ private:
+  RunFileWriter& out_;
+  ControllerStep last_;
+};
+
 class SnapshotObserver final : public Observer {
  public:
   SnapshotObserver(RunFileWriter& out, double dt) : out_(out), dt_(dt) {}
