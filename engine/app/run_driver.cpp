@@ -180,6 +180,7 @@ class Run {
       }
     }
     ticker.reset();
+    if (profiles_) profiles_->close_complete_window(sim_.time());
     checkpoint();
     writer_.close();
     if (tty) std::fprintf(stderr, "\n");

@@ -12,6 +12,11 @@ namespace shearcell::flight {
 
 inline constexpr double never = std::numeric_limits<double>::infinity();
 
+// Relative size of the smallest normal approach speed a collision can still reverse, against the
+// speeds involved: below ~1e-16 of them the impulse is lost in the velocities' last bits. The
+// engine treats slower approaches as none (a 50-fold margin).
+inline constexpr double resolution = 1e-14;
+
 // Two spheres at separation dr (1 minus 2) with relative velocity dv and contact distance sigma.
 inline double pair_contact(const Vec3& dr, const Vec3& dv, double sigma) {
   const double b = dr.dot(dv);

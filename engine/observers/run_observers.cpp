@@ -128,6 +128,18 @@ void ProfileObserver::sample(double t, std::span<const Particle> ps) {
   ++samples_;
 }
 
+void ProfileObserver::close_complete_window(double t) {
+  if (window_index_ < 0 || samples_ == 0) return;
+  // The window's last sample is the last multiple of dt before its end.
+  const double end = static_cast<double>(window_index_ + 1) * window_;
+  if (t + dt_ < end * (1.0 - 1e-12)) return;
+  emit();
+  ++window_index_;
+  samples_ = 0;
+  y_.clear();
+  r_.clear();
+}
+
 void ProfileObserver::emit() {
   ProfileWindow w;
   w.t_from = static_cast<double>(window_index_) * window_;

@@ -54,6 +54,8 @@ class ProfileObserver final : public Observer {
                   double window, double dt, std::function<double(double)> bottom);
   double sample_interval() const override { return dt_; }
   void sample(double t, std::span<const Particle> ps) override;
+  // Writes the current window if it is complete at time t (a run ending on a window boundary).
+  void close_complete_window(double t);
   void save(CheckpointData& data) const;
   void load(const CheckpointData& data);
 

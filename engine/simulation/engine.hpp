@@ -31,7 +31,7 @@ namespace shearcell {
 // Limits of the inelastic-collapse guard (docs/walls.md).
 namespace collapse {
 // A particle whose successive collisions come ever closer in time this many times in a row.
-inline constexpr std::uint32_t max_streak = 1000;
+inline constexpr std::uint32_t max_streak = 100000;
 // More than rate_events events within rate_window seconds of simulated time.
 inline constexpr std::uint64_t rate_events = std::uint64_t{1} << 20;
 inline constexpr double rate_window = 1e-9;

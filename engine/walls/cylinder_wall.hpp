@@ -26,6 +26,26 @@ struct OuterCylinder {
   double predict(const Particle& p) const {
     return p.t + flight::cylinder_from_inside(p.r.x(), p.r.z(), p.v.x(), p.v.z(), radius - p.radius);
   }
+  // Round-off can leave a particle at the wall just outside its contact circle, where a straight
+  // flight moving inwards may never come back inside (the wall is concave): predicted "collide
+  // now", a collision would turn that separating motion into an approaching one and back, at the
+  // same instant, forever. A particle at its contact is therefore put back on the circle (moved
+  // by round-off only); true if it was outside.
+  bool project(Particle& p) const {
+    const double R = radius - p.radius;
+    const double rho2 = p.r.x() * p.r.x() + p.r.z() * p.r.z();
+    if (!(rho2 > R * R)) return false;
+    const double f = R / std::sqrt(rho2);
+    p.r.x() *= f;
+    p.r.z() *= f;
+    while (p.r.x() * p.r.x() + p.r.z() * p.r.z() > R * R) {
+      p.r.x() *= 1.0 - 0x1p-52;
+      p.r.z() *= 1.0 - 0x1p-52;
+    }
+    return true;
+  }
+  // Whether p (at the wall) moves into it: the only case that is a collision.
+  static bool approaching(const Particle& p) { return p.r.x() * p.v.x() + p.r.z() * p.v.z() > 0.0; }
   SurfaceContact contact(const Particle& p) const {
     const double rho = std::hypot(p.r.x(), p.r.z());
     const Vec3 n(-p.r.x() / rho, 0.0, -p.r.z() / rho);

@@ -10,6 +10,7 @@
 #include "engine/dynamics/contact_functions.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
+#include "engine/walls/resolved_gap.hpp"
 
 namespace shearcell {
 
@@ -137,6 +138,7 @@ GluedPrediction GluedSpheres::predict(const Particle& p, double t_in, double t_o
 
   const double alpha = reduced_phase(omega_, p.t, 0.0);  // wall rotation at the particle's t
   const double ca = std::cos(alpha), sa = std::sin(alpha);
+  const double v_scale = p.v.cwiseAbs().maxCoeff();
   auto consider = [&](std::int32_t g) {
     const GluedParticle& s = glued_[g];
     const double sigma = p.radius + s.radius;
@@ -144,7 +146,8 @@ GluedPrediction GluedSpheres::predict(const Particle& p, double t_in, double t_o
     const Vec3 c(s.c0.x() * ca + s.c0.z() * sa, s.c0.y(), -s.c0.x() * sa + s.c0.z() * ca);
     const GluedSphereGap gap(p.r, p.v, c, omega_, sigma);
     const double end = out.index < 0 ? hi : out.t;
-    const auto root = earliest_contact(gap, lo - p.t, end - p.t, tolerance_);
+    const auto root = earliest_resolved_contact(gap, v_scale + std::abs(omega_) * rho_[g], lo - p.t,
+                                                end - p.t, tolerance_);
     if (root && (out.index < 0 || p.t + *root < out.t)) {
       out.t = p.t + *root;
       out.index = g;
@@ -187,7 +190,8 @@ GluedPrediction GluedSpheres::predict_brute_force(const Particle& p, double t_in
   for (std::size_t g = 0; g < glued_.size(); ++g) {
     const GluedSphereGap gap(p.r, p.v, rotate_about_y(glued_[g].c0, alpha), omega_,
                              p.radius + glued_[g].radius);
-    const auto root = earliest_contact(gap, lo - p.t, hi - p.t, tolerance_);
+    const auto root = earliest_resolved_contact(gap, p.v.cwiseAbs().maxCoeff() + std::abs(omega_) * rho_[g],
+                                                lo - p.t, hi - p.t, tolerance_);
     if (root && (out.index < 0 || p.t + *root < out.t)) {
       out.t = p.t + *root;
       out.index = static_cast<std::int32_t>(g);

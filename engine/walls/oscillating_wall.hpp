@@ -12,6 +12,7 @@
 #include "engine/dynamics/contact_functions.hpp"
 #include "engine/dynamics/free_flight.hpp"
 #include "engine/particles/particle.hpp"
+#include "engine/walls/resolved_gap.hpp"
 #include "engine/walls/surface_contact.hpp"
 
 namespace shearcell {
@@ -43,7 +44,8 @@ struct OscillatingBottomWall {
     if (!(s_hi >= s_lo)) return flight::never;
     const OscillatingPlaneGap gap(p.r.y(), vy, p.radius, A, angular_frequency,
                                   reduced_phase(angular_frequency, p.t, phase));
-    const auto root = earliest_contact(gap, s_lo, s_hi, tolerance);
+    const auto root = earliest_resolved_contact(gap, std::abs(vy) + std::abs(A * angular_frequency), s_lo,
+                                                s_hi, tolerance);
     return root ? p.t + *root : flight::never;
   }
   SurfaceContact contact(const Particle& p, double t) const {

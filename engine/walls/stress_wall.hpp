@@ -8,6 +8,7 @@
 // predictions are bounded by the end of the current interval, and a controller step re-predicts
 // the particles the wall can reach in the new one (engine.hpp).
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "engine/dynamics/free_flight.hpp"
@@ -48,8 +49,8 @@ struct StressBottomWall {
   // Earliest contact within the current interval (the wall's motion after t_end is not known
   // yet), or +inf.
   double predict(const Particle& p, double /*t_in*/, double /*t_out*/) const {
-    const double u = p.v.y() - v;  // approach speed < 0
-    if (!(u < 0.0)) return flight::never;
+    const double u = p.v.y() - v;  // approach speed < 0, resolvable (flight::resolution)
+    if (!(u < -flight::resolution * (std::abs(p.v.y()) + std::abs(v)))) return flight::never;
     const double t_ref = std::max(p.t, t_start);
     const double gap = p.r.y() + p.v.y() * (t_ref - p.t) - p.radius - position(t_ref);
     const double t = gap <= 0.0 ? t_ref : t_ref + gap / -u;
