@@ -356,7 +356,7 @@ class Engine final : public EngineBase {
     const int w = static_cast<int>(wall);
     guard_collision(i, t, -1 - w);
     p.stream_to(t);
-    if (wall == WallId::outer && outer_.project(p) && !OuterCylinder::approaching(p)) {
+    if (wall == WallId::outer && outer_.project(p) && !outer_.approaching(p)) {
       // Only put back on the circle (no collision): its flight now runs along a chord.
       ++p.counter;
       predict(i);

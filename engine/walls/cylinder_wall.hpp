@@ -1,6 +1,7 @@
 #pragma once
 // The stationary side walls: cylinders about the y axis. A particle of radius a touches the inner
 // cylinder at rho = R_i + a (from outside) and the outer one at rho = R_o - a (from inside).
+#include <algorithm>
 #include <cmath>
 
 #include "engine/dynamics/free_flight.hpp"
@@ -12,6 +13,10 @@ namespace shearcell {
 struct InnerCylinder {
   double radius = 0.0;
   double predict(const Particle& p) const {
+    // An inward speed below the velocities' round-off is no approach (flight::resolution).
+    const double b = p.r.x() * p.v.x() + p.r.z() * p.v.z();
+    if (!(b < -flight::resolution * (radius + p.radius) * std::max(std::abs(p.v.x()), std::abs(p.v.z()))))
+      return flight::never;
     return p.t + flight::cylinder_from_outside(p.r.x(), p.r.z(), p.v.x(), p.v.z(), radius + p.radius);
   }
   SurfaceContact contact(const Particle& p) const {
@@ -45,7 +50,11 @@ struct OuterCylinder {
     return true;
   }
   // Whether p (at the wall) moves into it: the only case that is a collision.
-  static bool approaching(const Particle& p) { return p.r.x() * p.v.x() + p.r.z() * p.v.z() > 0.0; }
+  // An outward speed below the velocities' round-off is none (flight::resolution).
+  bool approaching(const Particle& p) const {
+    return p.r.x() * p.v.x() + p.r.z() * p.v.z() >
+           flight::resolution * radius * std::max(std::abs(p.v.x()), std::abs(p.v.z()));
+  }
   SurfaceContact contact(const Particle& p) const {
     const double rho = std::hypot(p.r.x(), p.r.z());
     const Vec3 n(-p.r.x() / rho, 0.0, -p.r.z() / rho);
