@@ -201,6 +201,33 @@ TEST_F(Restart, RunFileFromTheFutureIsRefused) {
   }
 }
 
+// Every feature's state goes through the checkpoint file: glued particles with an oscillating
+// bottom, and the stress controller.
+class RestartFeatures : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RestartFeatures, StopAndResumeIsBitIdentical) {
+  const std::string settings = kSettings + " --set run.duration=0.3 " + GetParam();
+  const fs::path straight = scratch("feature-straight"), stepwise = scratch("feature-stepwise");
+  auto r = run_command(shearcell_bin() + " run " + empty_config() + settings + " --out " + straight.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_command(shearcell_bin() + " run " + empty_config() + settings + " --until 0.11 --out " + stepwise.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_command(shearcell_bin() + " resume " + stepwise.string() + " --until 0.2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_command(shearcell_bin() + " resume " + stepwise.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_same_log(straight, stepwise);
+  expect_same_state(final_state(straight), final_state(stepwise));
+  RunFileReader a(straight / "run.h5"), b(stepwise / "run.h5");
+  const auto ca = a.controller(), cb = b.controller();
+  ASSERT_EQ(ca.size(), cb.size());
+  for (std::size_t i = 0; i < ca.size(); ++i) ASSERT_EQ(ca[i], cb[i]) << "controller row " << i;
+}
+
+INSTANTIATE_TEST_SUITE_P(Features, RestartFeatures,
+                         ::testing::Values("--set top.glued=100 --set bottom.mode=oscillating --set bottom.omega=-2",
+                                           "--set top.glued=60 --set bottom.mode=stress --set bottom.dtau=0.005"));
+
 TEST(Observation, AllObserversOnExecutesTheSameEventsAsAllOff) {
   const Config c = parse_config_text("", {"run.seed=13", "output.snapshot_dt=0.05", "output.profile_dt=0.005"});
   Simulation quiet(c), watched(c);
