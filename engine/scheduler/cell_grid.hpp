@@ -62,6 +62,11 @@ class CellGrid {
   // Neighbour cells (including itself) of a cell; duplicates removed.
   const std::int32_t* neighbours_begin(std::int32_t cell) const { return &nbr_[nbr_start_[cell]]; }
   const std::int32_t* neighbours_end(std::int32_t cell) const { return &nbr_[nbr_start_[cell + 1]]; }
+  // For periodic grids: the periodic image (-1, 0 or +1 box lengths per axis) to add to the
+  // position of a particle in the neighbour cell at `neighbours_begin(cell) + k`.
+  const std::array<std::int8_t, 3>& neighbour_shift(std::int32_t cell, std::ptrdiff_t k) const {
+    return nbr_shift_[nbr_start_[cell] + k];
+  }
 
   // Intrusive doubly linked lists of particle ids per cell.
   void resize_particles(std::size_t n) {
@@ -92,6 +97,7 @@ class CellGrid {
   void build_neighbours() {
     nbr_start_.assign(head_.size() + 1, 0);
     nbr_.clear();
+    nbr_shift_.clear();
     for (std::int32_t c = 0; c < static_cast<std::int32_t>(head_.size()); ++c) {
       nbr_start_[c] = static_cast<std::int32_t>(nbr_.size());
       const auto [cx, cy, cz] = coords(c);
@@ -100,18 +106,27 @@ class CellGrid {
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
             std::array<int, 3> q{cx + dx, cy + dy, cz + dz};
+            std::array<std::int8_t, 3> shift{0, 0, 0};
             bool inside = true;
             for (int a = 0; a < 3; ++a) {
               if (q[a] < 0 || q[a] >= dims_[a]) {
-                if (periodic_[a]) q[a] = (q[a] + dims_[a]) % dims_[a];
-                else inside = false;
+                if (periodic_[a]) {
+                  // Wrapped below zero: the neighbour sits one box length down, and vice versa.
+                  shift[a] = q[a] < 0 ? -1 : 1;
+                  q[a] = (q[a] + dims_[a]) % dims_[a];
+                } else {
+                  inside = false;
+                }
               }
             }
             if (!inside) continue;
             const std::int32_t id = index(q[0], q[1], q[2]);
             bool dup = false;
             for (std::size_t k = first; k < nbr_.size(); ++k) dup = dup || nbr_[k] == id;
-            if (!dup) nbr_.push_back(id);
+            if (!dup) {
+              nbr_.push_back(id);
+              nbr_shift_.push_back(shift);
+            }
           }
     }
     nbr_start_[head_.size()] = static_cast<std::int32_t>(nbr_.size());
@@ -124,6 +139,7 @@ class CellGrid {
   std::array<bool, 3> periodic_{false, false, false};
   std::vector<std::int32_t> head_, next_, prev_;
   std::vector<std::int32_t> nbr_start_, nbr_;
+  std::vector<std::array<std::int8_t, 3>> nbr_shift_;
 };
 
 }  // namespace shearcell

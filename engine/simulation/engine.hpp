@@ -227,14 +227,12 @@ class Engine final : public EngineBase {
     // Pairs in the neighbouring cells. In the periodic box the image of a neighbour cell comes
     // from the cell coordinates (with >= 3 cells per axis two neighbour cells touch through one
     // image only), not from the minimum image at t_ref, which may be long before the contact.
-    for (const std::int32_t* cell = grid_.neighbours_begin(a.cell); cell != grid_.neighbours_end(a.cell); ++cell) {
+    const std::int32_t* first = grid_.neighbours_begin(a.cell);
+    for (const std::int32_t* cell = first; cell != grid_.neighbours_end(a.cell); ++cell) {
       Vec3 image = Vec3::Zero();  // added to the position of a particle in *cell
       if constexpr (Periodic) {
-        const auto cn = grid_.coords(*cell);
-        for (int axis = 0; axis < 3; ++axis) {
-          if (cn[axis] - c[axis] > 1) image[axis] = -box_[axis];
-          else if (cn[axis] - c[axis] < -1) image[axis] = box_[axis];
-        }
+        const auto& shift = grid_.neighbour_shift(a.cell, cell - first);
+        for (int axis = 0; axis < 3; ++axis) image[axis] = shift[axis] * box_[axis];
       }
       for (std::int32_t j = grid_.head(*cell); j >= 0; j = grid_.next(j)) {
         if (j == i) continue;
@@ -248,8 +246,10 @@ class Engine final : public EngineBase {
         // An approach slower than the round-off of the velocities themselves is no approach: a
         // collision could not reverse it (the impulse would vanish below the velocities' last
         // bits), and a touching pair moving fast together would "collide now" forever.
+        const double b_dot = dr.dot(dv);
+        if (b_dot >= 0.0) continue;  // separating: the cheap reject first
         const double v_scale = std::max(lo.v.cwiseAbs().maxCoeff(), hi.v.cwiseAbs().maxCoeff());
-        if (dr.dot(dv) >= -flight::resolution * (lo.radius + hi.radius) * v_scale) continue;
+        if (b_dot >= -flight::resolution * (lo.radius + hi.radius) * v_scale) continue;
         const double dt = flight::pair_contact(dr, dv, lo.radius + hi.radius);
         if (dt == flight::never) continue;
         consider(best, Event{t_ref + dt, EventKind::pair, i, j, b.counter});

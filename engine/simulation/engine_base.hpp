@@ -1,6 +1,7 @@
 #pragma once
 // The state every engine variant shares, and the interface the Simulation facade drives.
 #include <atomic>
+#include <limits>
 #include <vector>
 
 #include "engine/observers/observer.hpp"
@@ -31,8 +32,10 @@ class EngineBase {
 
  protected:
   // Earliest pending sample time, or +inf.
-  double next_sample_time() const;
+  double next_sample_time() const { return next_sample_time_; }
   void fire_samples(double t);
+  void refresh_next_sample_time();
+  double next_sample_time_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace shearcell

@@ -18,15 +18,16 @@ void EngineBase::add_observer(Observer* o) {
   }
   for (int w = 0; w < 4; ++w)
     if (o->wants_wall(static_cast<WallId>(w))) wall_observers[w].push_back(o);
+  refresh_next_sample_time();
 }
 
-double EngineBase::next_sample_time() const {
+void EngineBase::refresh_next_sample_time() {
   double t = std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < observers.size(); ++k) {
     const double dt = observers[k]->sample_interval();
     if (dt > 0.0) t = std::min(t, static_cast<double>(next_sample[k]) * dt);
   }
-  return t;
+  next_sample_time_ = t;
 }
 
 void EngineBase::fire_samples(double t) {
@@ -41,6 +42,7 @@ void EngineBase::fire_samples(double t) {
     observers[k]->sample(t, copy);
     ++next_sample[k];
   }
+  refresh_next_sample_time();
 }
 
 namespace {
