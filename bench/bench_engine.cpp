@@ -1,0 +1,275 @@
+// Cost of the engine's hot parts and whole-run throughput (the performance issue; results and the
+// goals they are measured against: docs/performance.md).
+//  - the collision rule: rough Walton pair, lean elastic smooth pair, particle against a surface;
+//  - pair prediction: flight::pair_contact on random pairs from neighbouring cells;
+//  - the event queue: set/top on N = 2e3, 3e4, 1e6 with random times (a "hold" model: the top
+//    particle and one random other particle get new events, as after a pair collision);
+//  - whole runs: collisions/s and events/s of the periodic elastic monodisperse hard-sphere scene
+//    (N = 2048 at phi = 0.40 and 0.50, N = 32000 at 0.40) and of the typical Couette cell, with and
+//    without the wall log. Every run is equilibrated first (20 collisions per particle, untimed).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "checkpoints/run_file.hpp"
+#include "engine/collision/collision_rule.hpp"
+#include "engine/core/rng.hpp"
+#include "engine/core/units.hpp"
+#include "engine/dynamics/free_flight.hpp"
+#include "engine/observers/run_observers.hpp"
+#include "engine/scene/config.hpp"
+#include "engine/scheduler/event_queue.hpp"
+#include "engine/simulation/simulation.hpp"
+
+using namespace shearcell;
+
+namespace {
+
+constexpr int pool_size = 4096;  // a power of two: the pools are indexed with & (pool_size - 1)
+
+Vec3 random_unit(Rng& rng) {
+  for (;;) {
+    const Vec3 p(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    const double n = p.norm();
+    if (n > 0.1 && n <= 1.0) return p / n;
+  }
+}
+
+Vec3 gaussian(Rng& rng, double sigma) { return sigma * Vec3(rng.normal(), rng.normal(), rng.normal()); }
+
+Particle random_particle(Rng& rng) {
+  Particle p;
+  p.radius = 0.5 * rng.uniform(0.9, 1.1);
+  const double d = 2.0 * p.radius;
+  p.mass = units::sphere_mass(d);
+  p.inertia = p.mass * d * d / 10.0;
+  p.v = gaussian(rng, 10.0);
+  p.w = gaussian(rng, 10.0);
+  return p;
+}
+
+// Approaching pairs at contact with their normals: what the engine hands the collision rule.
+struct PairCase {
+  Particle a, b;
+  Vec3 n;
+};
+
+std::vector<PairCase> pair_pool() {
+  Rng rng(11);
+  std::vector<PairCase> pool;
+  while (pool.size() < pool_size) {
+    PairCase c{random_particle(rng), random_particle(rng), random_unit(rng)};
+    if ((c.a.v - c.b.v).dot(c.n) < 0.0) pool.push_back(c);
+  }
+  return pool;
+}
+
+// ---- collision rule -----------------------------------------------------------------------
+
+// Each iteration collides a fresh copy of a pooled pair, so the velocities do not drift; the copy
+// (two 128-byte particles) is part of the measured time in all three benchmarks alike.
+void BM_CollidePairRough(benchmark::State& state) {
+  const auto pool = pair_pool();
+  const ContactLaw law(Material{0.6, 0.5, 0.35, 100.0});
+  std::size_t k = 0;
+  for (auto _ : state) {
+    PairCase c = pool[k++ & (pool_size - 1)];
+    const CollisionResult r = collide_pair(c.a, c.b, c.n, law);
+    benchmark::DoNotOptimize(r);
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CollidePairRough);
+
+void BM_CollidePairElasticSmooth(benchmark::State& state) {
+  const auto pool = pair_pool();
+  std::size_t k = 0;
+  for (auto _ : state) {
+    PairCase c = pool[k++ & (pool_size - 1)];
+    const Vec3 j = collide_pair_elastic_smooth(c.a, c.b, c.n);
+    benchmark::DoNotOptimize(j);
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CollidePairElasticSmooth);
+
+void BM_CollideWithSurface(benchmark::State& state) {
+  const auto pool = pair_pool();
+  const ContactLaw law(Material{0.1, 0.9, 0.35, 100.0});  // top/bottom wall material
+  std::size_t k = 0;
+  for (auto _ : state) {
+    PairCase c = pool[k++ & (pool_size - 1)];
+    const Vec3 u = c.b.v;  // a moving surface
+    const CollisionResult r = collide_with_surface(c.a, c.n, u, law);
+    benchmark::DoNotOptimize(r);
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CollideWithSurface);
+
+// ---- pair prediction ----------------------------------------------------------------------
+
+// Random pairs as the engine meets them: the partner anywhere in the 27 cells of side 1 around
+// the particle (separation up to ~2.6 <d>, so most never touch), thermal relative velocities.
+// The counter "hit" is the fraction with a contact ahead.
+void BM_PairContact(benchmark::State& state) {
+  Rng rng(12);
+  struct Case {
+    Vec3 dr, dv;
+  };
+  // A larger pool than the others: the branch predictor must not learn the outcomes.
+  constexpr std::size_t contact_pool = 1 << 16;
+  std::vector<Case> pool;
+  while (pool.size() < contact_pool) {
+    const Vec3 dr(rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5));
+    if (dr.squaredNorm() < 1.0) continue;  // no overlaps
+    pool.push_back({dr, gaussian(rng, 14.0)});
+  }
+  std::size_t k = 0, hits = 0;
+  for (auto _ : state) {
+    const Case& c = pool[k++ & (contact_pool - 1)];
+    const double t = flight::pair_contact(c.dr, c.dv, 1.0);
+    hits += t != flight::never;
+    benchmark::DoNotOptimize(t);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["hit"] = static_cast<double>(hits) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_PairContact);
+
+// ---- event queue --------------------------------------------------------------------------
+
+// N particles with random event times; each iteration takes the top event, gives its owner a new
+// one a random interval later (the mean interval between events of one particle is N times the
+// mean interval between events, scaled to 1 here) and gives a random other particle a new one
+// too, as a pair collision does for its two particles: two set() and one top() per iteration.
+void BM_EventQueue(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  Rng rng(13);
+  EventQueue q;
+  q.reset(n);
+  for (std::size_t i = 0; i < n; ++i)
+    q.set(static_cast<std::int32_t>(i), Event{rng.uniform(), EventKind::pair, 0, 0, 0});
+  // Pre-drawn intervals and partners: the generator stays out of the measured loop.
+  constexpr std::size_t draws = 1 << 16;
+  std::vector<double> dt(draws);
+  std::vector<std::int32_t> other(draws);
+  for (std::size_t k = 0; k < draws; ++k) {
+    dt[k] = -std::log(1.0 - rng.uniform());
+    other[k] = static_cast<std::int32_t>(rng.next() % n);
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const Event& top = q.top();
+    const double t = top.t;
+    const std::int32_t i = top.owner;
+    const std::size_t m = k++ & (draws - 1);
+    const std::int32_t j = other[m] == i ? (i + 1) % static_cast<std::int32_t>(n) : other[m];
+    q.set(i, Event{t + dt[m], EventKind::pair, i, j, 0});
+    q.set(j, Event{t + dt[(m + 1) & (draws - 1)], EventKind::pair, j, i, 0});
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_EventQueue)->Arg(2000)->Arg(30000)->Arg(1000000);
+
+// ---- whole runs ---------------------------------------------------------------------------
+
+std::vector<std::string> periodic_keys(int n, double nu) {
+  return {"cell.geometry=periodic", "particles.n=" + std::to_string(n), "cell.nu=" + std::to_string(nu),
+          "particles.d_min=1",      "particles.d_max=1",                "particles.epsilon=1",
+          "particles.mu=0"};
+}
+
+std::uint64_t collisions(const Totals& t) {
+  std::uint64_t c = t.pair_collisions + t.glued_collisions;
+  for (auto w : t.wall_collisions) c += w;
+  return c;
+}
+
+// An equilibrated simulation per configuration, built once per process (the 32000-particle one
+// takes seconds to pack and equilibrate), shared by the benchmarks of that configuration. The
+// observers a benchmark adds stay registered, so each configuration has one benchmark only.
+Simulation& equilibrated(const std::vector<std::string>& keys) {
+  static std::map<std::vector<std::string>, std::unique_ptr<Simulation>> cache;
+  auto& sim = cache[keys];
+  if (!sim) {
+    sim = std::make_unique<Simulation>(parse_config_text("", keys));
+    const std::uint64_t target = collisions(sim->totals()) + 20 * sim->particles().size();
+    while (collisions(sim->totals()) < target) sim->run_events(10000);
+  }
+  return *sim;
+}
+
+// Runs `chunk` events per iteration (stale predictions included, so fewer counted events) and
+// reports collisions/s and events/s per second of process CPU time, which a shared machine
+// disturbs less than the wall clock.
+void run_chunks(benchmark::State& state, Simulation& sim, std::uint64_t chunk) {
+  const Totals before = sim.totals();
+  for (auto _ : state) sim.run_events(chunk);
+  const Totals& after = sim.totals();
+  const auto c = static_cast<double>(collisions(after) - collisions(before));
+  const auto e = static_cast<double>(after.events - before.events);
+  state.counters["collisions/s"] = benchmark::Counter(c, benchmark::Counter::kIsRate);
+  state.counters["events/s"] = benchmark::Counter(e, benchmark::Counter::kIsRate);
+  state.counters["collisions/event"] = c / e;
+  state.counters["N"] = static_cast<double>(sim.particles().size());
+}
+
+void BM_RunPeriodic(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const double nu = static_cast<double>(state.range(1)) / 100.0;
+  run_chunks(state, equilibrated(periodic_keys(n, nu)), 200000);
+}
+BENCHMARK(BM_RunPeriodic)
+    ->ArgNames({"N", "phi%"})
+    ->Args({2048, 40})
+    ->Args({2048, 50})
+    ->Args({32000, 40})
+    ->Iterations(10)
+    ->Unit(benchmark::kMillisecond)
+    ;
+
+// The typical Couette cell (the default configuration: N = 2000, R_i = 8, R_o = 12, nu = 0.40).
+void BM_RunCouette(benchmark::State& state) {
+  run_chunks(state, equilibrated({}), 100000);
+}
+BENCHMARK(BM_RunCouette)->Iterations(10)->Unit(benchmark::kMillisecond);
+
+// The same cell and trajectory (observing never changes it) with every wall collision logged to
+// a run file in a temporary directory: the log's overhead against BM_RunCouette.
+void BM_RunCouetteWallLog(benchmark::State& state) {
+  // A separate copy of the equilibrated state (the cache key differs by a key that changes
+  // nothing in the dynamics), so the wall log stays attached to this one only.
+  Simulation& sim = equilibrated({"output.log_walls=all"});
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("shearcell-bench-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  RunHeader header;
+  header.config = to_ini(sim.config());
+  header.n_particles = static_cast<int>(sim.particles().size());
+  RunFileWriter writer = RunFileWriter::create(dir / "run.h5", header, RunLayout{});
+  WallLogObserver log(writer, sim.config().output.log_walls);
+  sim.add_observer(&log);
+  const std::uint64_t records0 = writer.lengths().walls;
+  run_chunks(state, sim, 100000);
+  const std::uint64_t records = writer.lengths().walls - records0;
+  writer.close();  // inside the run's share of the cost: the last buffered records are written
+  state.counters["records"] = static_cast<double>(records);
+  state.counters["file_bytes"] = static_cast<double>(std::filesystem::file_size(dir / "run.h5"));
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_RunCouetteWallLog)->Iterations(10)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
