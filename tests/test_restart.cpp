@@ -185,6 +185,18 @@ TEST_F(Restart, DamagedNewestCheckpointFallsBackToThePreviousOne) {
   expect_same_state(final_state(*straight_), final_state(dir));
 }
 
+TEST_F(Restart, NoCheckpointLeftStartsAgainFromTheStoredConfiguration) {
+  const fs::path dir = scratch("no-checkpoints");
+  auto r = run_command(shearcell_bin() + " run " + empty_config() + kSettings + " --until 0.12 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const auto& e : CheckpointStore(dir).list()) fs::resize_file(e.path, 100);  // every one damaged
+  r = run_command(shearcell_bin() + " resume " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("starting again from t = 0"), std::string::npos) << r.output;
+  expect_same_log(*straight_, dir);
+  expect_same_state(final_state(*straight_), final_state(dir));
+}
+
 TEST_F(Restart, RunFileFromTheFutureIsRefused) {
   const fs::path dir = scratch("future");
   fs::create_directories(dir);
