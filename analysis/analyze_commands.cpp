@@ -58,6 +58,8 @@ widths:   --sectors LIST (2-252)  --dts LIST (0.01Tw,0.1Tw,1Tw,10Tw,20Tw)  --thr
 corr:     --max-lag T (half the range)
 energy:   --steady-fraction F (0.25)  --smooth N samples (series length / 50)
 profiles: --source online|snapshots  --ybins N --rbins N (snapshots; 10, 4)
+          --window T (snapshots: group into windows [kT, (k+1)T) like the online profiles;
+          T in s or ending in Tw; default none: every snapshot one sample)
 fit:      --x V|CONFIG.KEY (V = |top_omega - bottom_omega|; transition: top.mu)
           --steady-fraction F (0.25)  --wall, --glued (bagnold)
 export:   --dataset PATH (/log/walls)  --xdmf
@@ -586,13 +588,20 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
   run.check_range(spec.t_from, spec.t_to);
   spec.ybins = o.integer("ybins", 10);
   spec.rbins = o.integer("rbins", 4);
+  if (o.has("window")) {
+    const std::vector<double> w = o.time_list("window", "", run.header().wall_period);
+    if (w.size() != 1 || !(w.front() > 0.0) || !std::isfinite(w.front()))
+      throw InputError("--window = '" + o.get("window", "") + "': must be one time > 0 (s, or ending in Tw)");
+    spec.window = w.front();
+  }
   std::string source = o.get("source", "");
   c.check_outputs();
   ProfileResult p;
   try {
     if (source.empty()) source = run.lengths().profiles > 0 ? "online" : "snapshots";
     if (source == "online") {
-      if (o.has("ybins") || o.has("rbins")) throw InputError("profiles: --ybins/--rbins apply to --source snapshots only");
+      if (o.has("ybins") || o.has("rbins") || o.has("window"))
+        throw InputError("profiles: --ybins/--rbins/--window apply to --source snapshots only");
       p = online_profiles(run, spec);
     } else if (source == "snapshots") {
       p = snapshot_profiles(run, spec);
@@ -608,6 +617,10 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
   c.summary.add("samples", static_cast<long long>(p.steady_samples));
   c.summary.add("t_from", spec.t_from);
   c.summary.add("t_to", spec.t_to);
+  if (spec.window > 0.0 && source == "snapshots") {
+    c.summary.add("window", spec.window);
+    c.summary.add("n_windows", static_cast<long long>(p.windows.size()));
+  }
   double nu = 0.0;
   for (double v : p.steady.y.nu) nu += v;
   c.summary.add("mean_y_nu", p.steady.y.nu.empty() ? std::nan("") : nu / static_cast<double>(p.steady.y.nu.size()));
@@ -617,6 +630,11 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
     w->parameters().set_attr("source", source);
     w->parameters().set_attr("t_from", spec.t_from);
     w->parameters().set_attr("t_to", spec.t_to);
+    if (source == "snapshots") {
+      w->parameters().set_attr("ybins", spec.ybins);
+      w->parameters().set_attr("rbins", spec.rbins);
+      w->parameters().set_attr("window", spec.window);
+    }
     write_profiles(w->group("profiles"), p);
   }
   c.finish(w);
@@ -837,7 +855,7 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
     } else if (sub == "energy") {
       valued = {"summary", "out", "steady-fraction", "smooth"};
     } else if (sub == "profiles") {
-      valued = {"summary", "out", "from", "to", "source", "ybins", "rbins"};
+      valued = {"summary", "out", "from", "to", "source", "ybins", "rbins", "window"};
     } else if (sub == "fit") {
       valued = {"summary", "out", "x", "steady-fraction", "smooth", "wall", "glued", "from", "to"};
     } else if (sub == "export") {

@@ -122,7 +122,8 @@ SensorLayout SensorLayout::sectors(int m, const CellGeometry& cell, Wall wall) {
   WallSelection sel{wall, true};
   const double a = sel.surface_area(cell) / m;
   const double b0 = horizontal ? cell.r_inner : 0.0, b1 = horizontal ? cell.r_outer : cell.height;
-  for (int k = 0; k < m; ++k) l.shapes_.push_back({l.angular_.edge(k), l.angular_.edge(k + 1), b0, b1, a});
+  // The last sector ends at 2 pi (see AngularGrid: edge(m) may round below 2 pi).
+  for (int k = 0; k < m; ++k) l.shapes_.push_back({l.angular_.edge(k), k + 1 == m ? two_pi : l.angular_.edge(k + 1), b0, b1, a});
   return l;
 }
 

@@ -60,7 +60,7 @@ class SensorLayout {
       case SensorKind::square: return square_index(x, z);
       case SensorKind::sector: {
         if (horizontal_ && !in_annulus(x, z)) return -1;
-        return angular_.index(angle_of(x, z));
+        return angular_.index_xz(x, z);
       }
       case SensorKind::ring: return ring_index(horizontal_ ? std::sqrt(x * x + z * z) : y);
       case SensorKind::wall:

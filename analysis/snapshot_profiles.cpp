@@ -70,25 +70,13 @@ int twelfth_of(double t, double t0, double t1) {
   return std::clamp(k, 0, twelfths - 1);
 }
 
-// Sums over snapshots for one family of bins: nu is the mean over snapshots of the per-snapshot
-// volume fraction; v_theta, v_theta/(Omega rho) and d are weighted by the solid volume.
+// Sums over the samples of one pool (a window, or the snapshots of the steady range or of a
+// twelfth) for one family of bins, with the online observer's conventions: nu is the mean of
+// the per-sample volume fraction, v_theta and v_theta/(Omega rho) are weighted by the solid
+// volume, d is the mean over the centres in the bin, count the centres per sample.
 struct FamilySums {
-  std::vector<double> nu, nu_n, vt, vs, d, vol, count;
-  explicit FamilySums(std::size_t n) : nu(n), nu_n(n), vt(n), vs(n), d(n), vol(n), count(n) {}
-  void add(const std::vector<double>& v, const std::vector<double>& vtv, const std::vector<double>& vsv,
-           const std::vector<double>& dv, const std::vector<double>& cnt, const std::vector<double>& cell) {
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      if (cell[i] > 0.0) {
-        nu[i] += v[i] / cell[i];
-        nu_n[i] += 1.0;
-      }
-      vt[i] += vtv[i];
-      vs[i] += vsv[i];
-      d[i] += dv[i];
-      vol[i] += v[i];
-      count[i] += cnt[i];
-    }
-  }
+  std::vector<double> nu, nu_n, vt, vs, vol, dsum, count;
+  explicit FamilySums(std::size_t n) : nu(n), nu_n(n), vt(n), vs(n), vol(n), dsum(n), count(n) {}
   ProfileBins mean(std::int64_t samples) const {
     ProfileBins b;
     const double nan = std::nan("");
@@ -96,18 +84,50 @@ struct FamilySums {
       b.nu.push_back(nu_n[i] > 0.0 ? nu[i] / nu_n[i] : nan);
       b.vtheta.push_back(vol[i] > 0.0 ? vt[i] / vol[i] : nan);
       b.vtheta_scaled.push_back(vol[i] > 0.0 ? vs[i] / vol[i] : nan);
-      b.d.push_back(vol[i] > 0.0 ? d[i] / vol[i] : nan);
+      b.d.push_back(count[i] > 0.0 ? dsum[i] / count[i] : nan);
       b.count.push_back(samples > 0 ? count[i] / static_cast<double>(samples) : nan);
     }
     return b;
   }
 };
 
-struct SnapshotSums {
+// One snapshot binned: per bin the solid volume, volume x v_theta, volume x v_theta/(Omega rho),
+// the diameters and number of the centres in it, and the bin's volume inside the cell.
+struct SampleFamily {
+  std::vector<double> vol, vt, vs, dsum, count, cell;
+  explicit SampleFamily(std::size_t n) : vol(n), vt(n), vs(n), dsum(n), count(n), cell(n) {}
+  void add_to(FamilySums& f) const {
+    for (std::size_t i = 0; i < vol.size(); ++i) {
+      if (cell[i] > 0.0) {
+        f.nu[i] += vol[i] / cell[i];
+        f.nu_n[i] += 1.0;
+      }
+      f.vt[i] += vt[i];
+      f.vs[i] += vs[i];
+      f.vol[i] += vol[i];
+      f.dsum[i] += dsum[i];
+      f.count[i] += count[i];
+    }
+  }
+};
+
+struct SampleBins {
+  SampleFamily y, r;
+  SampleBins(std::size_t ny, std::size_t nr) : y(ny), r(nr) {}
+};
+
+struct PoolSums {
   FamilySums y, r;
   std::int64_t samples = 0;
   double t_from = std::numeric_limits<double>::infinity(), t_to = -std::numeric_limits<double>::infinity();
-  SnapshotSums(std::size_t ny, std::size_t nr) : y(ny), r(nr) {}
+  PoolSums(std::size_t ny, std::size_t nr) : y(ny), r(nr) {}
+  void add(const SampleBins& b, double t) {
+    b.y.add_to(y);
+    b.r.add_to(r);
+    ++samples;
+    t_from = std::min(t_from, t);
+    t_to = std::max(t_to, t);
+  }
   ProfileWindow result() const {
     ProfileWindow w;
     w.t_from = samples ? t_from : std::nan("");
@@ -126,15 +146,14 @@ std::vector<double> linspace(double a, double b, int n) {
   return e;
 }
 
-}  // namespace
-
-ProfileResult online_profiles(const RunInput& run, const ProfileSpec& spec) {
-  const Profiles p = run.reader().profiles();
-  if (p.windows.empty()) throw InputError(run.path() + ": /profiles holds no window; use --source snapshots");
-  const double t0 = run.header().t_start, t1 = run.header().t_end;
+// The steady and transient averages of whole windows (online, or snapshots grouped in windows):
+// steady = the windows inside [spec.t_from, spec.t_to); twelfth k = the windows whose centre lies
+// in it; weighted by n_samples, bin by bin, skipping undefined values.
+void average_windows(const std::vector<ProfileWindow>& windows, const ProfileSpec& spec, double t0, double t1,
+                     const std::string& what, ProfileResult& r) {
   const double eps = 1e-9 * std::max(1.0, std::abs(t1));
   WindowMean steady, tr[twelfths];
-  for (const ProfileWindow& w : p.windows) {
+  for (const ProfileWindow& w : windows) {
     const double weight = static_cast<double>(std::max<std::int64_t>(w.n_samples, 1));
     if (w.t_from >= spec.t_from - eps && w.t_to <= spec.t_to + eps) {
       steady.y.add(w.y, weight);
@@ -151,20 +170,31 @@ ProfileResult online_profiles(const RunInput& run, const ProfileSpec& spec) {
     t.t_to = std::max(t.t_to, w.t_to);
   }
   if (steady.samples == 0)
-    throw InputError(run.path() + ": no whole profile window inside [" + fmt(spec.t_from) + ", " + fmt(spec.t_to) +
-                     ") s (windows are " + fmt(p.windows.front().t_to - p.windows.front().t_from) + " s long)");
+    throw InputError(what + ": no whole profile window inside [" + fmt(spec.t_from) + ", " + fmt(spec.t_to) +
+                     ") s (windows are " + (windows.empty() ? std::string("none") : fmt(windows.front().t_to - windows.front().t_from) + " s long") + ")");
+  r.steady = steady.result();
+  r.steady_samples = steady.samples;
+  r.transient.clear();
+  for (const auto& t : tr) r.transient.push_back(t.result());
+}
+
+}  // namespace
+
+ProfileResult online_profiles(const RunInput& run, const ProfileSpec& spec) {
+  const Profiles p = run.reader().profiles();
+  if (p.windows.empty()) throw InputError(run.path() + ": /profiles holds no window; use --source snapshots");
   ProfileResult r;
   r.y_edges = p.y_edges;
   r.r_edges = p.r_edges;
-  r.steady = steady.result();
-  r.steady_samples = steady.samples;
-  for (const auto& t : tr) r.transient.push_back(t.result());
+  average_windows(p.windows, spec, run.header().t_start, run.header().t_end, run.path(), r);
   return r;
 }
 
 ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   if (spec.ybins < 1 || spec.ybins > 10000) throw InputError("--ybins = " + std::to_string(spec.ybins) + ": must be in [1, 10000]");
   if (spec.rbins < 1 || spec.rbins > 10000) throw InputError("--rbins = " + std::to_string(spec.rbins) + ": must be in [1, 10000]");
+  if (!(spec.window >= 0.0) || !std::isfinite(spec.window))
+    throw InputError("--window = " + fmt(spec.window) + ": must be a time > 0 in s");
   const RunHeader& h = run.header();
   const RunFileReader& rd = run.reader();
   const std::vector<double> times = rd.snapshot_times();
@@ -175,7 +205,8 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   ProfileResult res;
   res.y_edges = linspace(0.0, H, spec.ybins);
   res.r_edges = linspace(ri, ro, spec.rbins);
-  const std::vector<double> wide_y{-H - 10.0, 2.0 * H + 10.0};
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<double> all_y{-inf, inf};
   std::vector<ControllerRow> ctl;
   if (h.bottom_mode == "stress") ctl = rd.controller();
   const auto bottom = [&](double t) {
@@ -189,58 +220,97 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
     return 0.0;
   };
   const double t0 = h.t_start, t1 = h.t_end;
+  const double eps = 1e-9 * std::max(1.0, std::abs(t1));
   const std::size_t ny = spec.ybins, nr = spec.rbins;
-  SnapshotSums steady(ny, nr), tr[twelfths] = {
-      {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}, {ny, nr}};
+
   std::vector<BinVolume> bins;
-  for (std::size_t k = 0; k < times.size(); ++k) {
-    const double t = times[k];
-    const bool in_steady = t >= spec.t_from && t < spec.t_to;
+  SampleBins sb(ny, nr);
+  const auto bin_snapshot = [&](std::size_t k) {
+    for (SampleFamily* f : {&sb.y, &sb.r})
+      for (auto* v : {&f->vol, &f->vt, &f->vs, &f->dsum, &f->count}) std::fill(v->begin(), v->end(), 0.0);
     const Snapshot s = rd.snapshot(k);
     const std::size_t n = std::min(diam.size(), s.r.size() / 3);
-    // Per-snapshot sums: solid volume, volume x v_theta, x v_theta/(Omega rho), x d; centres.
-    std::vector<double> yv(ny, 0.0), yvt(ny, 0.0), yvs(ny, 0.0), yd(ny, 0.0), yc(ny, 0.0);
-    std::vector<double> rv(nr, 0.0), rvt(nr, 0.0), rvs(nr, 0.0), rdd(nr, 0.0), rc(nr, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 c(s.r[3 * i], s.r[3 * i + 1], s.r[3 * i + 2]);
       const double a = 0.5 * diam[i];
       const double rho = std::hypot(c.x(), c.z());
       const double vt = rho > 0.0 ? (s.v[3 * i] * c.z() - s.v[3 * i + 2] * c.x()) / rho : 0.0;
-      const double vs = omega != 0.0 && rho > 0.0 ? vt / (omega * rho) : std::nan("");
+      const double vs = omega == 0.0 ? std::nan("") : rho > 0.0 ? vt / (omega * rho) : 0.0;
       sphere_slab_bin_volumes(c, a, res.y_edges, bins);
       for (const BinVolume& b : bins) {
-        yv[b.iy] += b.volume;
-        yvt[b.iy] += b.volume * vt;
-        yvs[b.iy] += b.volume * vs;
-        yd[b.iy] += b.volume * diam[i];
+        sb.y.vol[b.iy] += b.volume;
+        sb.y.vt[b.iy] += b.volume * vt;
+        sb.y.vs[b.iy] += b.volume * vs;
       }
-      sphere_bin_volumes(c, a, wide_y, res.r_edges, bins);
+      sphere_bin_volumes(c, a, all_y, res.r_edges, bins);
       for (const BinVolume& b : bins) {
-        rv[b.ir] += b.volume;
-        rvt[b.ir] += b.volume * vt;
-        rvs[b.ir] += b.volume * vs;
-        rdd[b.ir] += b.volume * diam[i];
+        sb.r.vol[b.ir] += b.volume;
+        sb.r.vt[b.ir] += b.volume * vt;
+        sb.r.vs[b.ir] += b.volume * vs;
       }
       const auto iy = std::upper_bound(res.y_edges.begin(), res.y_edges.end(), c.y()) - res.y_edges.begin() - 1;
-      if (iy >= 0 && static_cast<std::size_t>(iy) < ny) yc[iy] += 1.0;
+      if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
+        sb.y.dsum[iy] += diam[i];
+        sb.y.count[iy] += 1.0;
+      }
       const auto ir = std::upper_bound(res.r_edges.begin(), res.r_edges.end(), rho) - res.r_edges.begin() - 1;
-      if (ir >= 0 && static_cast<std::size_t>(ir) < nr) rc[ir] += 1.0;
+      if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
+        sb.r.dsum[ir] += diam[i];
+        sb.r.count[ir] += 1.0;
+      }
     }
-    const double yb = bottom(t);
-    std::vector<double> ycell(ny), rcell(nr);
-    for (std::size_t i = 0; i < ny; ++i)
-      ycell[i] = base * std::max(0.0, res.y_edges[i + 1] - std::max(res.y_edges[i], yb));
+    const double yb = bottom(times[k]);
+    for (std::size_t i = 0; i < ny; ++i) {
+      const double lo = std::max(res.y_edges[i], yb), hi = std::min(res.y_edges[i + 1], H);
+      sb.y.cell[i] = hi > lo ? base * (hi - lo) : 0.0;
+    }
     for (std::size_t i = 0; i < nr; ++i)
-      rcell[i] = units::pi * (res.r_edges[i + 1] * res.r_edges[i + 1] - res.r_edges[i] * res.r_edges[i]) * (H - yb);
-    const auto add = [&](SnapshotSums& m) {
-      m.y.add(yv, yvt, yvs, yd, yc, ycell);
-      m.r.add(rv, rvt, rvs, rdd, rc, rcell);
-      ++m.samples;
-      m.t_from = std::min(m.t_from, t);
-      m.t_to = std::max(m.t_to, t);
+      sb.r.cell[i] = units::pi * (res.r_edges[i + 1] * res.r_edges[i + 1] - res.r_edges[i] * res.r_edges[i]) *
+                     std::max(0.0, H - yb);
+  };
+
+  if (spec.window > 0.0) {
+    // Windows as the online profiles: sample t belongs to window floor(t / T).
+    const double T = spec.window;
+    std::int64_t cur = std::numeric_limits<std::int64_t>::min();
+    PoolSums pool(ny, nr);
+    const auto close = [&] {
+      if (pool.samples == 0) return;
+      const double from = static_cast<double>(cur) * T, to = static_cast<double>(cur + 1) * T;
+      if (from >= t0 - eps && to <= t1 + eps) {
+        ProfileWindow w = pool.result();
+        w.t_from = from;
+        w.t_to = to;
+        res.windows.push_back(std::move(w));
+      }
+      pool = PoolSums(ny, nr);
     };
-    if (in_steady) add(steady);
-    add(tr[twelfth_of(t, t0, t1)]);
+    for (std::size_t k = 0; k < times.size(); ++k) {
+      const auto w = static_cast<std::int64_t>(std::floor(times[k] / T + 1e-9));
+      if (w != cur) {
+        close();
+        cur = w;
+      }
+      const double from = static_cast<double>(w) * T, to = static_cast<double>(w + 1) * T;
+      if (!(from >= t0 - eps && to <= t1 + eps)) continue;  // a partial window: not binned
+      bin_snapshot(k);
+      pool.add(sb, times[k]);
+    }
+    close();
+    if (res.windows.empty())
+      throw InputError(run.path() + ": no whole window of --window " + fmt(T) + " s with a snapshot in the run [" +
+                       fmt(t0) + ", " + fmt(t1) + "] s");
+    average_windows(res.windows, spec, t0, t1, run.path(), res);
+    return res;
+  }
+
+  PoolSums steady(ny, nr);
+  std::vector<PoolSums> tr(twelfths, PoolSums(ny, nr));
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const double t = times[k];
+    bin_snapshot(k);
+    if (t >= spec.t_from - eps && t < spec.t_to - eps) steady.add(sb, t);
+    tr[twelfth_of(t, t0, t1)].add(sb, t);
   }
   if (steady.samples == 0)
     throw InputError(run.path() + ": no snapshot in [" + fmt(spec.t_from) + ", " + fmt(spec.t_to) + ") s");
@@ -266,41 +336,41 @@ void write_profiles(h5::Group g, const ProfileResult& p) {
   s.set_attr("n_samples", static_cast<std::int64_t>(p.steady.n_samples));
   write_bins(g.require_group("steady"), "y_", p.steady.y);
   write_bins(g.require_group("steady"), "r_", p.steady.r);
-  // Transients as [12, bins] arrays.
-  h5::Group t = g.require_group("transient");
-  std::vector<double> tf, tt;
-  std::vector<std::int64_t> ns;
-  for (const auto& w : p.transient) {
-    tf.push_back(w.t_from);
-    tt.push_back(w.t_to);
-    ns.push_back(w.n_samples);
-  }
-  t.write_dataset<double>("t_from", tf);
-  t.write_dataset<double>("t_to", tt);
-  t.write_dataset<std::int64_t>("n_samples", ns);
-  const auto flat = [&](auto member, std::size_t bins) {
-    std::vector<double> v;
-    for (const auto& w : p.transient) {
-      const std::vector<double>& b = member(w);
-      for (std::size_t i = 0; i < bins; ++i) v.push_back(i < b.size() ? b[i] : std::nan(""));
-    }
-    return v;
-  };
+  // Transients as [12, bins] arrays; snapshot windows as [windows, bins] arrays.
   const std::size_t ny = p.y_edges.size() > 0 ? p.y_edges.size() - 1 : 0, nr = p.r_edges.size() > 0 ? p.r_edges.size() - 1 : 0;
-  const hsize_t k = p.transient.size();
-  const auto put = [&](const std::string& name, const std::vector<double>& v, std::size_t bins) {
-    if (bins > 0) t.write_dataset<double>(name, v, {k, static_cast<hsize_t>(bins)});
+  const auto write_table = [&](h5::Group t, const std::vector<ProfileWindow>& rows) {
+    std::vector<double> tf, tt;
+    std::vector<std::int64_t> ns;
+    for (const auto& w : rows) {
+      tf.push_back(w.t_from);
+      tt.push_back(w.t_to);
+      ns.push_back(w.n_samples);
+    }
+    t.write_dataset<double>("t_from", tf);
+    t.write_dataset<double>("t_to", tt);
+    t.write_dataset<std::int64_t>("n_samples", ns);
+    const hsize_t k = rows.size();
+    using Member = const std::vector<double>& (*)(const ProfileBins&);
+    const std::pair<const char*, Member> fields[] = {
+        {"nu", [](const ProfileBins& b) -> const std::vector<double>& { return b.nu; }},
+        {"vtheta", [](const ProfileBins& b) -> const std::vector<double>& { return b.vtheta; }},
+        {"vtheta_scaled", [](const ProfileBins& b) -> const std::vector<double>& { return b.vtheta_scaled; }},
+        {"d", [](const ProfileBins& b) -> const std::vector<double>& { return b.d; }},
+        {"count", [](const ProfileBins& b) -> const std::vector<double>& { return b.count; }}};
+    for (const auto& [name, member] : fields)
+      for (const bool y : {true, false}) {
+        const std::size_t bins = y ? ny : nr;
+        if (bins == 0 || k == 0) continue;
+        std::vector<double> v;
+        for (const auto& w : rows) {
+          const std::vector<double>& b = member(y ? w.y : w.r);
+          for (std::size_t i = 0; i < bins; ++i) v.push_back(i < b.size() ? b[i] : std::nan(""));
+        }
+        t.write_dataset<double>(std::string(y ? "y_" : "r_") + name, v, {k, static_cast<hsize_t>(bins)});
+      }
   };
-  put("y_nu", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.y.nu; }, ny), ny);
-  put("y_vtheta", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.y.vtheta; }, ny), ny);
-  put("y_vtheta_scaled", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.y.vtheta_scaled; }, ny), ny);
-  put("y_d", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.y.d; }, ny), ny);
-  put("y_count", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.y.count; }, ny), ny);
-  put("r_nu", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.r.nu; }, nr), nr);
-  put("r_vtheta", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.r.vtheta; }, nr), nr);
-  put("r_vtheta_scaled", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.r.vtheta_scaled; }, nr), nr);
-  put("r_d", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.r.d; }, nr), nr);
-  put("r_count", flat([](const ProfileWindow& w) -> const std::vector<double>& { return w.r.count; }, nr), nr);
+  write_table(g.require_group("transient"), p.transient);
+  if (!p.windows.empty()) write_table(g.require_group("windows"), p.windows);
 }
 
 }  // namespace shearcell::analysis

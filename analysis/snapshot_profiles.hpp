@@ -8,9 +8,20 @@
 //    engine/geometry/sphere_volume.hpp: y bins = ybins equal slabs of [0, H] (over the whole
 //    annulus), shells = rbins equal shells of [R_i, R_o] (over the whole height). Per snapshot
 //    nu = solid volume in the bin / the bin's volume inside the cell at that instant (a moving
-//    bottom wall at y_b cuts the slabs; y_b from the oscillation law or the /controller log);
-//    nu is the mean over snapshots, v_theta = (v_x z - v_z x)/rho and v_theta/(Omega_top rho)
-//    and d are volume-weighted means, count the mean number of centres per snapshot.
+//    bottom wall at y_b cuts the slabs; y_b from the oscillation law or the /controller log).
+//    The conventions are the online observer's (engine/observers/run_observers.cpp):
+//      nu     mean over the samples of the per-sample volume fraction (samples in which the bin
+//             lies wholly outside the cell have no volume fraction and are skipped);
+//      vtheta (v_x z - v_z x)/rho weighted by the solid volume in the bin, pooled over samples;
+//      vtheta_scaled  v_theta/(Omega_top rho), the same weighting (undefined when Omega_top = 0);
+//      d      mean diameter of the particles whose centre is in the bin, pooled over samples;
+//      count  mean number of centres per sample.
+//    Without a window, every snapshot is one sample of one pool: the steady profile pools the
+//    snapshots with t in [t_from, t_to), twelfth k those with t in it. With window T > 0 the
+//    snapshots are grouped like the online profiles: window k = [k T, (k+1) T) holds the
+//    samples with floor(t / T) = k (within 1e-9 of a window), only windows wholly inside the
+//    run's [t_start, t_end] count, and the windows are then averaged exactly as the online ones
+//    (so with snapshot_dt = profile_dt and the same bins the two agree to rounding).
 #include <cstdint>
 #include <vector>
 
@@ -24,6 +35,7 @@ class RunInput;
 struct ProfileSpec {
   double t_from = 0.0, t_to = 0.0;  // s: steady window
   int ybins = 10, rbins = 4;        // snapshots only
+  double window = 0.0;              // snapshots only: s; > 0 groups snapshots into windows
 };
 
 struct ProfileResult {
@@ -31,6 +43,7 @@ struct ProfileResult {
   ProfileWindow steady;                  // t_from/t_to/n_samples describe what was averaged
   std::vector<ProfileWindow> transient;  // 12, one per twelfth of the run (n_samples 0: none)
   std::int64_t steady_samples = 0;
+  std::vector<ProfileWindow> windows;    // snapshots with a window: every whole window (as /profiles)
 };
 
 ProfileResult online_profiles(const RunInput& run, const ProfileSpec& spec);

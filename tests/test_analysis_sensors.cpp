@@ -165,3 +165,79 @@ TEST(AnalysisSensors, BadLayoutsAreInputErrors) {
     EXPECT_NE(std::string(e.what()).find("square:30"), std::string::npos) << e.what();
   }
 }
+
+TEST(AnalysisSensors, FastSectorIndexEqualsTheEdgeComparison) {
+  // AngularGrid::index skips the edge table when theta is not within rounding of an edge; it
+  // must agree with index_by_edges (the definition) everywhere, including on and next to edges.
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(0.0, two_pi);
+  std::vector<int> ms;
+  for (int m = 1; m <= 300; ++m) ms.push_back(m);
+  for (int m : {997, 4096, 65536, 100000}) ms.push_back(m);
+  std::size_t checked = 0;
+  for (int m : ms) {
+    const AngularGrid g(m);
+    const auto check = [&](double th) {
+      if (!(th >= 0.0 && th < two_pi)) return;
+      const int k = g.index(th);
+      ASSERT_EQ(k, g.index_by_edges(th)) << "m " << m << " theta " << th;
+      // The last sector also holds [edge(m), 2 pi) when the double edge(m) rounds below 2 pi.
+      ASSERT_GE(k, 0);
+      ASSERT_LT(k, m) << "theta " << th;
+      ASSERT_TRUE(g.edge(k) <= th && (th < g.edge(k + 1) || k == m - 1)) << "m " << m << " theta " << th;
+      ++checked;
+    };
+    for (int i = 0; i < 2000; ++i) check(u(rng));
+    for (int k = 0; k <= m; k += std::max(1, m / 300)) {
+      double e = g.edge(k);
+      check(e);
+      double up = e, down = e;
+      for (int s = 0; s < 4; ++s) {
+        up = std::nextafter(up, 10.0);
+        down = std::nextafter(down, -1.0);
+        check(up);
+        check(down);
+      }
+    }
+    check(std::nextafter(two_pi, 0.0));
+    check(angle_of(10.0, -1e-300));  // atan2 just below 0 maps to the largest double below 2 pi
+  }
+  EXPECT_GT(checked, 600000u);
+}
+
+TEST(AnalysisSensors, SectorOfAPointWithoutAtan2EqualsTheAtan2Convention) {
+  std::mt19937_64 rng(91);
+  std::uniform_real_distribution<double> u(-12.0, 12.0), ang(0.0, two_pi);
+  double worst = 0.0;
+  std::size_t checked = 0;
+  const auto point = [&](double x, double z, const AngularGrid& g) {
+    ASSERT_EQ(g.index_xz(x, z), g.index(angle_of(x, z))) << "x " << x << " z " << z << " m " << g.size();
+    ++checked;
+  };
+  for (int i = 0; i < 200000; ++i) {
+    const double x = u(rng), z = u(rng);
+    const double d = std::abs(approx_angle(x, z) - angle_of(x, z));
+    worst = std::max(worst, std::min(d, two_pi - d));
+  }
+  EXPECT_LT(worst, 0.1 * angle_guard);
+  for (int m : {1, 2, 3, 7, 11, 15, 64, 251, 252, 1000, 100000}) {
+    const AngularGrid g(m);
+    for (int i = 0; i < 20000; ++i) point(u(rng), u(rng), g);
+    // On and around the edges, at several radii, and on the axes (signed zeros).
+    for (int k = 0; k <= m; k += std::max(1, m / 400))
+      for (const double r : {1.0, 8.0, 10.3, 12.0}) {
+        const double th = g.edge(k);
+        const double x = r * std::cos(th), z = r * std::sin(th);
+        for (int dx = -2; dx <= 2; ++dx)
+          for (int dz = -2; dz <= 2; ++dz) {
+            double xx = x, zz = z;
+            for (int s = 0; s < std::abs(dx); ++s) xx = std::nextafter(xx, dx > 0 ? 1e9 : -1e9);
+            for (int s = 0; s < std::abs(dz); ++s) zz = std::nextafter(zz, dz > 0 ? 1e9 : -1e9);
+            point(xx, zz, g);
+          }
+      }
+    for (const double x : {-10.0, -0.0, 0.0, 10.0, 1e-300, -1e-300})
+      for (const double z : {-10.0, -0.0, 0.0, 10.0, 1e-300, -1e-300}) point(x, z, g);
+  }
+  EXPECT_GT(checked, 300000u);
+}

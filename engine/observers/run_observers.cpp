@@ -56,7 +56,7 @@ std::vector<double> profile_r_edges(const Scene& s, int bins) {
 }
 
 void ProfileObserver::Family::resize(std::size_t n) {
-  for (auto* v : {&nu, &vol, &vtheta, &vscaled, &dsum, &count}) v->assign(n, 0.0);
+  for (auto* v : {&nu, &vol, &vtheta, &vscaled, &dsum, &count, &inside}) v->assign(n, 0.0);
 }
 void ProfileObserver::Family::clear() { resize(nu.size()); }
 
@@ -116,13 +116,20 @@ void ProfileObserver::sample(double t, std::span<const Particle> ps) {
   for (std::size_t k = 0; k < ny; ++k) {
     const double lo = std::max(y_edges_[k], yb), hi = std::min(y_edges_[k + 1], scene_.y_top);
     const double v = hi > lo ? area * (hi - lo) : 0.0;
-    y_.nu[k] += v > 0.0 ? vy[k] / v : 0.0;
+    // A bin wholly outside the cell at this instant has no volume fraction: the sample is skipped.
+    if (v > 0.0) {
+      y_.nu[k] += vy[k] / v;
+      y_.inside[k] += 1.0;
+    }
     y_.vol[k] += vy[k];
   }
   const double height = scene_.y_top - yb;
   for (std::size_t k = 0; k < nr; ++k) {
     const double v = units::pi * (r_edges_[k + 1] * r_edges_[k + 1] - r_edges_[k] * r_edges_[k]) * height;
-    r_.nu[k] += v > 0.0 ? vr[k] / v : 0.0;
+    if (v > 0.0) {
+      r_.nu[k] += vr[k] / v;
+      r_.inside[k] += 1.0;
+    }
     r_.vol[k] += vr[k];
   }
   ++samples_;
@@ -149,7 +156,7 @@ void ProfileObserver::emit() {
     const std::size_t n = f.nu.size();
     for (auto* v : {&out.nu, &out.vtheta, &out.vtheta_scaled, &out.d, &out.count}) v->assign(n, 0.0);
     for (std::size_t k = 0; k < n; ++k) {
-      out.nu[k] = f.nu[k] / static_cast<double>(samples_);
+      out.nu[k] = f.inside[k] > 0.0 ? f.nu[k] / f.inside[k] : std::numeric_limits<double>::quiet_NaN();
       out.vtheta[k] = f.vol[k] > 0.0 ? f.vtheta[k] / f.vol[k] : 0.0;
       out.vtheta_scaled[k] = f.vol[k] > 0.0 ? f.vscaled[k] / f.vol[k] : 0.0;
       out.d[k] = f.count[k] > 0.0 ? f.dsum[k] / f.count[k] : 0.0;
@@ -172,6 +179,7 @@ void ProfileObserver::save(CheckpointData& data) const {
     data.f64[p + "vscaled"] = f->vscaled;
     data.f64[p + "dsum"] = f->dsum;
     data.f64[p + "count"] = f->count;
+    data.f64[p + "inside"] = f->inside;
   }
 }
 
@@ -186,6 +194,7 @@ void ProfileObserver::load(const CheckpointData& data) {
     f->vscaled = data.f64.at(p + "vscaled");
     f->dsum = data.f64.at(p + "dsum");
     f->count = data.f64.at(p + "count");
+    f->inside = data.f64.at(p + "inside");
   }
 }
 

@@ -62,6 +62,7 @@ class ProfileObserver final : public Observer {
  private:
   struct Family {
     std::vector<double> nu, vol, vtheta, vscaled, dsum, count;
+    std::vector<double> inside;  // samples at which the bin had volume inside the cell
     void resize(std::size_t n);
     void clear();
   };
