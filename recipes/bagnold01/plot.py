@@ -1,0 +1,46 @@
+#!/usr/bin/python3
+"""bagnold01: constant-pressure runs vs shear rate V: (a) volume fraction nu from the settled
+bottom-wall position (fit cp, power law when >= 3 runs); (b) velocity profiles; (c) bottom-wall
+normal stress PDFs, square sensors, dt = dtau = T_w/25, steady window; (d) scaled energy."""
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from plotlib import COLORS, Plot, energy_panel, note, pdf_panel, profile_panel  # noqa: E402
+
+P = Plot("bagnold01")
+fig, ax = P.figure(1, 4, w=2.4, h=2.4, title=f"bagnold01: constant pressure ({P.R.scale} scale)")
+f = P.fit("bagnold01-cp")
+a = ax[0, 0]
+if f is not None:
+    x, y, err = (f[f"fit/{k}"][()] for k in ("x", "y", "y_error"))
+    a.errorbar(x, y, yerr=err, fmt="o", color="k", mfc="white", ms=4)
+    P.data.put("a/V", x, "rad/s")
+    P.data.put("a/nu", y, "1")
+    P.data.put("a/nu_error", err, "1")
+    if "fit/power_law" in f:
+        pl = f["fit/power_law"].attrs
+        xs = np.geomspace(x.min(), x.max(), 50)
+        a.plot(xs, pl["a"] * xs ** pl["b"], "k-", lw=0.8)
+        note(a, f"ν = a V^b, b = {pl['b']:.3f}±{pl['b_error']:.2g}", loc=(0.03, 0.1))
+else:
+    note(a, "fit failed: " + P.fit_error("bagnold01-cp")[:60])
+a.set_xscale("log")
+a.set_xlabel("V [rad/s]")
+a.set_ylabel(r"$\nu$")
+a.set_title("(a) volume fraction", loc="left")
+for i, e in enumerate(P.entries()):
+    c = COLORS[i % len(COLORS)]
+    profile_panel(P, ax[0, 1], e, density=False, transients=False, key=f"b/{e.key}",
+                  style={"color": c, "label": e.legend})
+    pdf_panel(P, ax[0, 2], P.result(e.scene, "stress-bottom-square1.09-dt0.04Tw"), f"c/{e.key}",
+              fit=None, color=c, marker="o-", label=e.legend, xlabel=False)
+    energy_panel(P, ax[0, 3], e, key=f"d/{e.key}", color=c, label=e.legend, steady=False)
+ax[0, 1].legend(loc="lower right")
+ax[0, 1].set_title("(b) velocity profiles", loc="left")
+ax[0, 2].set_xlabel(r"$\sigma_n/\langle\sigma_n\rangle$")
+ax[0, 2].set_title("(c) bottom-wall stress PDF", loc="left")
+ax[0, 3].set_title("(d) scaled energy", loc="left")
+P.save(fig)

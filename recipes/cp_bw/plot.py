@@ -1,0 +1,31 @@
+#!/usr/bin/python3
+"""cp_bw: position of the stress-controlled bottom wall h = y_b (in <d>; 0 is its rest position,
+a distance H = 10.54 <d> from the top wall) vs time for several shear rates V (/controller, or
+/series yb when the controller log is empty)."""
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from plotlib import COLORS, Plot, note  # noqa: E402
+
+P = Plot("cp_bw")
+fig, ax = P.figure(1, 1, w=4.0, h=2.8, title=f"cp_bw: bottom-wall position under constant pressure ({P.R.scale} scale)")
+a = ax[0, 0]
+empty = []
+for i, e in enumerate(P.entries()):
+    run = P.run(e.scene)
+    src = "controller" if run["controller/t"].shape[0] > 0 else "series"
+    if src == "series":
+        empty.append(e.legend)
+    t, yb = run[f"{src}/t"][()], run[f"{src}/yb"][()]
+    a.plot(t, yb, lw=0.9, color=COLORS[i % len(COLORS)], label=e.legend)
+    P.data.put(f"{e.key}/t", t, "s", source=src)
+    P.data.put(f"{e.key}/yb", yb, "<d>", source=src)
+if empty:
+    note(a, "no controller log (wall did not move) for: " + ", ".join(empty), loc=(0.03, 0.1))
+a.set_xlabel("t [s]")
+a.set_ylabel(r"h = $y_b$ [$\langle d\rangle$]")
+a.legend(loc="best")
+P.save(fig)

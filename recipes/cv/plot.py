@@ -1,0 +1,57 @@
+#!/usr/bin/python3
+"""cv: constant-volume runs (glued particles, no oscillations) vs shear rate V: (a) mean normal
+stress on the bottom wall (eq. avs, steady window) vs V, log-log, nu = 40 % (circles) and 50 %
+(triangles) with the Bagnold fits <sigma> = a V^b; at nu = 40 %: (b) velocity profiles, (c)
+bottom-wall stress PDFs (square sensors, dt = T_w/25), (d) scaled energy."""
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from plotlib import COLORS, STRESS_UNIT, Plot, energy_panel, pdf_panel, profile_panel  # noqa: E402
+
+P = Plot("cv")
+nus = [g for g in P.fig.groups]
+fig, ax = P.figure(1, 4, w=2.4, h=2.4, title=f"cv: constant volume, Bagnold scaling ({P.R.scale} scale)")
+a = ax[0, 0]
+for k, g in enumerate(nus):
+    nu = g.split("=")[1]
+    name = f"cv-bagnold-nu{nu}"
+    f = P.fit(name)
+    marker = "o^sd"[k % 4]
+    if f is None:
+        a.text(0.03, 0.9 - 0.1 * k, f"ν = {nu}: fit failed: {P.fit_error(name)[:50]}",
+               transform=a.transAxes, fontsize=5)
+        continue
+    x, y, err = (f[f"fit/{q}"][()] for q in ("x", "y", "y_error"))
+    pl = f["fit/power_law"].attrs
+    a.errorbar(x, y, yerr=err, fmt=marker, color="k", mfc="white", ms=4,
+               label=f"ν = {float(nu):.0%}: b = {pl['b']:.2f}±{pl['b_error']:.2f}")
+    xs = np.geomspace(x.min() / 1.2, x.max() * 1.2, 50)
+    a.plot(xs, pl["a"] * xs ** pl["b"], "k-", lw=0.8)
+    P.data.put(f"a/nu{nu}/V", x, "rad/s")
+    P.data.put(f"a/nu{nu}/sigma", y, "rho_s <d>^2/s^2")
+    P.data.put(f"a/nu{nu}/sigma_error", y - y + err, "rho_s <d>^2/s^2")
+    P.data.put(f"a/nu{nu}/fit", pl["a"] * xs ** pl["b"], "rho_s <d>^2/s^2", a=float(pl["a"]),
+               a_error=float(pl["a_error"]), b=float(pl["b"]), b_error=float(pl["b_error"]))
+    P.data.put(f"a/nu{nu}/fit_V", xs, "rad/s")
+a.set_xscale("log")
+a.set_yscale("log")
+a.set_xlabel("V [rad/s]")
+a.set_ylabel(r"$\langle\sigma_n\rangle$ [" + STRESS_UNIT + "]")
+a.legend(loc="upper left", fontsize=5.5)
+a.set_title("(a) Bagnold scaling", loc="left")
+for i, e in enumerate(P.entries(nus[0])):
+    c = COLORS[i % len(COLORS)]
+    profile_panel(P, ax[0, 1], e, density=False, transients=False, key=f"b/{e.key}",
+                  style={"color": c, "label": e.legend})
+    pdf_panel(P, ax[0, 2], P.result(e.scene, "stress-bottom-square1.09-dt0.04Tw"), f"c/{e.key}",
+              fit=None, color=c, marker="o-", label=e.legend, xlabel=False)
+    energy_panel(P, ax[0, 3], e, key=f"d/{e.key}", color=c, label=e.legend, steady=False)
+ax[0, 1].legend(loc="lower right")
+ax[0, 1].set_title("(b) velocity profiles", loc="left")
+ax[0, 2].set_xlabel(r"$\sigma_n/\langle\sigma_n\rangle$")
+ax[0, 2].set_title("(c) bottom-wall stress PDF", loc="left")
+ax[0, 3].set_title("(d) scaled energy", loc="left")
+P.save(fig)

@@ -1,0 +1,586 @@
+"""The recipes: for every figure label, which runs, which analyses and which plot.
+
+One description shared by the Snakefile (which turns it into jobs) and the plot scripts (which
+find their inputs through it), so a path or a sweep is written down once. Scale parameters come
+from scales.yaml. Standard library + PyYAML only (the Snakefile imports it too).
+
+Vocabulary:
+  Scene     one simulation: a scene INI (relative to recipes/), --set overrides and a duration.
+            Its id names the run directory results/<scale>/runs/<id>/. Overrides equal to the
+            INI's own value are dropped, so two recipes asking for the same physics share a run
+            (cv's V = 10, nu = 0.4 point *is* gb (a)); the longest requested duration wins.
+  Analysis  one shearcell-analyze call on one run -> results/<scale>/analysis/<scene>/<name>.h5.
+            Arguments starting with '=' are expressions in T0, T (run start and end, s) and Tw
+            (the run's wall period, s), evaluated by analyze.py from the run file.
+  Fit       one `shearcell-analyze fit KIND` across runs -> results/<scale>/analysis/fits/<name>.h5.
+  Figure    panels -> ordered groups of entries (key, scene, legend text) plus the analyses and
+            fits its plot reads; target results/<scale>/figures/<label>.{png,pdf,h5}.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re
+from dataclasses import dataclass, field
+
+import yaml
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+SCALES_FILE = os.path.join(HERE, "scales.yaml")
+SCALES = ("smoke", "quick", "paper")
+
+# Figure labels in the paper's order (plus table nosh and the pictures).
+LABELS = ("gb", "wide_01", "bnosh1", "bnosh3", "bnosh4", "bnosh5", "mu0.45", "nosh", "bsh", "bsw",
+          "forces_1", "forces_2", "rms1", "time_sig", "f_base_02", "f_03", "cp_bw", "bagnold01",
+          "cv", "gb_conf", "fsensors")
+
+# Short names of swept keys in scene ids.
+ALIASES = {"top.omega": "V", "bottom.omega": "Vb", "cell.nu": "nu", "top.mu": "mutop",
+           "bottom.mu": "mubot", "top.epsilon": "epstop", "bottom.epsilon": "epsbot",
+           "top.beta0": "b0top", "bottom.beta0": "b0bot", "bottom.amplitude": "A",
+           "bottom.angular_frequency": "w", "side.epsilon": "epss", "side.mu": "mus"}
+
+# Built-in defaults of the keys the registry needs to reason about (docs/config.md).
+DEFAULTS = {"top.omega": "10", "bottom.omega": "0", "bottom.angular_frequency": "230",
+            "bottom.mode": "fixed", "top.glued": "0", "cell.nu": "0.4"}
+
+
+# --------------------------------------------------------------------------------------------
+# INI files (the subset the recipes use: include lines, [section], key = value, # comments)
+
+def read_ini(path: str) -> dict[str, str]:
+    """Resolved section.key -> value of an INI file and its includes (later ones win)."""
+    values: dict[str, str] = {}
+    section = None
+    with open(path) as f:
+        for raw in f:
+            line = raw.split("#", 1)[0].strip()
+            if not line:
+                continue
+            if line.startswith("["):
+                section = line.strip("[]").strip()
+                continue
+            key, _, value = (s.strip() for s in line.partition("="))
+            if section is None and key == "include":
+                values.update(read_ini(os.path.join(os.path.dirname(path), value)))
+            else:
+                values[f"{section}.{key}"] = value
+    return values
+
+
+def ini_files(path: str) -> list[str]:
+    """The INI file and every file it includes, recursively (inputs of the simulation job)."""
+    out = [path]
+    with open(path) as f:
+        for raw in f:
+            line = raw.split("#", 1)[0].strip()
+            if line.startswith("["):
+                break
+            key, _, value = (s.strip() for s in line.partition("="))
+            if key == "include":
+                out += ini_files(os.path.join(os.path.dirname(path), value))
+    return out
+
+
+def _same(a: str, b: str) -> bool:
+    try:
+        return float(a) == float(b)
+    except ValueError:
+        return a == b
+
+
+def fmt(x) -> str:
+    """A number as it appears in ids and --set values: shortest round-trip form."""
+    if isinstance(x, str):
+        return x
+    x = float(x)
+    return str(int(x)) if x.is_integer() and abs(x) < 1e15 else repr(x)
+
+
+# --------------------------------------------------------------------------------------------
+# Scenes, analyses, fits, figures
+
+@dataclass
+class Scene:
+    id: str
+    ini: str                       # relative to recipes/
+    sets: tuple                    # ((key, value-string), ...) sorted by key
+    duration: float                # s
+
+    def value(self, key: str) -> str:
+        """The resolved value of a config key (overrides, then the INI, then built-in default)."""
+        d = dict(self.sets)
+        if key in d:
+            return d[key]
+        return read_ini(os.path.join(HERE, self.ini)).get(key, DEFAULTS.get(key, ""))
+
+    @property
+    def V(self) -> float:
+        return abs(float(self.value("top.omega")) - float(self.value("bottom.omega")))
+
+    @property
+    def wall_period(self) -> float:
+        return 2 * math.pi / float(self.value("bottom.angular_frequency"))
+
+    def request_hash(self) -> str:
+        """Identifies the physics of the run (INI contents with includes, overrides) but not its
+        duration: a longer duration extends an existing run by resuming it."""
+        h = hashlib.sha256()
+        for p in ini_files(os.path.join(HERE, self.ini)):
+            h.update(open(p, "rb").read())
+        h.update(repr(self.sets).encode())
+        return h.hexdigest()[:16]
+
+
+@dataclass
+class Analysis:
+    scene: str
+    name: str
+    args: tuple
+    threads: int = 1
+
+
+@dataclass
+class Fit:
+    name: str
+    kind: str
+    scenes: tuple
+    args: tuple
+
+
+@dataclass
+class Entry:
+    key: str       # unique within the figure, e.g. "a" or "V=35"
+    scene: str     # scene id
+    legend: str
+
+
+@dataclass
+class Figure:
+    label: str
+    scale: str
+    groups: dict = field(default_factory=dict)      # group -> [Entry]
+    analyses: dict = field(default_factory=dict)    # (scene, name) -> Analysis
+    fits: dict = field(default_factory=dict)        # name -> Fit
+    params: dict = field(default_factory=dict)      # recipe parameters of this scale
+
+    def entries(self, group: str) -> list[Entry]:
+        return self.groups[group]
+
+
+class Registry:
+    """Every scene, analysis, fit and figure of one scale."""
+
+    def __init__(self, scale: str, results: str = "results"):
+        if scale not in SCALES:
+            raise ValueError(f"scale = {scale}: must be one of {', '.join(SCALES)}")
+        with open(SCALES_FILE) as f:
+            self.conf = yaml.safe_load(f)[scale]
+        self.scale = scale
+        self.results = results
+        self.scenes: dict[str, Scene] = {}
+        self.analyses: dict[tuple, Analysis] = {}
+        self.fits: dict[str, Fit] = {}
+        self.figures: dict[str, Figure] = {}
+        for label in LABELS:
+            fig = Figure(label, scale, params=dict(self.conf["recipes"].get(label, {})))
+            BUILDERS[label](self, fig)
+            self.figures[label] = fig
+
+    # -- paths
+    def run_dir(self, scene_id: str) -> str:
+        return os.path.join(self.results, self.scale, "runs", scene_id)
+
+    def run_file(self, scene_id: str) -> str:
+        return os.path.join(self.run_dir(scene_id), "run.h5")
+
+    def run_done(self, scene_id: str) -> str:
+        return os.path.join(self.run_dir(scene_id), "info.json")
+
+    def analysis_file(self, scene_id: str, name: str) -> str:
+        return os.path.join(self.results, self.scale, "analysis", scene_id, name + ".h5")
+
+    def fit_file(self, name: str) -> str:
+        return os.path.join(self.results, self.scale, "analysis", "fits", name + ".h5")
+
+    def figure_prefix(self, label: str) -> str:
+        return os.path.join(self.results, self.scale, "figures", label)
+
+    # -- building blocks used by the recipe builders
+    def scene(self, ini: str, duration: float, **sets) -> Scene:
+        """Register (or reuse) the scene INI + overrides; keys are given as top__omega=10."""
+        base = read_ini(os.path.join(HERE, ini))
+        kept = []
+        for k, v in sets.items():
+            key = k.replace("__", ".")
+            v = fmt(v)
+            if not _same(base.get(key, DEFAULTS.get(key, "\0")), v):
+                kept.append((key, v))
+        kept.sort()
+        sid = ini[:-4].replace("/", "-")
+        for key, v in kept:
+            sid += "_" + ALIASES.get(key, key.replace(".", "-")) + v
+        s = self.scenes.get(sid)
+        if s is None:
+            s = self.scenes[sid] = Scene(sid, ini, tuple(kept), float(duration))
+        else:
+            s.duration = max(s.duration, float(duration))
+        return s
+
+    def strain_duration(self, p: dict, V: float) -> float:
+        """Duration of a sweep point at shear rate V from strain, clamped to [min, max]."""
+        d = p["strain"] / V
+        return min(max(d, p.get("min_duration", 0.0)), p.get("max_duration", math.inf))
+
+    def analysis(self, fig: Figure, scene: Scene, name: str, *args, threads: int = 1) -> Analysis:
+        a = Analysis(scene.id, name, tuple(str(x) for x in args), threads)
+        old = self.analyses.get((scene.id, name))
+        if old is not None and old.args != a.args:
+            raise ValueError(f"analysis {name} of {scene.id}: defined twice with different "
+                             f"arguments {old.args} and {a.args}")
+        self.analyses[(scene.id, name)] = a
+        fig.analyses[(scene.id, name)] = a
+        return a
+
+    def fit(self, fig: Figure, name: str, kind: str, scenes, *args) -> Fit:
+        f = Fit(name, kind, tuple(s.id for s in scenes), tuple(str(x) for x in args))
+        self.fits[name] = f
+        fig.fits[name] = f
+        return f
+
+    def steady(self) -> list[str]:
+        """--from/--to of the steady window: the last steady_fraction of the run."""
+        f = self.conf["steady_fraction"]
+        return ["--from", f"=T-{f}*(T-T0)", "--to", "=T"]
+
+    # Analyses used by several figures (one name <-> one set of arguments).
+    def profiles(self, fig, s):
+        return self.analysis(fig, s, "profiles", "profiles", *self.steady())
+
+    def energy(self, fig, s):
+        return self.analysis(fig, s, "energy", "energy", "--steady-fraction",
+                             self.conf["steady_fraction"])
+
+    def stress(self, fig, s, wall, sensors="square:1.09", dt_tw=0.1, glued="include"):
+        """Stresses, PDFs and both n-fits on one wall; dt in units of T_w."""
+        name = f"stress-{wall}-{sensors.replace(':', '')}-dt{fmt(dt_tw)}Tw"
+        if glued != "include":
+            name += "-noglued"
+        return self.analysis(fig, s, name, "stress", "--wall", wall, "--sensors", sensors,
+                             "--dt", f"={dt_tw}*Tw", "--glued", glued, "--fit", "both",
+                             *self.steady())
+
+    def profile_window(self, scene: Scene) -> float:
+        w = self.conf["profile_window"]
+        return w if w > 0 else scene.duration / self.conf["profile_windows"]
+
+    def sim_sets(self, scene: Scene) -> list[tuple[str, str]]:
+        """All --set overrides of a simulation: the scene's plus the scale's output settings."""
+        window = self.profile_window(scene)
+        dt = min(scene.wall_period / 10, window)
+        return list(scene.sets) + [
+            ("output.profile_window", fmt(window)),
+            ("output.profile_dt", fmt(dt)),
+            ("run.checkpoint_wall", fmt(self.conf["checkpoint_wall"])),
+        ]
+
+
+# --------------------------------------------------------------------------------------------
+# The recipes. Each builder fills fig.groups and registers the scenes and analyses it reads.
+
+BUILDERS = {}
+
+
+def recipe(label):
+    def deco(fn):
+        BUILDERS[label] = fn
+        return fn
+    return deco
+
+
+FOUR = (("a", "fixed bottom, glued"), ("b", "fixed bottom, no glued"),
+        ("c", "oscillating, glued"), ("d", "oscillating, no glued"))
+
+
+def typical_four(R: Registry, prefix="gb"):
+    """The four boundary conditions of gb / wide_01 (duration from that recipe's parameters)."""
+    p = R.conf["recipes"][prefix]
+    return [(k, R.scene(f"{prefix}/{k}.ini", p["duration"]), t) for k, t in FOUR]
+
+
+def four_profiles(R, fig, prefix):
+    fig.groups["runs"] = []
+    for k, s, t in typical_four(R, prefix):
+        fig.groups["runs"].append(Entry(k, s.id, t))
+        R.profiles(fig, s)
+        R.energy(fig, s)
+
+
+@recipe("gb")
+def _gb(R, fig):
+    four_profiles(R, fig, "gb")
+
+
+@recipe("wide_01")
+def _wide(R, fig):
+    four_profiles(R, fig, "wide_01")
+
+
+def _v_sweep(R, fig, ini, p, group="runs", **extra):
+    fig.groups[group] = []
+    out = []
+    for V in p["V"]:
+        s = R.scene(ini, R.strain_duration(p, V), top__omega=V, **extra)
+        fig.groups[group].append(Entry(f"V={fmt(V)}", s.id, f"V = {fmt(V)} rad/s"))
+        out.append(s)
+    return out
+
+
+@recipe("bnosh1")
+def _bnosh1(R, fig):
+    for s in _v_sweep(R, fig, "bnosh1/elastic.ini", fig.params):
+        R.profiles(fig, s)
+        R.energy(fig, s)
+
+
+@recipe("bnosh3")
+def _bnosh3(R, fig):
+    scenes = _v_sweep(R, fig, "bnosh1/elastic.ini", fig.params)
+    for s in scenes:
+        R.energy(fig, s)
+    R.fit(fig, "bnosh3-te", "te", scenes, "--steady-fraction", R.conf["steady_fraction"])
+
+
+def _mu_sweep(R, p):
+    return [(mu, R.scene("bnosh1/elastic.ini", p["duration"], top__mu=mu, bottom__mu=mu))
+            for mu in p["mu"]]
+
+
+@recipe("bnosh4")
+def _bnosh4(R, fig):
+    p = fig.params
+    t0, t1 = p["meta_window"]
+    fig.groups["runs"] = []
+    scenes = []
+    for mu, s in _mu_sweep(R, p):
+        fig.groups["runs"].append(Entry(f"mu={fmt(mu)}", s.id, f"μ_w = {fmt(mu)}"))
+        scenes.append(s)
+        R.energy(fig, s)
+        R.profiles(fig, s)
+        R.analysis(fig, s, "profiles-meta", "profiles", "--from", t0, "--to", t1)
+    R.fit(fig, "bnosh4-transition", "transition", scenes, "--x", "top.mu",
+          "--steady-fraction", R.conf["steady_fraction"])
+
+
+@recipe("bnosh5")
+def _bnosh5(R, fig):
+    p4 = R.conf["recipes"]["bnosh4"]
+    fig.groups["runs"] = []
+    for mu in fig.params["mu"]:
+        s = R.scene("bnosh1/elastic.ini", p4["duration"], top__mu=mu, bottom__mu=mu)
+        fig.groups["runs"].append(Entry(f"mu={fmt(mu)}", s.id, f"μ_w = {fmt(mu)}"))
+        R.energy(fig, s)
+
+
+@recipe("mu0.45")
+def _mu045(R, fig):
+    p = fig.params
+    fig.groups["V"], fig.groups["mu_bottom"] = [], []
+    for V in p["V"]:
+        s = R.scene("bnosh1/elastic.ini", p["duration"], top__omega=V, top__mu=0.45, bottom__mu=0.45)
+        fig.groups["V"].append(Entry(f"V={fmt(V)}", s.id, f"V = {fmt(V)} rad/s"))
+        R.energy(fig, s)
+    for mb in p["mu_bottom"]:
+        s = R.scene("bnosh1/elastic.ini", p["duration"], top__mu=0.45, bottom__mu=mb)
+        fig.groups["mu_bottom"].append(Entry(f"mub={fmt(mb)}", s.id, f"μ_w(bottom) = {fmt(mb)}"))
+        R.energy(fig, s)
+
+
+@recipe("nosh")
+def _nosh(R, fig):
+    p = fig.params
+    for group, key, sym in (("epsilon", "epsilon", "ε_w"), ("beta0", "beta0", "β_0w"),
+                            ("mu", "mu", "μ_w")):
+        fig.groups[group] = []
+        for v in p[key]:
+            s = R.scene("bnosh1/elastic.ini", p["duration"], **{f"top__{key}": v, f"bottom__{key}": v})
+            fig.groups[group].append(Entry(f"{key}={fmt(v)}", s.id, f"{sym} = {fmt(v)}"))
+            R.profiles(fig, s)
+            R.energy(fig, s)
+
+
+@recipe("bsh")
+def _bsh(R, fig):
+    p = fig.params
+    fig.groups["A"], fig.groups["omega"] = [], []
+    for A in p["A"]:
+        s = R.scene("gb/d.ini", p["duration"], bottom__amplitude=A)
+        fig.groups["A"].append(Entry(f"A={fmt(A)}", s.id, f"A = {fmt(A)} ⟨d⟩"))
+    for w in p["omega"]:
+        s = R.scene("gb/d.ini", p["duration"], bottom__angular_frequency=w)
+        fig.groups["omega"].append(Entry(f"w={fmt(w)}", s.id, f"f = {w / (2 * math.pi):.1f} Hz"))
+    for e in fig.groups["A"] + fig.groups["omega"]:
+        s = R.scenes[e.scene]
+        R.profiles(fig, s)
+        R.energy(fig, s)
+
+
+@recipe("bsw")
+def _bsw(R, fig):
+    d = fig.params["duration"]
+    fig.groups["runs"] = []
+    for k, ini, text in (("a", "gb/d.ini", "typical: ε_s = 0.9, μ_s = 0.1"),
+                         ("b", "bsw/b.ini", "elastic, smooth: ε_s = 1, μ_s = 0"),
+                         ("c", "bsw/c.ini", "very frictional: ε_s = 0.6, μ_s = 0.5"),
+                         ("d", "bsw/d.ini", "reduced elasticity: ε_s = 0.6, μ_s = 0.1")):
+        s = R.scene(ini, d)
+        fig.groups["runs"].append(Entry(k, s.id, text))
+        R.profiles(fig, s)
+        R.energy(fig, s)
+
+
+def _four_stresses(R, fig):
+    fig.groups["runs"] = []
+    for k, s, t in typical_four(R):
+        fig.groups["runs"].append(Entry(k, s.id, t))
+        R.stress(fig, s, "top")
+        R.stress(fig, s, "bottom")
+
+
+@recipe("forces_1")
+def _forces1(R, fig):
+    _four_stresses(R, fig)
+
+
+@recipe("forces_2")
+def _forces2(R, fig):
+    _four_stresses(R, fig)
+
+
+@recipe("rms1")
+def _rms1(R, fig):
+    p = fig.params
+    (k, s, t), = [x for x in typical_four(R) if x[0] == "a"]
+    fig.groups["runs"] = [Entry(k, s.id, t)]
+    R.analysis(fig, s, "widths-bottom", "widths", "--wall", "bottom", "--sectors", p["sectors"],
+               "--dts", p["dts"], "--threads", "0", *R.steady(), threads=2)
+
+
+@recipe("time_sig")
+def _time_sig(R, fig):
+    lag = fig.params["max_lag"]
+    fig.groups["runs"] = []
+    for k, s, t in typical_four(R):
+        fig.groups["runs"].append(Entry(k, s.id, t))
+        R.stress(fig, s, "bottom")
+        R.analysis(fig, s, "corr-bottom", "corr", "--wall", "bottom", "--sensors", "square:1.09",
+                   "--dt", "=0.1*Tw", "--max-lag", f"=min({lag}, 0.45*(T-T0)*{R.conf['steady_fraction']})",
+                   *R.steady())
+
+
+def _cp_scene(R, duration, V=10):
+    return R.scene("f_base_02/cp.ini", duration, top__omega=V)
+
+
+@recipe("f_base_02")
+def _f_base_02(R, fig):
+    d = fig.params["duration"]
+    cp = _cp_scene(R, d)
+    cv = R.scene("gb/a.ini", d)
+    fig.groups["runs"] = [Entry("cp", cp.id, "CP"), Entry("cv", cv.id, "CV")]
+    for s in (cp, cv):
+        R.stress(fig, s, "bottom", sensors="wall", dt_tw=0.04)
+
+
+@recipe("f_03")
+def _f_03(R, fig):
+    cp = _cp_scene(R, R.conf["recipes"]["f_base_02"]["duration"])
+    fig.groups["runs"] = [Entry("cp", cp.id, "CP, glued particles, no oscillations")]
+    R.stress(fig, cp, "top")
+    R.stress(fig, cp, "bottom")
+
+
+def _cp_sweep(R, fig):
+    p = fig.params
+    fig.groups["runs"] = []
+    out = []
+    for V in p["V"]:
+        s = _cp_scene(R, R.strain_duration(p, V), V)
+        fig.groups["runs"].append(Entry(f"V={fmt(V)}", s.id, f"V = {fmt(V)} rad/s"))
+        out.append(s)
+    return out
+
+
+@recipe("cp_bw")
+def _cp_bw(R, fig):
+    _cp_sweep(R, fig)
+
+
+@recipe("bagnold01")
+def _bagnold01(R, fig):
+    scenes = _cp_sweep(R, fig)
+    for s in scenes:
+        R.profiles(fig, s)
+        R.energy(fig, s)
+        R.stress(fig, s, "bottom", dt_tw=0.04)
+    R.fit(fig, "bagnold01-cp", "cp", scenes, "--steady-fraction", R.conf["steady_fraction"])
+
+
+@recipe("cv")
+def _cv(R, fig):
+    p = fig.params
+    first = None
+    for item in p["nu"]:
+        # an entry is a volume fraction, or {nu: ..., V: ..., strain: ...} overriding the sweep
+        # (the dense cell costs several times more per simulated second)
+        q = dict(p, **item) if isinstance(item, dict) else dict(p, nu=item)
+        nu = q["nu"]
+        first = nu if first is None else first
+        group = f"nu={fmt(nu)}"
+        fig.groups[group] = []
+        scenes = []
+        for V in q["V"]:
+            s = R.scene("gb/a.ini", R.strain_duration(q, V), top__omega=V, cell__nu=nu)
+            fig.groups[group].append(Entry(f"V={fmt(V)}", s.id, f"V = {fmt(V)} rad/s"))
+            scenes.append(s)
+            if nu == first:
+                R.profiles(fig, s)
+                R.energy(fig, s)
+                R.stress(fig, s, "bottom", dt_tw=0.04)
+        R.fit(fig, f"cv-bagnold-nu{fmt(nu)}", "bagnold", scenes, "--wall", "bottom",
+              "--steady-fraction", R.conf["steady_fraction"])
+
+
+@recipe("gb_conf")
+def _gb_conf(R, fig):
+    d = fig.params["duration"]
+    fig.groups["runs"] = [Entry("a", R.scene("gb_conf/typical.ini", d).id, "typical, 100 glued"),
+                          Entry("b", R.scene("gb_conf/wide.ini", d).id, "wide, 250 glued")]
+
+
+@recipe("fsensors")
+def _fsensors(R, fig):
+    s = R.scene("gb_conf/typical.ini", fig.params["duration"])
+    fig.groups["runs"] = [Entry("a", s.id, "typical cell")]
+    R.analysis(fig, s, "sensors-square", "stress", "--wall", "bottom", "--sensors", "square:1.09",
+               "--no-series")
+    R.analysis(fig, s, "sensors-sector", "stress", "--wall", "bottom", "--sensors",
+               f"sector:{fig.params['sectors']}", "--no-series")
+
+
+# --------------------------------------------------------------------------------------------
+# Expressions in analysis arguments (evaluated by analyze.py with the run's T0, T and Tw).
+
+_EXPR = re.compile(r"^[0-9eE+\-*/(). ,TwminaxT0]*$")
+
+
+def eval_arg(arg: str, T0: float, T: float, Tw: float) -> str:
+    if not arg.startswith("="):
+        return arg
+    expr = arg[1:]
+    if not _EXPR.match(expr):
+        raise ValueError(f"analysis argument {arg}: only numbers, T0, T, Tw, min, max allowed")
+    v = eval(expr, {"__builtins__": {}}, {"T0": T0, "T": T, "Tw": Tw, "min": min, "max": max})
+    return repr(float(v))

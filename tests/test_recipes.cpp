@@ -1,0 +1,167 @@
+// The recipes' Snakemake workflow (recipes/Snakefile, docs/recipes.md):
+// (1) a dry run plans every figure label at every scale;
+// (2) the smoke scale of gb, forces_1, cv and fsensors runs end to end (simulations, analyses,
+//     plots) and leaves each PNG, PDF and the HDF5 file of plotted arrays; a second run has
+//     nothing to do, and a run whose job output is removed is resumed from its checkpoint, not
+//     started again.
+// Each test works in its own directory under the build tree (snakemake --directory), so the
+// source tree is never written to.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <array>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "tests/support/programs.hpp"
+
+namespace fs = std::filesystem;
+using shearcell::testing::run_command;
+using shearcell::testing::source_dir;
+
+namespace {
+
+const std::array<const char*, 21> kLabels = {
+    "gb",       "wide_01",  "bnosh1", "bnosh3", "bnosh4",    "bnosh5", "mu0.45",
+    "nosh",     "bsh",      "bsw",    "forces_1", "forces_2", "rms1",  "time_sig",
+    "f_base_02", "f_03",    "cp_bw",  "bagnold01", "cv",      "gb_conf", "fsensors"};
+
+std::string quote(const std::string& s) { return "'" + s + "'"; }
+
+fs::path work_dir(const std::string& name) {
+  fs::path d = fs::path(SHEARCELL_BIN_DIR).parent_path() / "test_recipes" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string snakemake(const fs::path& dir, const std::string& scale, const std::string& args) {
+  return "cd " + quote(dir.string()) + " && snakemake -s " +
+         quote(source_dir() + "/recipes/Snakefile") + " --config scale=" + scale +
+         " bindir=" + quote(SHEARCELL_BIN_DIR) + " " + args;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+// Number of objects (datasets and groups, recursively) in an HDF5 file; -1 if it does not open.
+long hdf5_objects(const fs::path& p) {
+  H5E_auto2_t old_func;
+  void* old_data;
+  H5Eget_auto2(H5E_DEFAULT, &old_func, &old_data);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  long n = -1;
+  if (f >= 0) {
+    n = 0;
+    // H5O_info_t (HDF5 1.10) or H5O_info2_t (1.12+): a generic lambda converts to either
+    auto count = [](hid_t, const char*, const auto* info, void* c) -> herr_t {
+      if (info->type == H5O_TYPE_DATASET) ++*static_cast<long*>(c);
+      return 0;
+    };
+#if H5_VERSION_GE(1, 12, 0)
+    H5Ovisit3(f, H5_INDEX_NAME, H5_ITER_NATIVE, count, &n, H5O_INFO_BASIC);
+#else
+    H5Ovisit2(f, H5_INDEX_NAME, H5_ITER_NATIVE, count, &n, H5O_INFO_BASIC);
+#endif
+    H5Fclose(f);
+  }
+  H5Eset_auto2(H5E_DEFAULT, old_func, old_data);
+  return n;
+}
+
+bool hdf5_has(const fs::path& p, const std::string& path) {
+  H5E_auto2_t old_func;
+  void* old_data;
+  H5Eget_auto2(H5E_DEFAULT, &old_func, &old_data);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  bool ok = false;
+  const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f >= 0) {
+    ok = true;
+    std::string prefix;
+    for (std::size_t i = 1; ok; i = prefix.size() + 1) {
+      const std::size_t j = path.find('/', i);
+      prefix = path.substr(0, j);
+      ok = H5Lexists(f, prefix.c_str(), H5P_DEFAULT) > 0;
+      if (j == std::string::npos) break;
+    }
+    H5Fclose(f);
+  }
+  H5Eset_auto2(H5E_DEFAULT, old_func, old_data);
+  return ok;
+}
+
+}  // namespace
+
+TEST(Recipes, DryRunPlansEveryLabelAtEveryScale) {
+  for (const std::string scale : {"smoke", "quick", "paper"}) {
+    const fs::path dir = work_dir("dry-" + scale);
+    const auto r = run_command(snakemake(dir, scale, "-n all"));
+    ASSERT_EQ(r.status, 0) << "scale " << scale << ":\n" << r.output;
+    for (const char* label : kLabels) {
+      const std::string target = "results/" + scale + "/figures/" + label + ".png";
+      EXPECT_NE(r.output.find(target), std::string::npos)
+          << "scale " << scale << ": no job makes " << target;
+    }
+    EXPECT_NE(r.output.find("simulate"), std::string::npos);
+  }
+}
+
+TEST(Recipes, UnknownScaleIsAnError) {
+  const fs::path dir = work_dir("bad-scale");
+  const auto r = run_command(snakemake(dir, "huge", "-n"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("scale=huge"), std::string::npos) << r.output;
+}
+
+TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
+  const fs::path dir = work_dir("smoke");
+  const std::vector<std::string> labels = {"gb", "forces_1", "cv", "fsensors"};
+  std::string targets;
+  for (const auto& l : labels) targets += " results/smoke/figures/" + l + ".png";
+  const auto r = run_command(snakemake(dir, "smoke", "-j2" + targets));
+  ASSERT_EQ(r.status, 0) << r.output;
+
+  const fs::path figures = dir / "results/smoke/figures";
+  for (const auto& l : labels) {
+    SCOPED_TRACE(l);
+    const std::string png = slurp(figures / (l + ".png"));
+    ASSERT_GT(png.size(), 1000u);
+    EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    EXPECT_EQ(slurp(figures / (l + ".pdf")).substr(0, 5), "%PDF-");
+    EXPECT_GT(hdf5_objects(figures / (l + ".h5")), 3);
+  }
+  // the plotted arrays: profiles with their transients, the PDFs and n-fits, the Bagnold points
+  EXPECT_TRUE(hdf5_has(figures / "gb.h5", "a/profiles/y_vtheta_scaled"));
+  EXPECT_TRUE(hdf5_has(figures / "gb.h5", "a/profiles/transient_y_nu"));
+  EXPECT_TRUE(hdf5_has(figures / "gb.h5", "c/energy/scaled_energy"));
+  EXPECT_TRUE(hdf5_has(figures / "forces_1.h5", "a/top/normal/density"));
+  EXPECT_TRUE(hdf5_has(figures / "forces_1.h5", "d/bottom/fit_lsq/density"));
+  EXPECT_TRUE(hdf5_has(figures / "cv.h5", "a/nu0.4/sigma"));
+  EXPECT_TRUE(hdf5_has(figures / "fsensors.h5", "a/a0"));
+
+  // Up to date: nothing to do.
+  const auto again = run_command(snakemake(dir, "smoke", "-n" + targets));
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("Nothing to be done"), std::string::npos) << again.output;
+
+  // A simulation whose job output is gone is resumed from its checkpoint, not run again.
+  const fs::path run = dir / "results/smoke/runs/gb-b";
+  const auto wall_log_before = fs::file_size(run / "run.h5");
+  fs::remove(run / "info.json");
+  const auto rerun = run_command(snakemake(dir, "smoke", "-j1 results/smoke/runs/gb-b/info.json"));
+  ASSERT_EQ(rerun.status, 0) << rerun.output;
+  const std::string log = slurp(run / "simulate.log");
+  const auto started = log.find("new run"), resumed = log.find("resuming");
+  EXPECT_NE(started, std::string::npos) << log;
+  EXPECT_NE(resumed, std::string::npos) << log;
+  EXPECT_LT(started, resumed) << log;
+  EXPECT_EQ(log.find("new run", started + 1), std::string::npos) << "started twice:\n" << log;
+  EXPECT_TRUE(fs::exists(run / "info.json"));
+  EXPECT_GE(fs::file_size(run / "run.h5"), wall_log_before);
+}
