@@ -308,3 +308,20 @@ def note(ax, text, loc=(0.03, 0.97), **kw):
 def fit_text(P: Plot, name, fmt_fn):
     f = P.fit(name)
     return fmt_fn(f) if f is not None else "fit failed: " + P.fit_error(name)[:60]
+
+
+def sweep_panels(P: Plot, ax, entries, stress_analysis="stress-bottom-square1.09-dt0.04Tw"):
+    """Panels (b)-(d) of the shear-rate sweeps (cv, bagnold01): velocity profiles, bottom-wall
+    stress PDFs and scaled energies, one colour per run."""
+    for i, e in enumerate(entries):
+        c = COLORS[i % len(COLORS)]
+        profile_panel(P, ax[0, 1], e, density=False, transients=False, key=f"b/{e.key}",
+                      style={"color": c, "label": e.legend})
+        pdf_panel(P, ax[0, 2], P.result(e.scene, stress_analysis), f"c/{e.key}",
+                  fit=None, color=c, marker="o-", label=e.legend, xlabel=False)
+        energy_panel(P, ax[0, 3], e, key=f"d/{e.key}", color=c, label=e.legend, steady=False)
+    ax[0, 1].legend(loc="lower right")
+    ax[0, 1].set_title("(b) velocity profiles", loc="left")
+    ax[0, 2].set_xlabel(r"$\sigma_n/\langle\sigma_n\rangle$")
+    ax[0, 2].set_title("(c) bottom-wall stress PDF", loc="left")
+    ax[0, 3].set_title("(d) scaled energy", loc="left")

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
 #include "engine/simulation/simulation.hpp"
 
@@ -184,17 +185,31 @@ void ProfileObserver::save(CheckpointData& data) const {
 }
 
 void ProfileObserver::load(const CheckpointData& data) {
-  window_index_ = data.i64.at("profile.window_index").at(0);
-  samples_ = data.i64.at("profile.samples").at(0);
+  auto f64 = [&](const std::string& name) -> const std::vector<double>& {
+    const auto it = data.f64.find(name);
+    if (it == data.f64.end()) throw FileError("checkpoint: missing profile field '" + name + "'");
+    return it->second;
+  };
+  auto i64 = [&](const std::string& name) {
+    const auto it = data.i64.find(name);
+    if (it == data.i64.end() || it->second.empty()) throw FileError("checkpoint: missing profile field '" + name + "'");
+    return it->second[0];
+  };
+  window_index_ = i64("profile.window_index");
+  samples_ = i64("profile.samples");
   for (const auto& [name, f] : {std::pair{"y", &y_}, std::pair{"r", &r_}}) {
     const std::string p = std::string("profile.") + name + ".";
-    f->nu = data.f64.at(p + "nu");
-    f->vol = data.f64.at(p + "vol");
-    f->vtheta = data.f64.at(p + "vtheta");
-    f->vscaled = data.f64.at(p + "vscaled");
-    f->dsum = data.f64.at(p + "dsum");
-    f->count = data.f64.at(p + "count");
-    f->inside = data.f64.at(p + "inside");
+    const std::size_t n = f->nu.size();
+    for (auto [field, v] : {std::pair{"nu", &f->nu}, std::pair{"vol", &f->vol}, std::pair{"vtheta", &f->vtheta},
+                            std::pair{"vscaled", &f->vscaled}, std::pair{"dsum", &f->dsum}, std::pair{"count", &f->count}}) {
+      *v = f64(p + field);
+      if (v->size() != n)
+        throw FileError("checkpoint: profile field '" + p + field + "' has " + std::to_string(v->size()) +
+                        " bins, the configuration " + std::to_string(n));
+    }
+    // Checkpoints of version 0.1.0 before the per-bin sample counts: every sample counted.
+    const auto it = data.f64.find(p + "inside");
+    f->inside = it != data.f64.end() ? it->second : std::vector<double>(n, static_cast<double>(samples_));
   }
 }
 

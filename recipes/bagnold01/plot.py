@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from plotlib import COLORS, Plot, energy_panel, note, pdf_panel, profile_panel  # noqa: E402
+from plotlib import Plot, note, sweep_panels  # noqa: E402
 
 P = Plot("bagnold01")
 fig, ax = P.figure(1, 4, w=2.4, h=2.4, title=f"bagnold01: constant pressure ({P.R.scale} scale)")
@@ -31,16 +31,5 @@ a.set_xscale("log")
 a.set_xlabel("V [rad/s]")
 a.set_ylabel(r"$\nu$")
 a.set_title("(a) volume fraction", loc="left")
-for i, e in enumerate(P.entries()):
-    c = COLORS[i % len(COLORS)]
-    profile_panel(P, ax[0, 1], e, density=False, transients=False, key=f"b/{e.key}",
-                  style={"color": c, "label": e.legend})
-    pdf_panel(P, ax[0, 2], P.result(e.scene, "stress-bottom-square1.09-dt0.04Tw"), f"c/{e.key}",
-              fit=None, color=c, marker="o-", label=e.legend, xlabel=False)
-    energy_panel(P, ax[0, 3], e, key=f"d/{e.key}", color=c, label=e.legend, steady=False)
-ax[0, 1].legend(loc="lower right")
-ax[0, 1].set_title("(b) velocity profiles", loc="left")
-ax[0, 2].set_xlabel(r"$\sigma_n/\langle\sigma_n\rangle$")
-ax[0, 2].set_title("(c) bottom-wall stress PDF", loc="left")
-ax[0, 3].set_title("(d) scaled energy", loc="left")
+sweep_panels(P, ax, P.entries())
 P.save(fig)

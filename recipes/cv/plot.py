@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from plotlib import COLORS, STRESS_UNIT, Plot, energy_panel, pdf_panel, profile_panel  # noqa: E402
+from plotlib import STRESS_UNIT, Plot, sweep_panels  # noqa: E402
 
 P = Plot("cv")
 nus = [g for g in P.fig.groups]
@@ -42,16 +42,5 @@ a.set_xlabel("V [rad/s]")
 a.set_ylabel(r"$\langle\sigma_n\rangle$ [" + STRESS_UNIT + "]")
 a.legend(loc="upper left", fontsize=5.5)
 a.set_title("(a) Bagnold scaling", loc="left")
-for i, e in enumerate(P.entries(nus[0])):
-    c = COLORS[i % len(COLORS)]
-    profile_panel(P, ax[0, 1], e, density=False, transients=False, key=f"b/{e.key}",
-                  style={"color": c, "label": e.legend})
-    pdf_panel(P, ax[0, 2], P.result(e.scene, "stress-bottom-square1.09-dt0.04Tw"), f"c/{e.key}",
-              fit=None, color=c, marker="o-", label=e.legend, xlabel=False)
-    energy_panel(P, ax[0, 3], e, key=f"d/{e.key}", color=c, label=e.legend, steady=False)
-ax[0, 1].legend(loc="lower right")
-ax[0, 1].set_title("(b) velocity profiles", loc="left")
-ax[0, 2].set_xlabel(r"$\sigma_n/\langle\sigma_n\rangle$")
-ax[0, 2].set_title("(c) bottom-wall stress PDF", loc="left")
-ax[0, 3].set_title("(d) scaled energy", loc="left")
+sweep_panels(P, ax, P.entries(nus[0]))
 P.save(fig)
