@@ -1,4 +1,5 @@
 #include "analysis/analyze_commands.hpp"
+#include "analysis/format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -68,12 +69,6 @@ exit status: 0 done; 2 bad input (command line, missing/foreign/truncated run fi
 version, empty range, impossible sensors, dt <= 0); 4 the result could not be written; 1 internal.
 )";
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
-}
 
 const std::set<std::string> common_valued{"wall", "glued", "sensors", "from", "to", "dt", "bins", "summary", "out"};
 

@@ -1,4 +1,5 @@
 #include "analysis/run_input.hpp"
+#include "analysis/format.hpp"
 
 #include <filesystem>
 #include <sstream>
@@ -11,12 +12,6 @@ std::string trim(const std::string& s) {
   if (a == std::string::npos) return "";
   const auto b = s.find_last_not_of(" \t\r");
   return s.substr(a, b - a + 1);
-}
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
 }
 }  // namespace
 

@@ -1,4 +1,5 @@
 #include "analysis/sensor_layout.hpp"
+#include "analysis/format.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -10,12 +11,6 @@ namespace shearcell::analysis {
 
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
-}
 
 const char* const valid_forms = "square:D_S (side in <d>), sector:M, ring:K or wall";
 

@@ -1,4 +1,5 @@
 #include "analysis/snapshot_profiles.hpp"
+#include "analysis/format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,12 +17,6 @@ namespace {
 
 constexpr int twelfths = 12;
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
-}
 
 // Weighted bin-by-bin mean of profile bins, skipping non-finite values.
 struct BinsMean {

@@ -1,4 +1,5 @@
 #include "analysis/widths_table.hpp"
+#include "analysis/format.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -17,12 +18,6 @@
 namespace shearcell::analysis {
 
 namespace {
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
-}
 
 // Neumaier-compensated running sum: sums over ~10^7 values stay exact to rounding, so the
 // squared deviations m2 = sum s^2 - (sum s)^2 / N lose only what the data's coefficient of

@@ -1,4 +1,5 @@
 #include "analysis/window_grid.hpp"
+#include "analysis/format.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -6,15 +7,6 @@
 #include "engine/core/error.hpp"
 
 namespace shearcell::analysis {
-
-namespace {
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
-}
-}  // namespace
 
 std::int64_t WindowGrid::count(double t_from, double t_to, double dt) {
   if (!std::isfinite(dt) || !(dt > 0.0))
