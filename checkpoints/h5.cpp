@@ -682,13 +682,22 @@ void File::flush() {
     fail_file(ref_->name, "cannot flush" + hint_for(last_failure(), "disk full?"));
 }
 
+// SHEARCELL_NO_FSYNC=1 (tests, scratch runs) skips every fsync: files still survive a killed
+// process (the kernel holds the pages), only a machine crash could lose the newest ones.
+bool fsync_disabled() {
+  static const bool skip = [] {
+    const char* v = std::getenv("SHEARCELL_NO_FSYNC");
+    return v != nullptr && *v != '\0' && *v != '0';
+  }();
+  return skip;
+}
+
 void File::flush_and_sync() {
   flush();
   // fsync through the open file's own descriptor: the file may have been renamed since opening.
   void* handle = nullptr;
   if (H5Fget_vfd_handle(id_.get(), H5P_DEFAULT, &handle) >= 0 && handle != nullptr) {
-    const char* v = std::getenv("SHEARCELL_NO_FSYNC");
-    if (v != nullptr && *v != '\0' && *v != '0') return;
+    if (fsync_disabled()) return;
     if (::fsync(*static_cast<int*>(handle)) != 0)
       fail_file(ref_->name, std::string("cannot sync to disk (") + std::strerror(errno) + ")");
     return;
@@ -708,13 +717,7 @@ void File::close() {
 }
 
 void sync_path(const std::filesystem::path& path) {
-  // SHEARCELL_NO_FSYNC=1 (tests, scratch runs) skips the fsync: files still survive a killed
-  // process (the kernel holds the pages), only a machine crash could lose the newest ones.
-  static const bool skip = [] {
-    const char* v = std::getenv("SHEARCELL_NO_FSYNC");
-    return v != nullptr && *v != '\0' && *v != '0';
-  }();
-  if (skip) return;
+  if (fsync_disabled()) return;
   const bool dir = std::filesystem::is_directory(path);
   const int fd = ::open(path.c_str(), dir ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
   if (fd < 0) throw FileError(path.string() + ": cannot open to sync (" + std::strerror(errno) + ")");

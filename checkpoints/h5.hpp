@@ -187,6 +187,9 @@ class File {
   bool writable_ = false;
 };
 
+// True when SHEARCELL_NO_FSYNC is set (and not 0): syncing is skipped.
+bool fsync_disabled();
+
 // fsync a file or a directory by path; FileError on failure.
 void sync_path(const std::filesystem::path& path);
 

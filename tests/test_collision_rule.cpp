@@ -43,16 +43,7 @@ double spec_loss(double m_red, double e, double beta, double vn_abs, double vt_a
   return 0.5 * m_red * ((1.0 - e * e) * vn_abs * vn_abs + 2.0 / 7.0 * (1.0 - beta * beta) * vt_abs * vt_abs);
 }
 
-Particle sphere(double d, const Vec3& r, const Vec3& v, const Vec3& w) {
-  Particle p;
-  p.radius = 0.5 * d;
-  p.mass = pi / 6.0 * d * d * d;
-  p.inertia = p.mass * d * d / 10.0;
-  p.r = r;
-  p.v = v;
-  p.w = w;
-  return p;
-}
+Particle sphere(double d, const Vec3& r, const Vec3& v, const Vec3& w) { return Particle::sphere(d, r, v, w); }
 
 // Velocity of the material point of p at the contact point, offset `arm` from its centre.
 Vec3 point_velocity(const Particle& p, const Vec3& arm) { return p.v + p.w.cross(arm); }

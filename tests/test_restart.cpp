@@ -110,6 +110,7 @@ TEST_F(Restart, SigkillAtRandomMomentsThenResumeIsBitIdentical) {
   std::mt19937_64 rng(20261213);
   std::uniform_int_distribution<int> delay_ms(20, 900);
   const int trials = 10;
+  int total_kills = 0;
   for (int trial = 0; trial < trials; ++trial) {
     const fs::path dir = scratch("killed-" + std::to_string(trial));
     int kills = 0;
@@ -142,10 +143,13 @@ TEST_F(Restart, SigkillAtRandomMomentsThenResumeIsBitIdentical) {
       ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "trial " << trial << " attempt " << attempt;
       break;
     }
+    total_kills += kills;
     SCOPED_TRACE("trial " + std::to_string(trial) + " with " + std::to_string(kills) + " kills");
     expect_same_log(*straight_, dir);
     expect_same_state(final_state(*straight_), final_state(dir));
   }
+  // The trials must really have been interrupted, or they test nothing.
+  EXPECT_GE(total_kills, trials) << "too few runs were killed before they finished";
 }
 
 TEST_F(Restart, SigtermCheckpointsAndExitsWithTheRequeueStatus) {

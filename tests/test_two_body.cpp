@@ -23,18 +23,7 @@ namespace {
 constexpr double pi = std::numbers::pi;
 constexpr double box = 10.0;
 
-Particle sphere(double d, const Vec3& r, const Vec3& v, const Vec3& w = Vec3::Zero()) {
-  Particle p;
-  p.radius = 0.5 * d;
-  p.mass = pi / 6.0 * d * d * d;
-  p.inertia = p.mass * d * d / 10.0;
-  p.r = r;
-  p.v = v;
-  p.w = w;
-  p.t = 0.0;
-  p.cell = -1;  // assigned by the engine
-  return p;
-}
+Particle sphere(double d, const Vec3& r, const Vec3& v, const Vec3& w = Vec3::Zero()) { return Particle::sphere(d, r, v, w); }
 
 EngineState state_of(std::vector<Particle> particles) {
   EngineState s;

@@ -281,12 +281,7 @@ namespace {
 
 std::vector<Particle> make_particles(const std::vector<double>& diameters) {
   std::vector<Particle> out(diameters.size());
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    Particle& p = out[i];
-    p.radius = 0.5 * diameters[i];
-    p.mass = units::sphere_mass(diameters[i]);
-    p.inertia = units::sphere_inertia(p.mass, diameters[i]);
-  }
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = Particle::sphere(diameters[i]);
   return out;
 }
 

@@ -5,6 +5,7 @@
 // every prediction is a canonical function of the stored states (SPEC §7).
 #include <cstdint>
 
+#include "engine/core/units.hpp"
 #include "engine/core/vec.hpp"
 
 namespace shearcell {
@@ -20,6 +21,19 @@ struct Particle {
   double t_collision = -1e300;  // time of the last collision (TC model)
   std::uint64_t counter = 0;  // number of state changes: invalidates predictions involving it
   std::int32_t cell = -1;     // index of the cell the particle belongs to
+
+  // A free sphere of diameter d of the solid material (mass and inertia from units.hpp).
+  static Particle sphere(double d, const Vec3& r = Vec3::Zero(), const Vec3& v = Vec3::Zero(),
+                         const Vec3& w = Vec3::Zero()) {
+    Particle p;
+    p.r = r;
+    p.v = v;
+    p.w = w;
+    p.radius = 0.5 * d;
+    p.mass = units::sphere_mass(d);
+    p.inertia = units::sphere_inertia(p.mass, d);
+    return p;
+  }
 
   Vec3 position_at(double time) const { return r + v * (time - t); }
   // Advance the stored state to `time` (free flight). Only events that change the motion call it.
