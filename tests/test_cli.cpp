@@ -60,6 +60,7 @@ TEST(Cli, BadInputsGiveOneLineAndTheDocumentedStatus) {
       {"run " + empty + " --set cell.nu=0.72 --set particles.n=300 --set cell.r_inner=3 --set cell.r_outer=7 --out " +
            out, 2, "infeasible packing"},
       {"run " + empty + " --until -1 --out " + out, 2, "--until"},
+      {"run " + empty + " --until nan --out " + out, 2, "--until"},
       {"run " + empty + " --frobnicate --out " + out, 2, "frobnicate"},
       {"resume /nonexistent-dir", 4, "no run here"},
       {"info /nonexistent-dir", 4, "nonexistent"},

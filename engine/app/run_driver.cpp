@@ -221,6 +221,8 @@ RunLayout make_layout(const Config& c, const Simulation& sim) {
 }
 
 double end_time(const Config& c, const RunOptions& o) {
+  if (o.until && !std::isfinite(*o.until))
+    throw InputError("--until " + std::to_string(*o.until) + ": must be a finite time in s");
   return o.until ? *o.until : c.run.start_time + c.run.duration;
 }
 
