@@ -96,3 +96,7 @@ if(SHEARCELL_BUILD_BENCH)
     endforeach()
   endif()
 endif()
+
+# --- long-run soak driver (reliability; not a test: scripts/soak.sh runs it)
+add_executable(soak bench/soak.cpp)
+target_link_libraries(soak PRIVATE shearcell_engine)
