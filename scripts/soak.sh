@@ -13,11 +13,11 @@
 #   scripts/soak.sh                       # 1e8 events
 #   EVENTS=1e7 PROGRAM_DURATION=2 scripts/soak.sh
 # Variables: EVENTS (1e8), CHUNK (1e6), VERIFY_CHUNKS (3), PROGRAM_DURATION (simulated s of the
-# program path, 8 = ~1e7 events; 0 skips it), OUT (soak-out), BUILD, LOG, STAGES ("program driver").
+# program path, 8 = ~1e7 events; 0 skips it), OUT (BUILD/soak-out), BUILD, LOG, STAGES ("program driver").
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD:-$root/build-soak}
-out=${OUT:-$root/soak-out}
+out=${OUT:-$build/soak-out}
 events=${EVENTS:-1e8}
 chunk=${CHUNK:-1e6}
 verify=${VERIFY_CHUNKS:-3}
