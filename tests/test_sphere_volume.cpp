@@ -4,6 +4,7 @@
 // geometry conventions, and the sum over bins that cover a sphere.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -365,4 +366,87 @@ TEST(SphereVolume, BinsCoveringTheSphereSumToItsVolume) {
   sum = 0;
   for (const BinVolume& b : bins) sum += b.volume;
   EXPECT_NEAR(sum, sphere_cylinder_volume(c, 0.5, 9.0), 1e-15);
+}
+
+// --- ShellVolumes: the profiles' fast radial shells ------------------------------------------
+
+// Against the independent long-double reference, for the Couette cell's shells (edges 8..12,
+// radii within +-10 %), spheres cut by an edge anywhere, barely, or centred on it.
+TEST(SphereVolume, ShellTablesMatchIndependentReference) {
+  const std::vector<double> edges{8.0, 9.0, 10.0, 11.0, 12.0};
+  const ShellVolumes shells(edges, 0.45, 0.55);
+  Rng rng(seed + 4);
+  std::vector<BinVolume> bins;
+  double worst = 0;
+  for (int i = 0; i < 600; ++i) {
+    const double a = rng.uniform(0.45, 0.55);
+    const double R = edges[1 + i % 3];
+    double d = R + rng.uniform(-a, a);
+    if (i % 5 == 1) d = R + (rng.uniform() < 0.5 ? -1 : 1) * a * (1 - std::pow(rng.uniform(), 8));
+    if (i % 5 == 2) d = R + 1e-9 * rng.uniform(-1, 1);
+    const double phi = rng.uniform(0, 2 * pi);
+    const Vec3 c(d * std::cos(phi), rng.uniform(0, 5), d * std::sin(phi));
+    shells.volumes(c, a, bins);
+    for (const BinVolume& b : bins) {
+      const double ref = static_cast<double>(reference_shell_slab(c, a, edges[b.ir], edges[b.ir + 1], -inf, inf));
+      worst = std::max(worst, std::abs(b.volume - ref) / ball(a));
+      ASSERT_LE(std::abs(b.volume - ref), 1e-13 * ball(a)) << "case " << i << " a=" << a << " d=" << d << " shell " << b.ir;
+      ASSERT_EQ(b.iy, 0);
+    }
+  }
+  // The cuts went through the tables (every edge cuts some sphere), not the quadrature.
+  EXPECT_EQ(shells.tables_in_use(), 5);
+  std::printf("worst error of the shell tables / sphere volume %.2e\n", worst);
+}
+
+// Equal to sphere_bin_volumes over all y within the tolerance; bit for bit where no edge cuts
+// the sphere, where the radius lies outside the tables' range, and where no table passes its
+// check (edges about the size of the spheres, near the axis).
+TEST(SphereVolume, ShellVolumesAgreeWithBinVolumes) {
+  const std::vector<double> all_y{-inf, inf};
+  Rng rng(seed + 5);
+  std::vector<BinVolume> fast, exact;
+  for (const std::vector<double>& edges :
+       {std::vector<double>{8.0, 9.0, 10.0, 11.0, 12.0}, std::vector<double>{0.0, 0.3, 0.8, 1.2, 2.0, 7.0},
+        std::vector<double>{5.0, 5.4, 6.1, 15.0}}) {
+    const ShellVolumes shells(edges, 0.45, 0.5);
+    for (int i = 0; i < 400; ++i) {
+      const double a = i % 7 == 0 ? rng.uniform(0.51, 0.55) : rng.uniform(0.45, 0.5);
+      const double d = rng.uniform(std::max(0.0, edges.front() - 0.6), edges.back() + 0.6);
+      const double phi = rng.uniform(0, 2 * pi);
+      const Vec3 c(d * std::cos(phi), rng.uniform(-2, 2), d * std::sin(phi));
+      shells.volumes(c, a, fast);
+      sphere_bin_volumes(c, a, all_y, edges, exact);
+      ASSERT_EQ(fast.size(), exact.size()) << "case " << i;
+      bool cut = false;
+      for (double e : edges) cut = cut || (e > 0.0 && e > d - a && e < d + a);
+      for (std::size_t k = 0; k < fast.size(); ++k) {
+        ASSERT_EQ(fast[k].ir, exact[k].ir);
+        if (!cut || a > 0.5)
+          ASSERT_EQ(fast[k].volume, exact[k].volume) << "case " << i << " d=" << d << " a=" << a;
+        else
+          ASSERT_NEAR(fast[k].volume, exact[k].volume, ShellVolumes::kTolerance * 2 * ball(a)) << "case " << i;
+      }
+    }
+  }
+  // Edges 0.3 and 0.8 (and 1.2) are too close to the axis for a table of degree 40: checked and
+  // refused (the quadrature serves them, bit for bit above).
+  const ShellVolumes near_axis({0.0, 0.3, 0.8}, 0.45, 0.5);
+  std::vector<BinVolume> bins;
+  near_axis.volumes(Vec3(0.2, 0.0, 0.1), 0.47, bins);
+  EXPECT_EQ(near_axis.tables_in_use(), 0);
+}
+
+TEST(SphereVolume, LastEdgeAtOrBelowIsUpperBoundMinusOne) {
+  Rng rng(seed + 6);
+  for (const std::vector<double>& e :
+       {std::vector<double>{0.0, 1.0, 2.0, 3.0}, std::vector<double>{8.0, 8.1, 9.5, 9.6, 12.0},
+        std::vector<double>{0.0, inf}, std::vector<double>{-inf, inf}, std::vector<double>{2.0}}) {
+    std::vector<double> probes{-inf, inf, std::nextafter(e.front(), -inf), std::nextafter(e.back(), inf)};
+    for (double x : e) probes.insert(probes.end(), {x, std::nextafter(x, -inf), std::nextafter(x, inf)});
+    for (int i = 0; i < 200; ++i) probes.push_back(rng.uniform(-2.0, 14.0));
+    for (double v : probes)
+      ASSERT_EQ(last_at_or_below(e, v), static_cast<int>(std::upper_bound(e.begin(), e.end(), v) - e.begin()) - 1)
+          << "v=" << v;
+  }
 }

@@ -205,6 +205,48 @@ double cylinder_part(double a, double d, double R, double u0, double u1) {
 
 }  // namespace
 
+namespace {
+
+// A first guess of the edge index at v from evenly spaced edges (the profiles' grids); the
+// callers correct it by walking, so any ascending edges give the exact answer.
+int guess_index(std::span<const double> e, double v) {
+  const auto n = static_cast<int>(e.size());
+  const double span = e[n - 1] - e[0];
+  if (!(span > 0.0) || !std::isfinite(span) || !std::isfinite(v)) return 0;
+  const double g = (v - e[0]) / span * (n - 1);
+  return g <= 0.0 ? 0 : (g >= n - 1 ? n - 1 : static_cast<int>(g));
+}
+
+// Index of the first edge >= v (e.size() if none), as std::lower_bound.
+int first_at_or_above(std::span<const double> e, double v) {
+  if (std::isnan(v)) return static_cast<int>(std::lower_bound(e.begin(), e.end(), v) - e.begin());
+  const auto n = static_cast<int>(e.size());
+  int i = guess_index(e, v);
+  while (i > 0 && e[i - 1] >= v) --i;
+  while (i < n && e[i] < v) ++i;
+  return i;
+}
+
+// Bins [e_i, e_{i+1}] overlapping (lo, hi): first = last edge <= lo, last = first edge >= hi.
+std::pair<int, int> touched(std::span<const double> e, double lo, double hi) {
+  const auto n = static_cast<int>(e.size());
+  const int first = last_at_or_below(e, lo);
+  const int last = first_at_or_above(e, hi);
+  return std::pair{std::max(first, 0), std::min(last, n - 1)};  // edge index range
+}
+
+}  // namespace
+
+int last_at_or_below(std::span<const double> e, double v) {
+  if (e.empty()) return -1;
+  if (std::isnan(v)) return static_cast<int>(std::upper_bound(e.begin(), e.end(), v) - e.begin()) - 1;
+  const auto n = static_cast<int>(e.size());
+  int i = guess_index(e, v);  // then e[i] <= v < e[i + 1], with e[-1] = -inf and e[n] = inf
+  while (i >= 0 && e[i] > v) --i;
+  while (i + 1 < n && e[i + 1] <= v) ++i;
+  return i;
+}
+
 double disk_overlap_area(double s, double R, double d) {
   if (!(s > 0.0) || !(R > 0.0) || d >= s + R) return 0.0;
   if (d <= std::abs(R - s)) {
@@ -245,13 +287,6 @@ void sphere_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges
   out.clear();
   if (y_edges.size() < 2 || r_edges.size() < 2) return;
   const double d = std::hypot(c.x(), c.z());
-  // Bins [e_i, e_{i+1}] overlapping (lo, hi): first = last edge <= lo, last = first edge >= hi.
-  auto touched = [](std::span<const double> e, double lo, double hi) {
-    const auto n = static_cast<int>(e.size());
-    int first = static_cast<int>(std::upper_bound(e.begin(), e.end(), lo) - e.begin()) - 1;
-    int last = static_cast<int>(std::lower_bound(e.begin(), e.end(), hi) - e.begin());
-    return std::pair{std::max(first, 0), std::min(last, n - 1)};  // edge index range
-  };
   const auto [iy0, iy1] = touched(y_edges, c.y() - a, c.y() + a);
   const auto [ir0, ir1] = touched(r_edges, std::max(0.0, d - a), d + a);
   for (int iy = iy0; iy < iy1; ++iy) {
@@ -268,8 +303,144 @@ void sphere_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges
 
 void sphere_slab_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges,
                              std::vector<BinVolume>& out) {
-  static constexpr std::array<double, 2> all{0.0, std::numeric_limits<double>::infinity()};
-  sphere_bin_volumes(c, a, y_edges, all, out);
+  // sphere_bin_volumes with r_edges = {0, inf} without its radial work: there every bin's volume
+  // is slab_part - 0, the same number.
+  out.clear();
+  if (y_edges.size() < 2) return;
+  const auto [iy0, iy1] = touched(y_edges, c.y() - a, c.y() + a);
+  for (int iy = iy0; iy < iy1; ++iy) {
+    const double v = slab_part(a, y_edges[iy] - c.y(), y_edges[iy + 1] - c.y());
+    if (v > 0.0) out.push_back({iy, 0, v});
+  }
+}
+
+// --- ShellVolumes ----------------------------------------------------------------------------
+
+// f(x, alpha) = V_R(a, R - a x) / a^3 with a = mid + half alpha, as sum c[i na + j] T_i(x) T_j(alpha).
+struct ShellVolumes::Table {
+  bool ok = false;
+  int nx = 0, na = 0;
+  std::vector<double> c;
+
+  double eval(double x, std::span<const double> ta) const {
+    double b1 = 0.0, b2 = 0.0;
+    for (int i = nx - 1; i >= 1; --i) {
+      const double* ci = &c[static_cast<std::size_t>(i) * na];
+      double bi = 0.0;
+      for (int j = 0; j < na; ++j) bi += ci[j] * ta[j];
+      const double t = 2.0 * x * b1 - b2 + bi;
+      b2 = b1;
+      b1 = t;
+    }
+    double b0 = 0.0;
+    for (int j = 0; j < na; ++j) b0 += c[j] * ta[j];
+    return x * b1 - b2 + b0;
+  }
+};
+
+namespace {
+
+// T_0 .. T_{n-1} at alpha.
+void chebyshev_values(double alpha, int n, std::array<double, ShellVolumes::kMaxAlphaDegree>& t) {
+  t[0] = 1.0;
+  if (n > 1) t[1] = alpha;
+  for (int j = 2; j < n; ++j) t[j] = 2.0 * alpha * t[j - 1] - t[j - 2];
+}
+
+}  // namespace
+
+ShellVolumes::ShellVolumes(std::vector<double> r_edges, double a_min, double a_max)
+    : edges_(std::move(r_edges)), a_min_(a_min), a_max_(a_max), tables_(edges_.size()) {}
+ShellVolumes::~ShellVolumes() = default;
+ShellVolumes::ShellVolumes(ShellVolumes&&) noexcept = default;
+ShellVolumes& ShellVolumes::operator=(ShellVolumes&&) noexcept = default;
+
+int ShellVolumes::tables_in_use() const {
+  int n = 0;
+  for (const auto& t : tables_) n += t && t->ok ? 1 : 0;
+  return n;
+}
+
+double ShellVolumes::inside(std::size_t edge, double a, double d, AlphaValues& ta) const {
+  const double R = edges_[edge];
+  if (!(R > 0.0) || R <= d - a) return 0.0;
+  if (R >= d + a) return slab_part(a, -a, a);
+  auto& table = tables_[edge];
+  const bool monodisperse = !(a_max_ > a_min_);
+  const double mid = 0.5 * (a_min_ + a_max_), half = 0.5 * (a_max_ - a_min_);
+  if (!table) {
+    table = std::make_unique<Table>();
+    // Degrees: measured, the coefficients of the Couette cell's edges (R / a ~ 15-25, radii
+    // within +-10 %) fall below 1e-15 by degree 14 in x and 6 in a; the larger pairs are for
+    // edges closer to the spheres' size or wider radius ranges.
+    for (const auto& [nx, na] : {std::pair{14, 6}, std::pair{24, 10}, std::pair{40, kMaxAlphaDegree}}) {
+      Table t;
+      t.nx = nx;
+      t.na = monodisperse ? 1 : na;
+      std::vector<double> f(static_cast<std::size_t>(t.nx) * t.na);
+      auto node = [](int i, int n) { return std::cos(pi * (i + 0.5) / n); };
+      auto radius = [&](double alpha) { return monodisperse ? a_min_ : mid + half * alpha; };
+      auto exact = [&](double x, double ar) {
+        return cylinder_part(ar, R - ar * x, R, -ar, ar) / (ar * ar * ar);
+      };
+      for (int i = 0; i < t.nx; ++i)
+        for (int j = 0; j < t.na; ++j) f[static_cast<std::size_t>(i) * t.na + j] = exact(node(i, t.nx), radius(node(j, t.na)));
+      t.c.assign(f.size(), 0.0);
+      for (int p = 0; p < t.nx; ++p)
+        for (int q = 0; q < t.na; ++q) {
+          double sum = 0.0;
+          for (int i = 0; i < t.nx; ++i)
+            for (int j = 0; j < t.na; ++j)
+              sum += f[static_cast<std::size_t>(i) * t.na + j] * std::cos(pi * p * (i + 0.5) / t.nx) *
+                     std::cos(pi * q * (j + 0.5) / t.na);
+          t.c[static_cast<std::size_t>(p) * t.na + q] = sum * (p ? 2.0 : 1.0) / t.nx * (q ? 2.0 : 1.0) / t.na;
+        }
+      // Check on a uniform grid (ends included) between and beyond the nodes.
+      bool ok = true;
+      const int mx = 2 * t.nx + 1, ma = t.na > 1 ? 2 * t.na + 1 : 1;
+      std::array<double, ShellVolumes::kMaxAlphaDegree> ta{};
+      for (int j = 0; j < ma && ok; ++j) {
+        const double alpha = ma > 1 ? -1.0 + 2.0 * j / (ma - 1) : 0.0;
+        chebyshev_values(alpha, t.na, ta);
+        for (int i = 0; i < mx && ok; ++i) {
+          const double x = -1.0 + 2.0 * i / (mx - 1);
+          const double err = t.eval(x, ta) - exact(x, radius(alpha));
+          ok = std::abs(err) <= kTolerance * (4.0 * pi / 3.0);
+        }
+      }
+      if (ok) {
+        t.ok = true;
+        *table = std::move(t);
+        break;
+      }
+    }
+  }
+  if (!table->ok || a < a_min_ || a > a_max_) return cylinder_part(a, d, R, -a, a);
+  if (ta.n < table->na) {
+    chebyshev_values(half > 0.0 ? std::clamp((a - mid) / half, -1.0, 1.0) : 0.0, table->na, ta.t);
+    ta.n = table->na;
+  }
+  const double x = std::clamp((R - d) / a, -1.0, 1.0);
+  const double v = a * a * a * table->eval(x, ta.t);
+  return std::clamp(v, 0.0, slab_part(a, -a, a));
+}
+
+void ShellVolumes::volumes(const Vec3& c, double a, std::vector<BinVolume>& out) const {
+  volumes_at(std::hypot(c.x(), c.z()), a, out);
+}
+
+void ShellVolumes::volumes_at(double d, double a, std::vector<BinVolume>& out) const {
+  out.clear();
+  if (edges_.size() < 2) return;
+  const auto [ir0, ir1] = touched(edges_, std::max(0.0, d - a), d + a);
+  AlphaValues ta;
+  double inner = inside(static_cast<std::size_t>(ir0), a, d, ta);
+  for (int ir = ir0; ir < ir1; ++ir) {
+    const double outer = inside(static_cast<std::size_t>(ir) + 1, a, d, ta);
+    const double v = outer - inner;
+    if (v > 0.0) out.push_back({0, ir, v});
+    inner = outer;
+  }
 }
 
 }  // namespace shearcell

@@ -15,7 +15,9 @@
 // the (s - k)^{3/2} behaviour at a kink into an analytic integrand. Accuracy: absolute error
 // below 1e-13 of the sphere's volume (tests/test_sphere_volume.cpp holds it against an
 // independent long-double reference).
+#include <array>
 #include <limits>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -55,6 +57,49 @@ void sphere_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges
 // The same for slabs only (ir = 0 throughout).
 void sphere_slab_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges,
                              std::vector<BinVolume>& out);
+
+// Radial shells of many spheres over all y (the online profiles of SPEC §6), fast: a sphere cut
+// by a shell edge R needs V_R(a, d), its volume inside rho <= R, which costs one adaptive
+// quadrature above (microseconds). V_R / a^3 is an analytic function of x = (R - d) / a on
+// [-1, 1] and of a over the run's radii, so per edge a 2-D Chebyshev interpolant built from the
+// quadrature at Chebyshev nodes replaces it: about 200 multiply-adds per cut. Each table is
+// built on first use and checked against the quadrature on a finer set of points before it is
+// used; a table that misses the tolerance (e.g. an edge not much larger than the spheres, near
+// the axis) is not used, nor is a sphere whose radius lies outside [a_min, a_max]: those take the
+// quadrature. Tolerance: |interpolant - quadrature| <= kTolerance of the sphere's volume, about
+// the quadrature's own accuracy (so within 2e-13 of the exact volume, tests/test_sphere_volume.cpp).
+// A sphere inside one shell gets the same volume as sphere_bin_volumes, bit for bit.
+class ShellVolumes {
+ public:
+  static constexpr double kTolerance = 2e-14;
+  static constexpr int kMaxAlphaDegree = 12;
+  ShellVolumes(std::vector<double> r_edges, double a_min, double a_max);
+  ~ShellVolumes();
+  ShellVolumes(ShellVolumes&&) noexcept;
+  ShellVolumes& operator=(ShellVolumes&&) noexcept;
+  // As sphere_bin_volumes(c, a, {-inf, inf}, r_edges, out) (iy = 0), to within kTolerance.
+  void volumes(const Vec3& c, double a, std::vector<BinVolume>& out) const;
+  // The same for a centre at distance d = hypot(c.x, c.z) from the axis.
+  void volumes_at(double d, double a, std::vector<BinVolume>& out) const;
+  // Edges whose table has been built and passed its check (for the tests and benchmarks).
+  int tables_in_use() const;
+
+ private:
+  struct Table;
+  // T_j(alpha), j < n, of the sphere's radius, computed at its first cut.
+  struct AlphaValues {
+    int n = 0;
+    std::array<double, kMaxAlphaDegree> t{};
+  };
+  double inside(std::size_t edge, double a, double d, AlphaValues& ta) const;
+  std::vector<double> edges_;
+  double a_min_, a_max_;
+  mutable std::vector<std::unique_ptr<Table>> tables_;
+};
+
+// Index of the last edge <= v (-1 if none): std::upper_bound - 1, found from a guess for evenly
+// spaced edges (any ascending edges give the same answer).
+int last_at_or_below(std::span<const double> edges, double v);
 
 // Area of the intersection of a disk of radius s whose centre is at distance d from the origin
 // with the disk of radius R about the origin (the integrand above; exposed for the tests).

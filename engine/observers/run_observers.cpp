@@ -82,8 +82,18 @@ void ProfileObserver::sample(double t, std::span<const Particle> ps) {
   }
   const double yb = bottom_(t);
   const std::size_t ny = y_.nu.size(), nr = r_.nu.size();
-  std::vector<double> vy(ny, 0.0), vr(nr, 0.0);
-  const double all_y[2] = {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  vy_.assign(ny, 0.0);
+  vr_.assign(nr, 0.0);
+  auto& vy = vy_;
+  auto& vr = vr_;
+  if (!shells_) {
+    double a_min = std::numeric_limits<double>::infinity(), a_max = 0.0;
+    for (const Particle& p : ps) {
+      a_min = std::min(a_min, p.radius);
+      a_max = std::max(a_max, p.radius);
+    }
+    shells_ = std::make_unique<ShellVolumes>(r_edges_, a_min, a_max);
+  }
   for (const Particle& p : ps) {
     const double rho = std::hypot(p.r.x(), p.r.z());
     const double vtheta = rho > 0.0 ? (p.v.x() * p.r.z() - p.v.z() * p.r.x()) / rho : 0.0;
@@ -95,18 +105,18 @@ void ProfileObserver::sample(double t, std::span<const Particle> ps) {
       y_.vtheta[b.iy] += b.volume * vtheta;
       y_.vscaled[b.iy] += b.volume * scaled;
     }
-    sphere_bin_volumes(p.r, p.radius, all_y, r_edges_, scratch_);
+    shells_->volumes_at(rho, p.radius, scratch_);
     for (const BinVolume& b : scratch_) {
       vr[b.ir] += b.volume;
       r_.vtheta[b.ir] += b.volume * vtheta;
       r_.vscaled[b.ir] += b.volume * scaled;
     }
-    const auto iy = std::upper_bound(y_edges_.begin(), y_edges_.end(), p.r.y()) - y_edges_.begin() - 1;
+    const auto iy = last_at_or_below(y_edges_, p.r.y());
     if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
       y_.dsum[iy] += d;
       y_.count[iy] += 1.0;
     }
-    const auto ir = std::upper_bound(r_edges_.begin(), r_edges_.end(), rho) - r_edges_.begin() - 1;
+    const auto ir = last_at_or_below(r_edges_, rho);
     if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
       r_.dsum[ir] += d;
       r_.count[ir] += 1.0;

@@ -4,6 +4,7 @@
 // running accumulators save and restore them with the checkpoint.
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "checkpoints/checkpoint_file.hpp"
@@ -77,6 +78,9 @@ class ProfileObserver final : public Observer {
   std::int64_t samples_ = 0;
   Family y_, r_;
   std::vector<BinVolume> scratch_;
+  // The radial shells' volumes, with tables for the run's radii (built at the first sample).
+  std::unique_ptr<ShellVolumes> shells_;
+  std::vector<double> vy_, vr_;
 };
 
 // The stress-controlled wall's steps (/controller); it also tells the other observers where the
