@@ -9,7 +9,9 @@
 # the event loop with the program's usual observers, without the packing. Rates are per CPU
 # second (user + system) of the timed part, which a shared machine disturbs less than the wall
 # clock; the wall seconds are printed too. Collisions (pair + wall + glued) and events come from
-# `shearcell info DIR --json` before and after. Scenes run one at a time.
+# `shearcell info DIR --json` before and after. Scenes run one at a time. "couette-bare" is the
+# Couette cell with no wall log and the series and profiles sampled only every 0.5 s: the engine
+# inside the program, against which the observers' cost is given (goal: the full program >= 0.8x).
 #
 #   bench/run_table.sh                  # every scene, build/bin/shearcell
 #   SHEARCELL=build-bench/bin/shearcell SCALE=0.2 ONLY='periodic' bench/run_table.sh
@@ -37,6 +39,7 @@ SCENES=(
   "periodic|2048|0.50|0.1|2.4|$PERIODIC particles.n=2048 cell.nu=0.50"
   "periodic|32000|0.40|0.2|0.31|$PERIODIC particles.n=32000 cell.nu=0.40"
   "periodic|1000000|0.40|0.0005|0.08|$PERIODIC particles.n=1000000 cell.nu=0.40"
+  "couette-bare|2000|0.40|1.0|5.5|output.log_walls=none output.series_dt=0.5 output.profile_dt=0.5"
   "couette|2000|0.40|1.0|5.5|output.log_walls=none"
   "couette+log|2000|0.40|1.0|5.5|output.log_walls=all"
   "wide|5000|0.40|0.5|3.5|$WIDE"
@@ -139,5 +142,12 @@ if [[ -n ${RSS[periodic/1000000/0.40]:-} && -n ${RSS[periodic/2048/0.40]:-} ]]; 
   awk -v big="${RSS[periodic/1000000/0.40]}" -v small="${RSS[periodic/2048/0.40]}" 'BEGIN {
     printf "memory: %.0f B per particle at N = 1e6 (%.0f B marginal, from the N = 2048 run)\n",
            big * 1024 / 1e6, (big - small) * 1024 / (1e6 - 2048)}'
+fi
+a=couette+log/2000/0.40 b=couette-bare/2000/0.40
+if [[ -n ${CPU[$a]:-} && -n ${CPU[$b]:-} ]]; then
+  awk -v ca="${CPU[$a]}" -v cb="${CPU[$b]}" -v cn="${CPU[couette/2000/0.40]:-0}" 'BEGIN {
+    printf "observers: CPU %.2f s with all (wall log, series, profiles), %.2f s without log, %.2f s with none (couette-bare):\n", ca, cn, cb
+    printf "  program rate %.2f x the bare engine rate (goal >= 0.8: %s); observers %.0f%% of the program time\n",
+           cb / ca, (cb / ca >= 0.8 ? "met" : "missed"), 100 * (1 - cb / ca)}'
 fi
 for k in "${!FAILED[@]}"; do echo "n/a: $k failed (see the messages above)"; done

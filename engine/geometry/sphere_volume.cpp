@@ -323,17 +323,30 @@ struct ShellVolumes::Table {
   std::vector<double> c;
 
   double eval(double x, std::span<const double> ta) const {
+    // The degrees tried in ShellVolumes::inside, with the inner sum unrolled.
+    switch (na) {
+      case 1: return eval_n<1>(x, ta);
+      case 5: return eval_n<5>(x, ta);
+      case 6: return eval_n<6>(x, ta);
+      case 10: return eval_n<10>(x, ta);
+      default: return eval_n<ShellVolumes::kMaxAlphaDegree>(x, ta);
+    }
+  }
+  template <int NA>
+  double eval_n(double x, std::span<const double> ta) const {
+    std::array<double, NA> t{};
+    for (int j = 0; j < NA; ++j) t[j] = ta[j];
     double b1 = 0.0, b2 = 0.0;
     for (int i = nx - 1; i >= 1; --i) {
-      const double* ci = &c[static_cast<std::size_t>(i) * na];
+      const double* ci = &c[static_cast<std::size_t>(i) * NA];
       double bi = 0.0;
-      for (int j = 0; j < na; ++j) bi += ci[j] * ta[j];
-      const double t = 2.0 * x * b1 - b2 + bi;
+      for (int j = 0; j < NA; ++j) bi += ci[j] * t[j];
+      const double next = 2.0 * x * b1 - b2 + bi;
       b2 = b1;
-      b1 = t;
+      b1 = next;
     }
     double b0 = 0.0;
-    for (int j = 0; j < na; ++j) b0 += c[j] * ta[j];
+    for (int j = 0; j < NA; ++j) b0 += c[j] * t[j];
     return x * b1 - b2 + b0;
   }
 };
@@ -364,16 +377,18 @@ int ShellVolumes::tables_in_use() const {
 double ShellVolumes::inside(std::size_t edge, double a, double d, AlphaValues& ta) const {
   const double R = edges_[edge];
   if (!(R > 0.0) || R <= d - a) return 0.0;
-  if (R >= d + a) return slab_part(a, -a, a);
+  if (R >= d + a) return ta.ball;
   auto& table = tables_[edge];
   const bool monodisperse = !(a_max_ > a_min_);
   const double mid = 0.5 * (a_min_ + a_max_), half = 0.5 * (a_max_ - a_min_);
   if (!table) {
     table = std::make_unique<Table>();
-    // Degrees: measured, the coefficients of the Couette cell's edges (R / a ~ 15-25, radii
-    // within +-10 %) fall below 1e-15 by degree 14 in x and 6 in a; the larger pairs are for
-    // edges closer to the spheres' size or wider radius ranges.
-    for (const auto& [nx, na] : {std::pair{14, 6}, std::pair{24, 10}, std::pair{40, kMaxAlphaDegree}}) {
+    // Degrees: measured, the coefficients of the Couette cell's edges (R / a >= 16, radii
+    // within +-10 %) fall below 1e-15 by degree 12 in x and 5 in a (error 4e-15 of the sphere
+    // at R = 9); the larger pairs are for edges closer to the spheres' size or wider radius
+    // ranges.
+    for (const auto& [nx, na] :
+         {std::pair{12, 5}, std::pair{16, 6}, std::pair{24, 10}, std::pair{40, kMaxAlphaDegree}}) {
       Table t;
       t.nx = nx;
       t.na = monodisperse ? 1 : na;
@@ -422,7 +437,7 @@ double ShellVolumes::inside(std::size_t edge, double a, double d, AlphaValues& t
   }
   const double x = std::clamp((R - d) / a, -1.0, 1.0);
   const double v = a * a * a * table->eval(x, ta.t);
-  return std::clamp(v, 0.0, slab_part(a, -a, a));
+  return std::clamp(v, 0.0, ta.ball);
 }
 
 void ShellVolumes::volumes(const Vec3& c, double a, std::vector<BinVolume>& out) const {
@@ -434,6 +449,7 @@ void ShellVolumes::volumes_at(double d, double a, std::vector<BinVolume>& out) c
   if (edges_.size() < 2) return;
   const auto [ir0, ir1] = touched(edges_, std::max(0.0, d - a), d + a);
   AlphaValues ta;
+  ta.ball = slab_part(a, -a, a);  // as sphere_bin_volumes for a sphere inside rho <= R
   double inner = inside(static_cast<std::size_t>(ir0), a, d, ta);
   for (int ir = ir0; ir < ir1; ++ir) {
     const double outer = inside(static_cast<std::size_t>(ir) + 1, a, d, ta);

@@ -86,8 +86,9 @@ class ShellVolumes {
 
  private:
   struct Table;
-  // T_j(alpha), j < n, of the sphere's radius, computed at its first cut.
+  // Per sphere: its volume, and T_j(alpha), j < n, of its radius (computed at its first cut).
   struct AlphaValues {
+    double ball = 0.0;  // the sphere's volume
     int n = 0;
     std::array<double, kMaxAlphaDegree> t{};
   };
