@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -26,7 +28,7 @@ struct Column {
 class AtomicText {
  public:
   explicit AtomicText(const std::string& out) : out_(out), tmp_(out + ".tmp"), f_(tmp_) {
-    if (!f_) throw FileError(out + ": cannot write " + tmp_);
+    if (!f_) throw FileError(out + ": cannot write " + tmp_ + " (" + std::strerror(errno) + ")");
   }
   ~AtomicText() {
     if (!done_) {

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <bit>
 #include <charconv>
+#include <chrono>
+#include <cstdlib>
 #include <cinttypes>
 #include <cstdio>
 #include <limits>
 #include <span>
 #include <stdexcept>
 #include <system_error>
+#include <thread>
 
 #include "checkpoints/h5.hpp"
 #include "engine/core/error.hpp"
@@ -85,6 +88,17 @@ constexpr std::pair<const char*, std::uint64_t RunLengths::*> kLengthFields[] = 
     {"snapshots", &RunLengths::snapshots},
 };
 
+// Test hook for the kill trials (scripts/kill-trials.sh, tests/test_faults.cpp): with the variable
+// set to N > 0, sleep N ms. Unset (always, outside those tests) it does nothing; it never changes
+// what is written.
+void test_pause(const char* variable) {
+  static const long ms = [variable] {
+    const char* v = std::getenv(variable);
+    return v != nullptr ? std::strtol(v, nullptr, 10) : 0L;
+  }();
+  if (ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+}
+
 }  // namespace
 
 std::uint64_t checkpoint_checksum(const CheckpointData& d) {
@@ -122,6 +136,7 @@ void write_checkpoint_file(const fs::path& path, const CheckpointData& d) {
     for (const auto& [name, member] : kLengthFields) lengths.set_attr(name, d.run_lengths.*member);
     h5::Group f64 = root.create_group("f64");
     for (const auto& [n, v] : d.f64) f64.write_dataset<double>(n, v);
+    test_pause("SHEARCELL_TEST_CHECKPOINT_PAUSE_MS");  // half written: the kill tests' window
     h5::Group i64 = root.create_group("i64");
     for (const auto& [n, v] : d.i64) i64.write_dataset<std::int64_t>(n, v);
     h5::Group u64 = root.create_group("u64");
@@ -217,11 +232,19 @@ CheckpointEntry CheckpointStore::save(const CheckpointData& data) {
   const std::uint64_t seq = existing.empty() ? 1 : existing.front().seq + 1;
   const fs::path tmp = entry_path(dir_, seq, kTmpSuffix);
   const fs::path final_path = entry_path(dir_, seq, kSuffix);
-  write_checkpoint_file(tmp, data);
-  h5::sync_path(tmp);
-  fs::rename(tmp, final_path, ec);
-  if (ec) throw FileError(tmp.string() + ": cannot rename to " + final_path.filename().string() + " (" + ec.message() + ")");
+  try {
+    write_checkpoint_file(tmp, data);
+    h5::sync_path(tmp);
+    fs::rename(tmp, final_path, ec);
+    if (ec)
+      throw FileError(tmp.string() + ": cannot rename to " + final_path.filename().string() + " (" + ec.message() + ")");
+  } catch (...) {
+    // A failed save (disk full, I/O error) leaves no half-written file; older checkpoints are untouched.
+    fs::remove(tmp, ec);
+    throw;
+  }
   h5::sync_path(dir_);
+  test_pause("SHEARCELL_TEST_CHECKPOINT_PAUSE_MS");  // renamed, older ones not yet removed
 
   // Only now that the new checkpoint is durable may older ones go.
   for (const auto& e : fs::directory_iterator(dir_, ec)) {

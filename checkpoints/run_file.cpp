@@ -576,6 +576,20 @@ void RunFileWriter::truncate_to(const RunLengths& l) {
   t.snapshots.truncate(l.snapshots);
 }
 
+void RunFileWriter::rename(const std::filesystem::path& to) {
+  if (!impl_) closed();
+  flush();
+  const std::filesystem::path from = impl_->file.name();
+  impl_->tables = Tables{};
+  impl_->file.close();
+  std::error_code ec;
+  std::filesystem::rename(from, to, ec);
+  if (ec) throw FileError("cannot rename " + from.string() + " to " + to.string() + ": " + ec.message());
+  h5::sync_path(to.parent_path().empty() ? std::filesystem::path(".") : to.parent_path());
+  impl_->file = h5::File::open_write(to);
+  impl_->tables = Tables::open(impl_->file);
+}
+
 void RunFileWriter::close() {
   if (!impl_) return;
   flush();

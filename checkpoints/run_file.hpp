@@ -166,6 +166,9 @@ class RunFileWriter {
   // Shrinks every table to `lengths` (dropping buffered records too); FileError if the file is
   // shorter than that (a run file older than the checkpoint).
   void truncate_to(const RunLengths& lengths);
+  // flush(), close, rename the file to `to` and open it again (the file's flush journal,
+  // FILE.journal, follows its name). A kill at any moment leaves one of the two names.
+  void rename(const std::filesystem::path& to);
   // flush(), then close the file.
   void close();
 

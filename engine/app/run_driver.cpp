@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "checkpoints/checkpoint_file.hpp"
@@ -188,6 +189,7 @@ class Run {
   }
 
   const Simulation& sim() const { return sim_; }
+  void rename_run_file(const fs::path& to) { writer_.rename(to); }
 
  private:
   fs::path dir_;
@@ -256,12 +258,21 @@ int start_run(const RunOptions& o) {
   // starting leaves no run.h5 and can simply be started again; one that has a run.h5 can always
   // be resumed.
   const fs::path part = dir / "run.h5.part";
-  RunFileWriter writer = RunFileWriter::create(part, make_header(config, text, sim), make_layout(config, sim));
-  Run run(dir, config, text, std::move(sim), std::move(writer));
-  run.checkpoint();
-  fs::rename(part, file, ec);
-  if (ec) throw FileError("cannot rename " + part.string() + " to " + file.string() + ": " + ec.message());
-  return run.go(t_end, o.progress);
+  std::optional<Run> run;
+  try {
+    RunFileWriter writer = RunFileWriter::create(part, make_header(config, text, sim), make_layout(config, sim));
+    run.emplace(dir, config, text, std::move(sim), std::move(writer));
+    run->checkpoint();
+    run->rename_run_file(file);
+  } catch (const FileError&) {
+    // Nothing of a run that never got going stays behind (disk full, read-only directory).
+    run.reset();
+    fs::remove(part, ec);
+    fs::remove(fs::path(part.string() + ".journal"), ec);
+    fs::remove_all(dir / "checkpoints", ec);
+    throw;
+  }
+  return run->go(t_end, o.progress);
 }
 
 int resume_run(const RunOptions& o) {
