@@ -16,6 +16,7 @@
 #include "checkpoints/run_file.hpp"
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
+#include "engine/dynamics/contact_functions.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/simulation/simulation.hpp"
 
@@ -53,7 +54,10 @@ class Ticker {
 };
 
 double bottom_at(const Scene& s, double t) {
-  return s.bottom_mode == BottomMode::oscillating ? s.amplitude * std::sin(s.angular_frequency * t + s.phase) : 0.0;
+  // The same reduced phase as the engine's wall (a plain omega t + phase loses digits at large t).
+  return s.bottom_mode == BottomMode::oscillating
+             ? s.amplitude * std::sin(reduced_phase(s.angular_frequency, t, s.phase))
+             : 0.0;
 }
 
 RunHeader make_header(const Config& c, const std::string& config_text, const Simulation& sim) {
