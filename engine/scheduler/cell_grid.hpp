@@ -18,7 +18,11 @@ class CellGrid {
  public:
   CellGrid() = default;
   // lo/hi: the box covered; min_size: smallest allowed cell width; periodic: wrap flags.
-  CellGrid(const Vec3& lo, const Vec3& hi, double min_size, std::array<bool, 3> periodic)
+  // neighbour_table: store the neighbour cells of every cell (neighbours_begin/end and
+  // neighbour_shift; ~120 B per cell). The event engine computes them from the cell coordinates
+  // instead (neighbour_axis), which needs no per-cell memory.
+  CellGrid(const Vec3& lo, const Vec3& hi, double min_size, std::array<bool, 3> periodic,
+           bool neighbour_table = true)
       : lo_(lo), periodic_(periodic) {
     for (int a = 0; a < 3; ++a) {
       const double extent = hi[a] - lo[a];
@@ -34,7 +38,7 @@ class CellGrid {
     }
     const std::size_t ncell = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
     head_.assign(ncell, -1);
-    build_neighbours();
+    if (neighbour_table) build_neighbours();
   }
 
   int dim(int axis) const { return dims_[axis]; }
@@ -59,7 +63,28 @@ class CellGrid {
   double lower(int axis, int i) const { return lo_[axis] + i * size_[axis]; }
   double upper(int axis, int i) const { return lo_[axis] + (i + 1) * size_[axis]; }
 
-  // Neighbour cells (including itself) of a cell; duplicates removed.
+  // The neighbour cell coordinates along one axis of cell coordinate c: the up to three
+  // coordinates c - 1, c, c + 1 (wrapped on a periodic axis, dropped beyond a closed one) in
+  // q[0..n), and for each the periodic image in box lengths (-1, 0, +1) to add to the position of
+  // a particle there. On a periodic axis (>= 3 cells) the three are distinct, so the product of
+  // the three axes is the set of the table's neighbour cells, each once, with the same shifts.
+  int neighbour_axis(int axis, int c, int q[3], int shift[3]) const {
+    int n = 0;
+    for (int d = -1; d <= 1; ++d) {
+      int k = c + d, s = 0;
+      if (k < 0 || k >= dims_[axis]) {
+        if (!periodic_[axis]) continue;
+        s = k < 0 ? -1 : 1;
+        k = (k + dims_[axis]) % dims_[axis];
+      }
+      q[n] = k;
+      shift[n] = s;
+      ++n;
+    }
+    return n;
+  }
+
+  // Neighbour cells (including itself) of a cell; duplicates removed (grids built with the table).
   const std::int32_t* neighbours_begin(std::int32_t cell) const { return &nbr_[nbr_start_[cell]]; }
   const std::int32_t* neighbours_end(std::int32_t cell) const { return &nbr_[nbr_start_[cell + 1]]; }
   // For periodic grids: the periodic image (-1, 0 or +1 box lengths per axis) to add to the

@@ -58,7 +58,7 @@ class Engine final : public EngineBase {
     box_ = scene.box;
     half_box_ = 0.5 * box_;
     if constexpr (Periodic) {
-      grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max, {true, true, true});
+      grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max, {true, true, true}, false);
     } else {
       const double margin = scene.d_max;
       // Room below the rest position for the lowest wall position: the oscillation's trough, or
@@ -67,7 +67,7 @@ class Engine final : public EngineBase {
       const double y_lo = -depth - margin;
       grid_ = CellGrid(Vec3(-scene.r_outer - margin, y_lo, -scene.r_outer - margin),
                        Vec3(scene.r_outer + margin, scene.y_top + margin, scene.r_outer + margin),
-                       scene.d_max, {false, false, false});
+                       scene.d_max, {false, false, false}, false);
       top_ = TopWall{scene.y_top, scene.top_omega};
       inner_ = InnerCylinder{scene.r_inner};
       outer_ = OuterCylinder{scene.r_outer};
@@ -87,10 +87,12 @@ class Engine final : public EngineBase {
                               scene.root_tolerance);
     }
     grid_.resize_particles(particles.size());
+    hot_.resize(particles.size());
     for (std::size_t i = 0; i < particles.size(); ++i) {
       Particle& p = particles[i];
       if (p.cell < 0) p.cell = grid_.cell_of(p.position_at(time));
       grid_.insert(static_cast<std::int32_t>(i), p.cell);
+      sync(static_cast<std::int32_t>(i));
     }
     last_collision_.assign(particles.size(), -std::numeric_limits<double>::infinity());
     last_interval_.assign(particles.size(), std::numeric_limits<double>::infinity());
@@ -227,32 +229,61 @@ class Engine final : public EngineBase {
     // Pairs in the neighbouring cells. In the periodic box the image of a neighbour cell comes
     // from the cell coordinates (with >= 3 cells per axis two neighbour cells touch through one
     // image only), not from the minimum image at t_ref, which may be long before the contact.
-    const std::int32_t* first = grid_.neighbours_begin(a.cell);
-    for (const std::int32_t* cell = first; cell != grid_.neighbours_end(a.cell); ++cell) {
-      Vec3 image = Vec3::Zero();  // added to the position of a particle in *cell
-      if constexpr (Periodic) {
-        const auto& shift = grid_.neighbour_shift(a.cell, cell - first);
-        for (int axis = 0; axis < 3; ++axis) image[axis] = shift[axis] * box_[axis];
-      }
-      for (std::int32_t j = grid_.head(*cell); j >= 0; j = grid_.next(j)) {
-        if (j == i) continue;
-        const Particle& b = particles[j];
-        const Particle& lo = i < j ? a : b;
-        const Particle& hi = i < j ? b : a;
-        const double t_ref = std::max(lo.t, hi.t);
-        Vec3 dr = (lo.r + lo.v * (t_ref - lo.t)) - (hi.r + hi.v * (t_ref - hi.t));
-        if constexpr (Periodic) dr += i < j ? -image : image;
-        const Vec3 dv = lo.v - hi.v;
-        // An approach slower than the round-off of the velocities themselves is no approach: a
-        // collision could not reverse it (the impulse would vanish below the velocities' last
-        // bits), and a touching pair moving fast together would "collide now" forever.
-        const double b_dot = dr.dot(dv);
-        if (b_dot >= 0.0) continue;  // separating: the cheap reject first
-        const double v_scale = std::max(lo.v.cwiseAbs().maxCoeff(), hi.v.cwiseAbs().maxCoeff());
-        if (b_dot >= -flight::resolution * (lo.radius + hi.radius) * v_scale) continue;
-        const double dt = flight::pair_contact(dr, dv, lo.radius + hi.radius);
-        if (dt == flight::never) continue;
-        consider(best, Event{t_ref + dt, EventKind::pair, i, j, b.counter});
+    //
+    // Canonical form (SPEC §7): both particles streamed to t_ref = max(t_lo, t_hi), dr = r_lo -
+    // r_hi, dv = v_lo - v_hi. Computed here from i's side (dr = r_i - r_j - image, dv = v_i - v_j)
+    // it is bit for bit the same up to the sign of dr and dv: IEEE subtraction and rounding are
+    // antisymmetric (fl(x - y) = -fl(y - x)), so dr.dv, |dr|^2 and |dv|^2, and with them the
+    // contact time, are identical, with no lower/higher-id selection per candidate. The rejects
+    // come cheapest first; their order changes no outcome (each is a "no contact").
+    const Hot& ha = hot_[i];
+    int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
+    const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
+    const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
+    const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
+    const int dim_x = grid_.dim(0), dim_xy = grid_.dim(0) * grid_.dim(1);
+    for (int kz = 0; kz < nz; ++kz) {
+      const double imz = Periodic ? sz[kz] * box_[2] : 0.0;
+      for (int ky = 0; ky < ny; ++ky) {
+        const double imy = Periodic ? sy[ky] * box_[1] : 0.0;
+        const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
+        for (int kx = 0; kx < nx; ++kx) {
+          const double imx = Periodic ? sx[kx] * box_[0] : 0.0;
+          for (std::int32_t j = grid_.head(row + qx[kx]); j >= 0; j = grid_.next(j)) {
+            if (j == i) continue;
+            const Hot& hb = hot_[j];
+            const double t_ref = std::max(ha.t, hb.t);
+            const double sa = t_ref - ha.t, sb = t_ref - hb.t;
+            double dx = (ha.x + ha.vx * sa) - (hb.x + hb.vx * sb);
+            double dy = (ha.y + ha.vy * sa) - (hb.y + hb.vy * sb);
+            double dz = (ha.z + ha.vz * sa) - (hb.z + hb.vz * sb);
+            if constexpr (Periodic) {
+              dx -= imx;
+              dy -= imy;
+              dz -= imz;
+            }
+            const double dvx = ha.vx - hb.vx, dvy = ha.vy - hb.vy, dvz = ha.vz - hb.vz;
+            const double b_dot = dx * dvx + dy * dvy + dz * dvz;
+            if (b_dot >= 0.0) continue;  // separating: the cheap reject first
+            // flight::pair_contact, with the round-off guard moved after its rejects.
+            const double sigma = ha.radius + hb.radius;
+            const double c2 = dx * dx + dy * dy + dz * dz - sigma * sigma;
+            double disc = 0.0;
+            if (c2 > 0.0) {
+              const double a2 = dvx * dvx + dvy * dvy + dvz * dvz;
+              disc = b_dot * b_dot - a2 * c2;
+              if (disc < 0.0) continue;  // passing by
+            }
+            // An approach slower than the round-off of the velocities themselves is no approach:
+            // a collision could not reverse it (the impulse would vanish below the velocities'
+            // last bits), and a touching pair moving fast together would "collide now" forever.
+            const double v_scale = std::max(std::max(std::max(std::abs(ha.vx), std::abs(ha.vy)), std::abs(ha.vz)),
+                                            std::max(std::max(std::abs(hb.vx), std::abs(hb.vy)), std::abs(hb.vz)));
+            if (b_dot >= -flight::resolution * sigma * v_scale) continue;
+            const double dt = c2 <= 0.0 ? 0.0 : c2 / (-b_dot + std::sqrt(disc));
+            consider(best, Event{t_ref + dt, EventKind::pair, i, j, particles[j].counter});
+          }
+        }
       }
     }
     queue_.set(i, best);
@@ -324,6 +355,8 @@ class Engine final : public EngineBase {
     ++a.counter;
     ++b.counter;
     ++totals.pair_collisions;
+    sync(i);
+    sync(j);
     predict(i);
     predict(j);
   }
@@ -359,6 +392,7 @@ class Engine final : public EngineBase {
     if (wall == WallId::outer && outer_.project(p) && !outer_.approaching(p)) {
       // Only put back on the circle (no collision): its flight now runs along a chord.
       ++p.counter;
+      sync(i);
       predict(i);
       return;
     }
@@ -379,6 +413,7 @@ class Engine final : public EngineBase {
       const WallContact wc{t, wall, false, i, 2.0 * p.radius, c.point, r.impulse, bottom_.velocity(t)};
       for (Observer* o : wall_observers[w]) o->on_wall_contact(wc);
     }
+    sync(i);
     predict(i);
   }
 
@@ -405,6 +440,7 @@ class Engine final : public EngineBase {
       const WallContact wc{t, WallId::top, true, i, 2.0 * p.radius, point, r.impulse, bottom_.velocity(t)};
       for (Observer* o : wall_observers[w]) o->on_wall_contact(wc);
     }
+    sync(i);
     predict(i);
   }
 
@@ -422,6 +458,7 @@ class Engine final : public EngineBase {
         q = (q + grid_.dim(axis)) % grid_.dim(axis);
         p.r[axis] -= dir * box_[axis];
         ++p.counter;
+        sync(i);
       } else {
         std::ostringstream msg;
         msg.precision(17);
@@ -567,7 +604,19 @@ class Engine final : public EngineBase {
     return "glued particle " + std::to_string(-5 - partner);
   }
 
+  // The part of a particle's stored state the pair predictions read, one cache line per
+  // particle: a copy of Particle::r, t, v, radius, refreshed (sync) after every change of them.
+  struct alignas(64) Hot {
+    double x, y, z, t;
+    double vx, vy, vz, radius;
+  };
+  void sync(std::int32_t i) {
+    const Particle& p = particles[i];
+    hot_[i] = Hot{p.r.x(), p.r.y(), p.r.z(), p.t, p.v.x(), p.v.y(), p.v.z(), p.radius};
+  }
+
   Scene scene_;
+  std::vector<Hot> hot_;
   Vec3 box_ = Vec3::Zero(), half_box_ = Vec3::Zero();
   CellGrid grid_;
   EventQueue queue_;
