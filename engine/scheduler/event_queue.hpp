@@ -1,5 +1,9 @@
 #pragma once
-// One event per particle in an indexed binary heap: O(log N) update of any particle's event.
+// One event per particle in an indexed 4-ary heap: O(log N) update of any particle's event.
+// The heap nodes carry the event time inline (16 B: four children in one cache line), so a sift
+// compares times without touching the events; only equal times fall back to the full total order
+// of event.hpp. The minimum under that strict order is unique up to events that are the same
+// event (a pair predicted by both particles), so the heap's shape never changes which event runs.
 #include <cstdint>
 #include <vector>
 
@@ -14,55 +18,68 @@ class EventQueue {
     heap_.resize(n);
     pos_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      heap_[i] = static_cast<std::int32_t>(i);
+      heap_[i] = Node{events_[i].t, static_cast<std::int32_t>(i)};
       pos_[i] = static_cast<std::int32_t>(i);
       events_[i].owner = static_cast<std::int32_t>(i);
     }
   }
   std::size_t size() const { return events_.size(); }
-  const Event& top() const { return events_[heap_[0]]; }
+  const Event& top() const { return events_[heap_[0].id]; }
   const Event& of(std::int32_t i) const { return events_[i]; }
 
   void set(std::int32_t i, const Event& e) {
     const bool up = earlier(e, events_[i]);
     events_[i] = e;
     events_[i].owner = i;
-    if (up) sift_up(pos_[i]);
-    else sift_down(pos_[i]);
+    const std::size_t slot = static_cast<std::size_t>(pos_[i]);
+    heap_[slot].t = e.t;
+    if (up) sift_up(slot);
+    else sift_down(slot);
   }
 
  private:
-  bool less(std::int32_t a, std::int32_t b) const { return earlier(events_[a], events_[b]); }
-  void place(std::size_t slot, std::int32_t id) {
-    heap_[slot] = id;
-    pos_[id] = static_cast<std::int32_t>(slot);
+  static constexpr std::size_t arity = 4;
+  struct Node {
+    double t;
+    std::int32_t id;
+  };
+
+  bool less(const Node& a, const Node& b) const {
+    return a.t < b.t || (a.t == b.t && earlier(events_[a.id], events_[b.id]));
+  }
+  void place(std::size_t slot, const Node& node) {
+    heap_[slot] = node;
+    pos_[node.id] = static_cast<std::int32_t>(slot);
   }
   void sift_up(std::size_t slot) {
-    const std::int32_t id = heap_[slot];
+    const Node node = heap_[slot];
     while (slot > 0) {
-      const std::size_t parent = (slot - 1) / 2;
-      if (!less(id, heap_[parent])) break;
+      const std::size_t parent = (slot - 1) / arity;
+      if (!less(node, heap_[parent])) break;
       place(slot, heap_[parent]);
       slot = parent;
     }
-    place(slot, id);
+    place(slot, node);
   }
   void sift_down(std::size_t slot) {
-    const std::int32_t id = heap_[slot];
+    const Node node = heap_[slot];
     const std::size_t n = heap_.size();
     while (true) {
-      std::size_t child = 2 * slot + 1;
-      if (child >= n) break;
-      if (child + 1 < n && less(heap_[child + 1], heap_[child])) ++child;
-      if (!less(heap_[child], id)) break;
+      const std::size_t first = arity * slot + 1;
+      if (first >= n) break;
+      std::size_t child = first;
+      const std::size_t last = first + arity < n ? first + arity : n;
+      for (std::size_t k = first + 1; k < last; ++k)
+        if (less(heap_[k], heap_[child])) child = k;
+      if (!less(heap_[child], node)) break;
       place(slot, heap_[child]);
       slot = child;
     }
-    place(slot, id);
+    place(slot, node);
   }
 
   std::vector<Event> events_;
-  std::vector<std::int32_t> heap_;
+  std::vector<Node> heap_;
   std::vector<std::int32_t> pos_;
 };
 
