@@ -10,12 +10,15 @@
 
 namespace shearcell {
 
-struct Particle {
+// Hot/cold layout: the first cache line (64 B, the struct is aligned to it) holds what every pair
+// prediction reads of a candidate (r, t, v, radius); the rest is read only at the particle's own
+// events.
+struct alignas(64) Particle {
   Vec3 r = Vec3::Zero();  // position at local time t (<d>)
-  Vec3 v = Vec3::Zero();  // velocity (<d>/s)
-  Vec3 w = Vec3::Zero();  // angular velocity (rad/s)
   double t = 0.0;         // local time (s)
+  Vec3 v = Vec3::Zero();  // velocity (<d>/s)
   double radius = 0.5;    // <d>
+  Vec3 w = Vec3::Zero();  // angular velocity (rad/s)
   double mass = 0.0;      // rho_s <d>^3
   double inertia = 0.0;   // m d^2 / 10
   double t_collision = -1e300;  // time of the last collision (TC model)
@@ -42,5 +45,6 @@ struct Particle {
     t = time;
   }
 };
+static_assert(sizeof(Particle) == 128, "Particle: two cache lines");
 
 }  // namespace shearcell

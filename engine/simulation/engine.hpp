@@ -87,12 +87,10 @@ class Engine final : public EngineBase {
                               scene.root_tolerance);
     }
     grid_.resize_particles(particles.size());
-    hot_.resize(particles.size());
     for (std::size_t i = 0; i < particles.size(); ++i) {
       Particle& p = particles[i];
       if (p.cell < 0) p.cell = grid_.cell_of(p.position_at(time));
       grid_.insert(static_cast<std::int32_t>(i), p.cell);
-      sync(static_cast<std::int32_t>(i));
     }
     last_collision_.assign(particles.size(), -std::numeric_limits<double>::infinity());
     last_interval_.assign(particles.size(), std::numeric_limits<double>::infinity());
@@ -236,7 +234,7 @@ class Engine final : public EngineBase {
     // antisymmetric (fl(x - y) = -fl(y - x)), so dr.dv, |dr|^2 and |dv|^2, and with them the
     // contact time, are identical, with no lower/higher-id selection per candidate. The rejects
     // come cheapest first; their order changes no outcome (each is a "no contact").
-    const Hot& ha = hot_[i];
+    const Particle& ha = a;
     int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
     const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
     const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
@@ -251,18 +249,18 @@ class Engine final : public EngineBase {
           const double imx = Periodic ? sx[kx] * box_[0] : 0.0;
           for (std::int32_t j = grid_.head(row + qx[kx]); j >= 0; j = grid_.next(j)) {
             if (j == i) continue;
-            const Hot& hb = hot_[j];
+            const Particle& hb = particles[j];
             const double t_ref = std::max(ha.t, hb.t);
             const double sa = t_ref - ha.t, sb = t_ref - hb.t;
-            double dx = (ha.x + ha.vx * sa) - (hb.x + hb.vx * sb);
-            double dy = (ha.y + ha.vy * sa) - (hb.y + hb.vy * sb);
-            double dz = (ha.z + ha.vz * sa) - (hb.z + hb.vz * sb);
+            double dx = (ha.r[0] + ha.v[0] * sa) - (hb.r[0] + hb.v[0] * sb);
+            double dy = (ha.r[1] + ha.v[1] * sa) - (hb.r[1] + hb.v[1] * sb);
+            double dz = (ha.r[2] + ha.v[2] * sa) - (hb.r[2] + hb.v[2] * sb);
             if constexpr (Periodic) {
               dx -= imx;
               dy -= imy;
               dz -= imz;
             }
-            const double dvx = ha.vx - hb.vx, dvy = ha.vy - hb.vy, dvz = ha.vz - hb.vz;
+            const double dvx = ha.v[0] - hb.v[0], dvy = ha.v[1] - hb.v[1], dvz = ha.v[2] - hb.v[2];
             const double b_dot = dx * dvx + dy * dvy + dz * dvz;
             if (b_dot >= 0.0) continue;  // separating: the cheap reject first
             // flight::pair_contact, with the round-off guard moved after its rejects.
@@ -277,11 +275,11 @@ class Engine final : public EngineBase {
             // An approach slower than the round-off of the velocities themselves is no approach:
             // a collision could not reverse it (the impulse would vanish below the velocities'
             // last bits), and a touching pair moving fast together would "collide now" forever.
-            const double v_scale = std::max(std::max(std::max(std::abs(ha.vx), std::abs(ha.vy)), std::abs(ha.vz)),
-                                            std::max(std::max(std::abs(hb.vx), std::abs(hb.vy)), std::abs(hb.vz)));
+            const double v_scale = std::max(std::max(std::max(std::abs(ha.v[0]), std::abs(ha.v[1])), std::abs(ha.v[2])),
+                                            std::max(std::max(std::abs(hb.v[0]), std::abs(hb.v[1])), std::abs(hb.v[2])));
             if (b_dot >= -flight::resolution * sigma * v_scale) continue;
             const double dt = c2 <= 0.0 ? 0.0 : c2 / (-b_dot + std::sqrt(disc));
-            consider(best, Event{t_ref + dt, EventKind::pair, i, j, particles[j].counter});
+            consider(best, Event{t_ref + dt, EventKind::pair, i, j, hb.counter});
           }
         }
       }
@@ -355,8 +353,6 @@ class Engine final : public EngineBase {
     ++a.counter;
     ++b.counter;
     ++totals.pair_collisions;
-    sync(i);
-    sync(j);
     predict(i);
     predict(j);
   }
@@ -392,7 +388,6 @@ class Engine final : public EngineBase {
     if (wall == WallId::outer && outer_.project(p) && !outer_.approaching(p)) {
       // Only put back on the circle (no collision): its flight now runs along a chord.
       ++p.counter;
-      sync(i);
       predict(i);
       return;
     }
@@ -413,7 +408,6 @@ class Engine final : public EngineBase {
       const WallContact wc{t, wall, false, i, 2.0 * p.radius, c.point, r.impulse, bottom_.velocity(t)};
       for (Observer* o : wall_observers[w]) o->on_wall_contact(wc);
     }
-    sync(i);
     predict(i);
   }
 
@@ -440,7 +434,6 @@ class Engine final : public EngineBase {
       const WallContact wc{t, WallId::top, true, i, 2.0 * p.radius, point, r.impulse, bottom_.velocity(t)};
       for (Observer* o : wall_observers[w]) o->on_wall_contact(wc);
     }
-    sync(i);
     predict(i);
   }
 
@@ -458,7 +451,6 @@ class Engine final : public EngineBase {
         q = (q + grid_.dim(axis)) % grid_.dim(axis);
         p.r[axis] -= dir * box_[axis];
         ++p.counter;
-        sync(i);
       } else {
         std::ostringstream msg;
         msg.precision(17);
@@ -604,19 +596,7 @@ class Engine final : public EngineBase {
     return "glued particle " + std::to_string(-5 - partner);
   }
 
-  // The part of a particle's stored state the pair predictions read, one cache line per
-  // particle: a copy of Particle::r, t, v, radius, refreshed (sync) after every change of them.
-  struct alignas(64) Hot {
-    double x, y, z, t;
-    double vx, vy, vz, radius;
-  };
-  void sync(std::int32_t i) {
-    const Particle& p = particles[i];
-    hot_[i] = Hot{p.r.x(), p.r.y(), p.r.z(), p.t, p.v.x(), p.v.y(), p.v.z(), p.radius};
-  }
-
   Scene scene_;
-  std::vector<Hot> hot_;
   Vec3 box_ = Vec3::Zero(), half_box_ = Vec3::Zero();
   CellGrid grid_;
   EventQueue queue_;
