@@ -8,8 +8,11 @@
 // their local times, lower id first. The stress-controlled wall adds one global event, the
 // controller step at t0 + k dtau, executed before any particle event at the same time.
 // docs/walls.md explains the walls, the glued particles and the collapse guard.
+#include <emmintrin.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <sstream>
 #include <type_traits>
@@ -234,37 +237,52 @@ class Engine final : public EngineBase {
     // antisymmetric (fl(x - y) = -fl(y - x)), so dr.dv, |dr|^2 and |dv|^2, and with them the
     // contact time, are identical, with no lower/higher-id selection per candidate. The rejects
     // come cheapest first; their order changes no outcome (each is a "no contact").
-    const Particle& ha = a;
+    // SSE2 pairs (x, y) of the first cache line of a Particle (r at offset 0, v at 32: 16-byte
+    // aligned); every operation is the IEEE operation of the scalar expression in the comment, so
+    // the results are those of the scalar form bit for bit.
+    static_assert(offsetof(Particle, r) == 0 && offsetof(Particle, t) == 24 && offsetof(Particle, v) == 32 &&
+                      offsetof(Particle, radius) == 56,
+                  "the pair loop loads (r.x, r.y) and (v.x, v.y) as 16-byte pairs");
+    const __m128d a_rxy = _mm_load_pd(&a.r[0]), a_vxy = _mm_load_pd(&a.v[0]);
+    const double a_rz = a.r[2], a_vz = a.v[2], a_t = a.t, a_radius = a.radius;
+    const double a_vmax = std::max(std::max(std::abs(a.v[0]), std::abs(a.v[1])), std::abs(a.v[2]));
     int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
     const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
     const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
     const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
     const int dim_x = grid_.dim(0), dim_xy = grid_.dim(0) * grid_.dim(1);
+    const Particle* const ps = particles.data();
     for (int kz = 0; kz < nz; ++kz) {
       const double imz = Periodic ? sz[kz] * box_[2] : 0.0;
       for (int ky = 0; ky < ny; ++ky) {
         const double imy = Periodic ? sy[ky] * box_[1] : 0.0;
         const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
         for (int kx = 0; kx < nx; ++kx) {
-          const double imx = Periodic ? sx[kx] * box_[0] : 0.0;
+          const __m128d im_xy = _mm_set_pd(imy, Periodic ? sx[kx] * box_[0] : 0.0);
           for (std::int32_t j = grid_.head(row + qx[kx]); j >= 0; j = grid_.next(j)) {
             if (j == i) continue;
-            const Particle& hb = particles[j];
-            const double t_ref = std::max(ha.t, hb.t);
-            const double sa = t_ref - ha.t, sb = t_ref - hb.t;
-            double dx = (ha.r[0] + ha.v[0] * sa) - (hb.r[0] + hb.v[0] * sb);
-            double dy = (ha.r[1] + ha.v[1] * sa) - (hb.r[1] + hb.v[1] * sb);
-            double dz = (ha.r[2] + ha.v[2] * sa) - (hb.r[2] + hb.v[2] * sb);
+            const Particle& hb = ps[j];
+            // t_ref = max(t_i, t_j); d = (r_i + v_i (t_ref - t_i)) - (r_j + v_j (t_ref - t_j))
+            // - image; dv = v_i - v_j; b = (d_x dv_x + d_y dv_y) + d_z dv_z.
+            const double t_ref = std::max(a_t, hb.t);
+            const double sa = t_ref - a_t, sb = t_ref - hb.t;
+            const __m128d b_vxy = _mm_load_pd(&hb.v[0]);
+            __m128d d_xy = _mm_sub_pd(_mm_add_pd(a_rxy, _mm_mul_pd(a_vxy, _mm_set1_pd(sa))),
+                                      _mm_add_pd(_mm_load_pd(&hb.r[0]), _mm_mul_pd(b_vxy, _mm_set1_pd(sb))));
+            double dz = (a_rz + a_vz * sa) - (hb.r[2] + hb.v[2] * sb);
             if constexpr (Periodic) {
-              dx -= imx;
-              dy -= imy;
+              d_xy = _mm_sub_pd(d_xy, im_xy);
               dz -= imz;
             }
-            const double dvx = ha.v[0] - hb.v[0], dvy = ha.v[1] - hb.v[1], dvz = ha.v[2] - hb.v[2];
-            const double b_dot = dx * dvx + dy * dvy + dz * dvz;
+            const __m128d dv_xy = _mm_sub_pd(a_vxy, b_vxy);
+            const double dvz = a_vz - hb.v[2];
+            const __m128d p_xy = _mm_mul_pd(d_xy, dv_xy);
+            const double b_dot = (_mm_cvtsd_f64(p_xy) + _mm_cvtsd_f64(_mm_unpackhi_pd(p_xy, p_xy))) + dz * dvz;
             if (b_dot >= 0.0) continue;  // separating: the cheap reject first
+            const double dx = _mm_cvtsd_f64(d_xy), dy = _mm_cvtsd_f64(_mm_unpackhi_pd(d_xy, d_xy));
+            const double dvx = _mm_cvtsd_f64(dv_xy), dvy = _mm_cvtsd_f64(_mm_unpackhi_pd(dv_xy, dv_xy));
             // flight::pair_contact, with the round-off guard moved after its rejects.
-            const double sigma = ha.radius + hb.radius;
+            const double sigma = a_radius + hb.radius;
             const double c2 = dx * dx + dy * dy + dz * dz - sigma * sigma;
             double disc = 0.0;
             if (c2 > 0.0) {
@@ -275,8 +293,8 @@ class Engine final : public EngineBase {
             // An approach slower than the round-off of the velocities themselves is no approach:
             // a collision could not reverse it (the impulse would vanish below the velocities'
             // last bits), and a touching pair moving fast together would "collide now" forever.
-            const double v_scale = std::max(std::max(std::max(std::abs(ha.v[0]), std::abs(ha.v[1])), std::abs(ha.v[2])),
-                                            std::max(std::max(std::abs(hb.v[0]), std::abs(hb.v[1])), std::abs(hb.v[2])));
+            const double v_scale =
+                std::max(a_vmax, std::max(std::max(std::abs(hb.v[0]), std::abs(hb.v[1])), std::abs(hb.v[2])));
             if (b_dot >= -flight::resolution * sigma * v_scale) continue;
             const double dt = c2 <= 0.0 ? 0.0 : c2 / (-b_dot + std::sqrt(disc));
             consider(best, Event{t_ref + dt, EventKind::pair, i, j, hb.counter});
