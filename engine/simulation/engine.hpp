@@ -100,6 +100,7 @@ class Engine final : public EngineBase {
     streak_.assign(particles.size(), 0);
     rate_time_ = time;
     rate_events_ = totals.events;
+    gather_ = particles.size() * sizeof(Particle) > (std::size_t{1} << 20);
     queue_.reset(particles.size());
     for (std::size_t i = 0; i < particles.size(); ++i) predict(static_cast<std::int32_t>(i));
     ke_now_ = ke_trans();
@@ -246,60 +247,99 @@ class Engine final : public EngineBase {
     const __m128d a_rxy = _mm_load_pd(&a.r[0]), a_vxy = _mm_load_pd(&a.v[0]);
     const double a_rz = a.r[2], a_vz = a.v[2], a_t = a.t, a_radius = a.radius;
     const double a_vmax = std::max(std::max(std::abs(a.v[0]), std::abs(a.v[1])), std::abs(a.v[2]));
+    // The neighbour cells from the cell coordinates, their periodic images per axis. The scan
+    // order does not matter: the earliest event under the strict total order is the same in any
+    // order.
     int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
     const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
     const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
     const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
     const int dim_x = grid_.dim(0), dim_xy = grid_.dim(0) * grid_.dim(1);
     const Particle* const ps = particles.data();
-    for (int kz = 0; kz < nz; ++kz) {
-      const double imz = Periodic ? sz[kz] * box_[2] : 0.0;
-      for (int ky = 0; ky < ny; ++ky) {
-        const double imy = Periodic ? sy[ky] * box_[1] : 0.0;
-        const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
-        for (int kx = 0; kx < nx; ++kx) {
-          const __m128d im_xy = _mm_set_pd(imy, Periodic ? sx[kx] * box_[0] : 0.0);
-          for (std::int32_t j = grid_.head(row + qx[kx]); j >= 0; j = grid_.next(j)) {
-            if (j == i) continue;
-            const Particle& hb = ps[j];
-            // t_ref = max(t_i, t_j); d = (r_i + v_i (t_ref - t_i)) - (r_j + v_j (t_ref - t_j))
-            // - image; dv = v_i - v_j; b = (d_x dv_x + d_y dv_y) + d_z dv_z.
-            const double t_ref = std::max(a_t, hb.t);
-            const double sa = t_ref - a_t, sb = t_ref - hb.t;
-            const __m128d b_vxy = _mm_load_pd(&hb.v[0]);
-            __m128d d_xy = _mm_sub_pd(_mm_add_pd(a_rxy, _mm_mul_pd(a_vxy, _mm_set1_pd(sa))),
-                                      _mm_add_pd(_mm_load_pd(&hb.r[0]), _mm_mul_pd(b_vxy, _mm_set1_pd(sb))));
-            double dz = (a_rz + a_vz * sa) - (hb.r[2] + hb.v[2] * sb);
-            if constexpr (Periodic) {
-              d_xy = _mm_sub_pd(d_xy, im_xy);
-              dz -= imz;
-            }
-            const __m128d dv_xy = _mm_sub_pd(a_vxy, b_vxy);
-            const double dvz = a_vz - hb.v[2];
-            const __m128d p_xy = _mm_mul_pd(d_xy, dv_xy);
-            const double b_dot = (_mm_cvtsd_f64(p_xy) + _mm_cvtsd_f64(_mm_unpackhi_pd(p_xy, p_xy))) + dz * dvz;
-            if (b_dot >= 0.0) continue;  // separating: the cheap reject first
-            const double dx = _mm_cvtsd_f64(d_xy), dy = _mm_cvtsd_f64(_mm_unpackhi_pd(d_xy, d_xy));
-            const double dvx = _mm_cvtsd_f64(dv_xy), dvy = _mm_cvtsd_f64(_mm_unpackhi_pd(dv_xy, dv_xy));
-            // flight::pair_contact, with the round-off guard moved after its rejects.
-            const double sigma = a_radius + hb.radius;
-            const double c2 = dx * dx + dy * dy + dz * dz - sigma * sigma;
-            double disc = 0.0;
-            if (c2 > 0.0) {
-              const double a2 = dvx * dvx + dvy * dvy + dvz * dvz;
-              disc = b_dot * b_dot - a2 * c2;
-              if (disc < 0.0) continue;  // passing by
-            }
-            // An approach slower than the round-off of the velocities themselves is no approach:
-            // a collision could not reverse it (the impulse would vanish below the velocities'
-            // last bits), and a touching pair moving fast together would "collide now" forever.
-            const double v_scale =
-                std::max(a_vmax, std::max(std::max(std::abs(hb.v[0]), std::abs(hb.v[1])), std::abs(hb.v[2])));
-            if (b_dot >= -flight::resolution * sigma * v_scale) continue;
-            const double dt = c2 <= 0.0 ? 0.0 : c2 / (-b_dot + std::sqrt(disc));
-            consider(best, Event{t_ref + dt, EventKind::pair, i, j, hb.counter});
+    double imx[3] = {0.0, 0.0, 0.0}, imy[3] = {0.0, 0.0, 0.0}, imz[3] = {0.0, 0.0, 0.0};
+    if constexpr (Periodic) {
+      for (int k = 0; k < 3; ++k) {
+        imx[k] = sx[k] * box_[0];
+        imy[k] = sy[k] * box_[1];
+        imz[k] = sz[k] * box_[2];
+      }
+    }
+    // The contact test of candidate j (in the neighbour cell with image im_xy, im_z).
+    const auto test = [&](std::int32_t j, __m128d im_xy, double im_z) __attribute__((always_inline)) {
+      const Particle& hb = ps[j];
+      // t_ref = max(t_i, t_j); d = (r_i + v_i (t_ref - t_i)) - (r_j + v_j (t_ref - t_j))
+      // - image; dv = v_i - v_j; b = (d_x dv_x + d_y dv_y) + d_z dv_z.
+      const double t_ref = std::max(a_t, hb.t);
+      const double sa = t_ref - a_t, sb = t_ref - hb.t;
+      const __m128d b_vxy = _mm_load_pd(&hb.v[0]);
+      __m128d d_xy = _mm_sub_pd(_mm_add_pd(a_rxy, _mm_mul_pd(a_vxy, _mm_set1_pd(sa))),
+                                _mm_add_pd(_mm_load_pd(&hb.r[0]), _mm_mul_pd(b_vxy, _mm_set1_pd(sb))));
+      double dz = (a_rz + a_vz * sa) - (hb.r[2] + hb.v[2] * sb);
+      if constexpr (Periodic) {
+        d_xy = _mm_sub_pd(d_xy, im_xy);
+        dz -= im_z;
+      }
+      const __m128d dv_xy = _mm_sub_pd(a_vxy, b_vxy);
+      const double dvz = a_vz - hb.v[2];
+      const __m128d p_xy = _mm_mul_pd(d_xy, dv_xy);
+      const double b_dot = (_mm_cvtsd_f64(p_xy) + _mm_cvtsd_f64(_mm_unpackhi_pd(p_xy, p_xy))) + dz * dvz;
+      if (b_dot >= 0.0) return;  // separating: the cheap reject first
+      const double dx = _mm_cvtsd_f64(d_xy), dy = _mm_cvtsd_f64(_mm_unpackhi_pd(d_xy, d_xy));
+      const double dvx = _mm_cvtsd_f64(dv_xy), dvy = _mm_cvtsd_f64(_mm_unpackhi_pd(dv_xy, dv_xy));
+      // flight::pair_contact, with the round-off guard moved after its rejects.
+      const double sigma = a_radius + hb.radius;
+      const double c2 = dx * dx + dy * dy + dz * dz - sigma * sigma;
+      double disc = 0.0;
+      if (c2 > 0.0) {
+        const double a2 = dvx * dvx + dvy * dvy + dvz * dvz;
+        disc = b_dot * b_dot - a2 * c2;
+        if (disc < 0.0) return;  // passing by
+      }
+      // An approach slower than the round-off of the velocities themselves is no approach:
+      // a collision could not reverse it (the impulse would vanish below the velocities'
+      // last bits), and a touching pair moving fast together would "collide now" forever.
+      const double v_scale =
+          std::max(a_vmax, std::max(std::max(std::abs(hb.v[0]), std::abs(hb.v[1])), std::abs(hb.v[2])));
+      if (b_dot >= -flight::resolution * sigma * v_scale) return;
+      const double dt = c2 <= 0.0 ? 0.0 : c2 / (-b_dot + std::sqrt(disc));
+      consider(best, Event{t_ref + dt, EventKind::pair, i, j, hb.counter});
+    };
+    if (!gather_) {
+      // Small systems (the particles fit the caches): test while walking the cell lists.
+      for (int kz = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky) {
+          const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
+          for (int kx = 0; kx < nx; ++kx) {
+            const __m128d im_xy = _mm_set_pd(imy[ky], imx[kx]);
+            for (std::int32_t j = grid_.head(row + qx[kx]); j >= 0; j = grid_.next(j))
+              if (j != i) test(j, im_xy, imz[kz]);
           }
         }
+    } else {
+      // Large systems: gather the candidates first, prefetching each one's first cache line, so
+      // that the cache misses overlap; then test them.
+      __m128d image_xy[27];
+      double image_z[27];
+      int n_cand = 0;
+      int n_cells = 0;
+      for (int kz = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky) {
+          const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
+          for (int kx = 0; kx < nx; ++kx) {
+            image_xy[n_cells] = _mm_set_pd(imy[ky], imx[kx]);
+            image_z[n_cells] = imz[kz];
+            for (std::int32_t j = grid_.head(row + qx[kx]); j >= 0; j = grid_.next(j)) {
+              if (j == i) continue;
+              __builtin_prefetch(ps + j);
+              if (static_cast<std::size_t>(n_cand) == cand_.size()) cand_.resize(2 * cand_.size());
+              cand_[n_cand++] = static_cast<std::uint32_t>(j) << 5 | static_cast<std::uint32_t>(n_cells);
+            }
+            ++n_cells;
+          }
+        }
+      for (int k = 0; k < n_cand; ++k) {
+        const std::uint32_t cell_k = cand_[k] & 31u;
+        test(static_cast<std::int32_t>(cand_[k] >> 5), image_xy[cell_k], image_z[cell_k]);
       }
     }
     queue_.set(i, best);
@@ -613,6 +653,12 @@ class Engine final : public EngineBase {
     if (partner >= -4) return std::string(wall_name(static_cast<WallId>(-1 - partner))) + " wall";
     return "glued particle " + std::to_string(-5 - partner);
   }
+
+  // The pair loop's gathered candidates: id << 5 | index of the neighbour cell (0..26).
+  std::vector<std::uint32_t> cand_ = std::vector<std::uint32_t>(256);
+  // Gather before testing: the particle array exceeds what the caches hold (measured: at
+  // N = 32000 the gathering pass with prefetches is ~12 % faster, at N = 2048 ~7 % slower).
+  bool gather_ = false;
 
   Scene scene_;
   Vec3 box_ = Vec3::Zero(), half_box_ = Vec3::Zero();
