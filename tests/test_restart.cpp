@@ -66,9 +66,29 @@ EngineState final_state(const fs::path& dir) {
   return load_engine_state(CheckpointStore(dir).load_newest_valid().data);
 }
 
+// Every total of the reproducible trajectory; totals.stale_events (predictions found stale when
+// they reached the queue's top) is a queue artefact, exempt: a resumed queue is built afresh.
+void expect_same_totals(const Totals& a, const Totals& b) {
+  ASSERT_EQ(a.events, b.events);
+  EXPECT_EQ(a.pair_collisions, b.pair_collisions);
+  EXPECT_EQ(a.wall_collisions, b.wall_collisions);
+  EXPECT_EQ(a.glued_collisions, b.glued_collisions);
+  EXPECT_EQ(a.cell_crossings, b.cell_crossings);
+  EXPECT_EQ(a.work, b.work);
+  EXPECT_EQ(a.work_glued, b.work_glued);
+  EXPECT_EQ(a.dissipated_wall, b.dissipated_wall);
+  EXPECT_EQ(a.dissipated_glued, b.dissipated_glued);
+  EXPECT_EQ(a.dissipated_pp, b.dissipated_pp);
+  EXPECT_EQ(a.torque, b.torque);
+  EXPECT_EQ(a.torque_glued, b.torque_glued);
+  EXPECT_EQ(a.virial, b.virial);
+  EXPECT_EQ(a.ke_integral, b.ke_integral);
+  EXPECT_EQ(a.measure_from, b.measure_from);
+}
+
 void expect_same_state(const EngineState& a, const EngineState& b) {
   ASSERT_EQ(a.time, b.time);
-  ASSERT_EQ(a.totals.events, b.totals.events);
+  expect_same_totals(a.totals, b.totals);
   ASSERT_EQ(a.particles.size(), b.particles.size());
   for (std::size_t i = 0; i < a.particles.size(); ++i) {
     ASSERT_EQ(a.particles[i].r, b.particles[i].r) << i;
@@ -302,4 +322,34 @@ TEST(Profiles, VolumeFractionsSumToTheParticlesVolume) {
 }
 
 }  // namespace
+// The running kinetic-energy integral (the pressure of periodic scenes) goes through the
+// checkpoint exactly: a level recomputed from the particles after a resume differs in the last
+// bits from the one carried through the collisions. Smooth elastic (constant level) and rough
+// inelastic (level changed at every collision) engines both keep it.
+class KineticIntegral : public ::testing::TestWithParam<std::vector<std::string>> {};
+
+TEST_P(KineticIntegral, ResumedThroughACheckpointIsBitIdentical) {
+  const Config c = parse_config_text("", GetParam());
+  Simulation straight(c), first(c);
+  straight.run_until(0.2);
+  first.run_until(0.07);
+  CheckpointData data;
+  store_engine_state(first.state(), data);
+  Simulation resumed(c, load_engine_state(data));
+  resumed.run_until(0.2);
+  expect_same_state(straight.state(), resumed.state());
+  if (straight.scene().geometry == Geometry::periodic) {
+    EXPECT_EQ(straight.compressibility(), resumed.compressibility());
+    EXPECT_EQ(straight.pressure(), resumed.pressure());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Engines, KineticIntegral,
+    ::testing::Values(std::vector<std::string>{"run.seed=3", "cell.geometry=periodic", "particles.n=500",
+                                               "particles.d_min=1", "particles.d_max=1", "particles.epsilon=1",
+                                               "particles.mu=0"},
+                      std::vector<std::string>{"run.seed=4", "cell.geometry=periodic", "particles.n=500"},
+                      std::vector<std::string>{"run.seed=5"}));
+
 }  // namespace shearcell

@@ -1,5 +1,7 @@
 #include "engine/app/state_io.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "engine/core/error.hpp"
@@ -68,6 +70,7 @@ void store_engine_state(const EngineState& s, CheckpointData& d) {
   d.f64["controller.state"] = {s.controller.origin, s.controller.y, s.controller.v, s.controller.impulse};
   d.f64["totals.scalars"] = {tt.work_glued, tt.dissipated_glued, tt.dissipated_pp, tt.torque_glued,
                              tt.virial, tt.ke_integral, tt.measure_from};
+  d.f64["engine.kinetic"] = {s.kinetic.begin(), s.kinetic.end()};
 }
 
 EngineState load_engine_state(const CheckpointData& d) {
@@ -125,6 +128,13 @@ EngineState load_engine_state(const CheckpointData& d) {
   tt.virial = sc[4];
   tt.ke_integral = sc[5];
   tt.measure_from = sc[6];
+  // Absent in checkpoints written before it existed: the engine then recomputes the level.
+  if (d.f64.count("engine.kinetic")) {
+    const auto& k = field(d.f64, "engine.kinetic", 3);
+    for (double x : k)
+      if (!std::isfinite(x)) throw FileError("checkpoint: field 'engine.kinetic' is not finite");
+    std::copy(k.begin(), k.end(), s.kinetic.begin());
+  }
   const auto& glued = field(d.f64, "glued", any);
   if (glued.size() % 4 != 0) throw FileError("checkpoint: field 'glued' is not a list of (x, y, z, radius)");
   for (std::size_t k = 0; k < glued.size(); k += 4)

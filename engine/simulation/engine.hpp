@@ -103,8 +103,16 @@ class Engine final : public EngineBase {
     gather_ = particles.size() * sizeof(Particle) > (std::size_t{1} << 20);
     queue_.reset(particles.size());
     for (std::size_t i = 0; i < particles.size(); ++i) predict(static_cast<std::int32_t>(i));
-    ke_now_ = ke_trans();
-    ke_time_ = time;
+    if (std::isnan(state.kinetic[1])) {
+      ke_now_ = ke_trans();
+      ke_time_ = time;
+    } else {
+      // Continue the integral exactly where the checkpointed run was: a level recomputed from the
+      // particles differs from the carried one in the last bits.
+      totals.ke_integral = state.kinetic[0];
+      ke_now_ = state.kinetic[1];
+      ke_time_ = state.kinetic[2];
+    }
   }
 
   StopReason run_until(double t_end, const std::atomic<bool>* stop) override {
@@ -162,6 +170,7 @@ class Engine final : public EngineBase {
     if constexpr (Smooth) return ke_now_ * (time - totals.measure_from);
     else return totals.ke_integral + ke_now_ * (time - ke_time_);
   }
+  std::array<double, 3> kinetic_state() const override { return {totals.ke_integral, ke_now_, ke_time_}; }
   void reset_measurement() override {
     totals.virial = 0.0;
     totals.ke_integral = 0.0;

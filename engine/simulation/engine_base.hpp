@@ -16,6 +16,8 @@ class EngineBase {
   virtual void run_events(std::uint64_t count) = 0;
   // Translational kinetic-energy integral since totals.measure_from, up to `time`.
   virtual double ke_integral() const = 0;
+  // The running integral's state, EngineState::kinetic.
+  virtual std::array<double, 3> kinetic_state() const = 0;
   virtual void reset_measurement() = 0;
 
   void add_observer(Observer* o);

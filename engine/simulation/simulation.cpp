@@ -126,6 +126,7 @@ EngineState Simulation::state() const {
   s.particles = engine_->particles;
   s.totals = engine_->totals;
   s.totals.ke_integral = engine_->ke_integral();
+  s.kinetic = engine_->kinetic_state();
   s.next_sample = engine_->next_sample;
   s.rng_state = engine_->rng_state;
   s.glued = engine_->glued;

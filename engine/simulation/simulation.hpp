@@ -3,6 +3,7 @@
 // elastic or rough inelastic) is chosen once, when the simulation is built (STYLE 4).
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -32,6 +33,13 @@ struct EngineState {
   // The stress-controlled bottom wall (bottom.mode = stress); a state with controller.steps = 0
   // starts controlling at its own time.
   ControllerState controller;
+  // The engine's running translational kinetic-energy integral, so that a resumed run continues
+  // it bit for bit: {integral accumulated up to `since`, the current level, since}. NaN (a state
+  // made from scratch, or an older checkpoint) = recompute the level from the particles and take
+  // totals.ke_integral as the integral up to `time`.
+  std::array<double, 3> kinetic{std::numeric_limits<double>::quiet_NaN(),
+                                std::numeric_limits<double>::quiet_NaN(),
+                                std::numeric_limits<double>::quiet_NaN()};
 };
 
 enum class StopReason { reached_end, stop_requested };
