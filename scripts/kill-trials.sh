@@ -79,11 +79,10 @@ def same_value(a, b):
     if a.dtype.kind in "OSU" or b.dtype.kind in "OSU":
         return a.shape == b.shape and a.tolist() == b.tolist()
     return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
-# Two engine diagnostics are known to differ after a restart (see the report in
-# docs/reliability.md): the count of stale queue entries popped (the queue is rebuilt on resume)
-# and the time integral of the kinetic energy (rounding, ~1e-14 relative). They are reported, not
-# failed; everything else must match bit for bit.
-KNOWN = {"u64/totals.counts": 8, "f64/totals.scalars": 5}
+# One engine diagnostic is known to differ after a restart (docs/reliability.md): the count of
+# stale queue entries popped (the queue is rebuilt on resume). It is reported, not failed;
+# everything else must match bit for bit.
+KNOWN = {"u64/totals.counts": 8}
 notes = []
 def diff(pa, pb, checkpoint=False):
     with h5py.File(pa, "r") as a, h5py.File(pb, "r") as b:
