@@ -77,6 +77,28 @@ std::set<std::string> with(std::set<std::string> a, std::initializer_list<const 
   return a;
 }
 
+// Before any work: --out names a file that can be created (a clear message instead of the HDF5
+// library's, and no long computation that then fails at the end).
+void check_out(const std::string& subcommand, const std::string& out) {
+  namespace fs = std::filesystem;
+  if (out.empty()) throw InputError(subcommand + ": --out needs a file name");
+  std::error_code ec;
+  if (fs::is_directory(out, ec)) throw FileError(out + ": cannot write the result: --out is a directory");
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent, ec))
+    throw FileError(out + ": cannot write the result: " + parent.string() +
+                    (fs::exists(parent, ec) ? " is not a directory" : " does not exist"));
+}
+
+// A list of sector counts or averaging times: strictly increasing, as the rows of the table.
+template <class T>
+void check_increasing(const std::string& option, const std::string& text, const std::vector<T>& v) {
+  for (std::size_t i = 1; i < v.size(); ++i)
+    if (!(v[i] > v[i - 1]))
+      throw InputError("--" + option + " = '" + text + "': must be strictly increasing (" + fmt(v[i]) + " after " +
+                       fmt(v[i - 1]) + ")");
+}
+
 // What every subcommand shares: the resolved options, the summary and the output.
 struct Context {
   std::string subcommand;
@@ -90,7 +112,7 @@ struct Context {
     const auto s = opts->get("summary");
     if (s && *s != "json") throw InputError("--summary = '" + *s + "': the only summary format is json");
     if (!opts->has("out") && !json()) throw InputError(subcommand + ": --out FILE is required (or --summary json)");
-    if (opts->has("out") && opts->get("out", "").empty()) throw InputError(subcommand + ": --out needs a file name");
+    if (opts->has("out")) check_out(subcommand, opts->get("out", ""));
   }
   std::unique_ptr<ResultWriter> writer() const {
     std::unique_ptr<ResultWriter> w;
@@ -133,7 +155,7 @@ StressOptions stress_options(const CliOptions& o, const RunInput& run) {
   if (!dt && !(t_w > 0.0)) throw InputError("--dt: no default (the run's wall_period is 0); give --dt in s");
   s.dt = dt.value_or(t_w / 10.0);
   s.bins = o.integer("bins", 50);
-  if (s.bins < 1) throw InputError("--bins = " + std::to_string(s.bins) + ": must be >= 1");
+  if (s.bins < 1 || s.bins > 1000000) throw InputError("--bins = " + std::to_string(s.bins) + ": must be in [1, 1000000]");
   return s;
 }
 
@@ -341,8 +363,12 @@ int cmd_widths(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
   spec.t_to = o.number("to", run.header().t_end);
   run.check_range(spec.t_from, spec.t_to);
   spec.sectors = o.integer_list("sectors", "2-252");
+  check_increasing("sectors", o.get("sectors", "2-252"), spec.sectors);
   spec.dts = o.time_list("dts", "0.01Tw,0.1Tw,1Tw,10Tw,20Tw", run.header().wall_period);
+  check_increasing("dts", o.get("dts", "0.01Tw,0.1Tw,1Tw,10Tw,20Tw"), spec.dts);
   spec.threads = o.integer("threads", 0);
+  if (spec.threads < 0 || spec.threads > 1024)
+    throw InputError("--threads = " + std::to_string(spec.threads) + ": must be in [0, 1024] (0 = all cores)");
   c.check_outputs();
 
   WidthsTableBuilder builder(run.cell(), spec);
@@ -804,6 +830,7 @@ int cmd_export(Context& c, const std::vector<std::string>& files) {
   if (files.size() != 1) throw InputError("export: takes exactly one file (" + std::to_string(files.size()) + " given)");
   if (!o.has("out")) throw InputError("export: --out FILE is required");
   const std::string out = o.get("out", "");
+  check_out("export", out);
   if (o.flag("xdmf")) {
     if (o.has("dataset")) throw InputError("export: --xdmf writes the snapshots; --dataset does not apply");
     export_xdmf(files.front(), out);

@@ -63,7 +63,9 @@ CliOptions::CliOptions(const std::string& subcommand, const std::vector<std::str
       values_[name] = "";
     } else if (valued.count(name)) {
       if (!inline_value) {
-        if (i + 1 >= args.size()) throw InputError(subcommand + ": option --" + name + " needs a value");
+        // "--wall --out x": the next word is an option, not the missing value.
+        if (i + 1 >= args.size() || args[i + 1].compare(0, 2, "--") == 0)
+          throw InputError(subcommand + ": option --" + name + " needs a value");
         value = args[++i];
       }
       values_[name] = value;

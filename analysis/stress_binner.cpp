@@ -16,7 +16,8 @@ StressSeries empty_series(const SensorLayout& layout, const CellGeometry& cell, 
   s.base_area = spec.wall.surface_area(cell);
   for (int k = 0; k < layout.size(); ++k) s.area.push_back(layout.area(k));
   const std::size_t n = static_cast<std::size_t>(s.n_sensors) * static_cast<std::size_t>(s.n_windows);
-  if (n > (std::size_t{1} << 31))
+  // 2^27 values need ~2.7 GB here and as much again for the statistics and the result file.
+  if (n > (std::size_t{1} << 27))
     throw InputError(std::to_string(s.n_sensors) + " sensors x " + std::to_string(s.n_windows) +
                      " windows: too many stress values to hold; use a larger --dt or a shorter range");
   s.jn.assign(n, 0.0);

@@ -8,7 +8,9 @@
 #include <memory>
 #include <vector>
 
+#include "analysis/result_writer.hpp"
 #include "analysis/run_input.hpp"
+#include "checkpoints/run_file.hpp"
 #include "checkpoints/h5.hpp"
 #include "engine/core/error.hpp"
 
@@ -68,6 +70,17 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
   std::unique_ptr<h5::File> f;
   try {
     f = std::make_unique<h5::File>(h5::File::open_read(file));
+    // Any HDF5 file exports, but not a shearcell file of a newer format: its columns may mean
+    // something else.
+    struct Format {
+      const char *attr, *what;
+      int supported;
+    };
+    for (const Format& k : {Format{"format_version", "run file", run_file_format_version},
+                            Format{"result_format_version", "result file", result_format_version}})
+      if (f->root().has_attr(k.attr) && f->root().attr_int64(k.attr) > k.supported)
+        throw InputError(file + ": " + k.what + " format version " + std::to_string(f->root().attr_int64(k.attr)) +
+                         " is newer than this program supports (" + std::to_string(k.supported) + ")");
     if (!f->exists(path)) throw InputError(file + ": no dataset or group '" + path + "'");
     if (auto ds = try_dataset(*f, path)) {
       const std::string base = path.substr(path.find_last_of('/') + 1);

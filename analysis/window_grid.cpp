@@ -17,6 +17,9 @@ std::int64_t WindowGrid::count(double t_from, double t_to, double dt) {
     throw InputError("time range [" + fmt(t_from) + ", " + fmt(t_to) +
                      "): empty, --to must be > --from (in s)");
   const double u = (t_to - t_from) / dt;
+  if (!(u < 1e12))
+    throw InputError("--dt = " + fmt(dt) + " s: " + fmt(u) + " windows in [" + fmt(t_from) + ", " + fmt(t_to) +
+                     ") s, too many; use a larger --dt or a shorter range");
   return static_cast<std::int64_t>(std::floor(u * (1.0 + 1e-9)));
 }
 
