@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "checkpoints/checkpoint_file.hpp"
+#include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/app/run_driver.hpp"
 #include "engine/app/state_io.hpp"
@@ -21,7 +22,25 @@ int command_keys(std::ostream& out) {
 }
 
 int command_run(const RunOptions& o) { return start_run(o); }
-int command_resume(const RunOptions& o) { return resume_run(o); }
+int command_resume(const RunOptions& o) {
+  // A checkpoint written by a newer shearcell is not damage: refuse it, rather than fall back to an
+  // older checkpoint or to the start, which would throw away what the newer program computed.
+  for (const CheckpointEntry& e : CheckpointStore(o.out_dir, 1).list()) {
+    std::int64_t version = 0;
+    try {
+      const h5::File f = h5::File::open_read(e.path);
+      if (!f.root().has_attr("format_version")) continue;
+      version = f.root().attr_int64("format_version");
+    } catch (const FileError&) {
+      continue;  // unreadable or damaged: the resume's own fallback handles it
+    }
+    if (version > checkpoint_format_version)
+      throw FileError(e.path.string() + ": checkpoint format version " + std::to_string(version) +
+                      " is newer than this program supports (" + std::to_string(checkpoint_format_version) +
+                      "); resume with the shearcell that wrote it");
+  }
+  return resume_run(o);
+}
 
 int command_info(const std::string& path, bool json, std::ostream& out) {
   fs::path file(path);

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <boost/program_options.hpp>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -38,6 +39,13 @@ on (e.g. inelastic collapse, a particle left the cell); 4 a file could not be re
 75 stopped by SIGINT/SIGTERM after writing a checkpoint (requeue and `shearcell resume DIR`).
 )";
 
+// --until is checked before anything is read or written (resume opens the run file for appending).
+double until_value(const po::variables_map& vm) {
+  const double t = vm["until"].as<double>();
+  if (!std::isfinite(t)) throw InputError("--until " + std::to_string(t) + ": must be a finite time in s");
+  return t;
+}
+
 int usage_error(const std::string& msg) {
   std::cerr << "shearcell: " << msg << " (see shearcell --help)\n";
   return 2;
@@ -58,6 +66,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     std::vector<std::string> args(argv + 2, argv + argc);
+    // "--set --out DIR": Boost would take "--out" as the value; the value is missing.
+    for (std::size_t i = 0; i < args.size(); ++i)
+      if ((args[i] == "--set" || args[i] == "--out" || args[i] == "--until") &&
+          (i + 1 == args.size() || args[i + 1].rfind("--", 0) == 0))
+        return usage_error("the required argument for option '" + args[i] + "' is missing");
     if (cmd == "keys") {
       if (!args.empty()) return usage_error("keys takes no arguments");
       return command_keys(std::cout);
@@ -76,7 +89,7 @@ int main(int argc, char** argv) {
       o.config_path = vm["config"].as<std::string>();
       if (vm.count("set")) o.overrides = vm["set"].as<std::vector<std::string>>();
       o.out_dir = vm["out"].as<std::string>();
-      if (vm.count("until")) o.until = vm["until"].as<double>();
+      if (vm.count("until")) o.until = until_value(vm);
       return command_run(o);
     }
     if (cmd == "resume") {
@@ -89,7 +102,7 @@ int main(int argc, char** argv) {
       if (!vm.count("dir")) return usage_error("resume: missing DIR");
       RunOptions o;
       o.out_dir = vm["dir"].as<std::string>();
-      if (vm.count("until")) o.until = vm["until"].as<double>();
+      if (vm.count("until")) o.until = until_value(vm);
       return command_resume(o);
     }
     if (cmd == "info") {

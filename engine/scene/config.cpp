@@ -572,6 +572,17 @@ class Reader {
   // Checks the structure line by line (for messages with line numbers, and to take out the
   // include lines), then lets Boost extract the key/value pairs.
   void read_text(const std::string& text, const std::string& label, const fs::path& dir) {
+    // Binary data (an HDF5 file given as CONFIG): say so rather than echo the bytes.
+    int text_line = 1;
+    for (const char c : text) {
+      if (c == '\n') ++text_line;
+      if ((static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r' && c != '\n') || c == 0x7f) {
+        char code[8];
+        std::snprintf(code, sizeof code, "0x%02x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+        throw InputError((label.empty() ? "line " : label + ":") + std::to_string(text_line) +
+                         ": not a text file (control character " + code + "); expected an INI configuration");
+      }
+    }
     std::istringstream in(text);
     std::string line, for_boost;
     std::vector<std::string> includes;
@@ -718,6 +729,26 @@ void check_cross(const Config& c, const Checker& chk) {
     if (c.bottom.mode != BottomMode::fixed)
       chk.fail("bottom.mode", chk.value_of("bottom.mode", std::string(bottom_mode_name(c.bottom.mode))),
                "must be fixed when cell.geometry = periodic (no walls)", "enum");
+  }
+  // A volume given outright (a periodic box, a couette height) must hold the particles: even at
+  // their smallest diameter they may not fill more than the densest sphere packing, pi/sqrt(18).
+  // (Without this check the packer would shrink its lattice and relax for minutes before failing.)
+  const bool periodic_box = c.cell.geometry == Geometry::periodic && c.cell.box[0] > 0.0;
+  const bool couette_height = c.cell.geometry == Geometry::couette && c.cell.height > 0.0;
+  if (periodic_box || couette_height) {
+    const double volume = periodic_box ? c.cell.box[0] * c.cell.box[1] * c.cell.box[2]
+                                       : units::pi * (c.cell.r_outer * c.cell.r_outer - c.cell.r_inner * c.cell.r_inner) *
+                                             c.cell.height;
+    const double d = c.particles.d_min;
+    const double fraction = static_cast<double>(c.particles.n) * units::pi / 6.0 * d * d * d / volume;
+    char filled[32];
+    std::snprintf(filled, sizeof filled, "%.3g", fraction);
+    if (fraction > units::pi / std::sqrt(18.0))
+      chk.fail("particles.n", chk.value_of("particles.n", std::to_string(c.particles.n)),
+               "infeasible packing: the particles would fill " + std::string(filled) + " of the " +
+                   (periodic_box ? "box (cell.box)" : "cell (cell.height)") +
+                   ", more than the densest sphere packing (0.74)",
+               "count");
   }
   if (c.output.profile_dt > c.output.profile_window) {
     if (chk.is_set("output.profile_dt") || !chk.is_set("output.profile_window"))
