@@ -572,6 +572,7 @@ void check_openable(const std::string& name, const std::filesystem::path& path) 
   const auto st = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(st)) fail_file(name, "cannot open (no such file)");
   if (std::filesystem::is_directory(st)) fail_file(name, "cannot open (is a directory)");
+  if (::access(path.c_str(), R_OK) != 0) fail_file(name, std::string("cannot open (") + std::strerror(errno) + ")");
   const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
   if (is_hdf5 == 0) fail_file(name, "not an HDF5 file");
   if (is_hdf5 < 0) {

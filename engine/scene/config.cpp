@@ -9,7 +9,9 @@
 #include <boost/program_options/value_semantic.hpp>
 #include <charconv>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -561,6 +563,7 @@ class Reader {
     if (fs::is_directory(path, ec))
       throw FileError("cannot read config file " + label + ": it is a directory");
     std::ifstream in(path, std::ios::binary);
+    if (!in) throw FileError("cannot read config file " + label + ": " + std::strerror(errno));
     std::ostringstream text;
     text << in.rdbuf();
     if (!in) throw FileError("cannot read config file " + label);
