@@ -400,6 +400,31 @@ TEST(Config, BadInputsThrowOneLineErrorsNamingKeyAndValue) {
   }
 }
 
+// Every key of the table, given values no key accepts (not finite, not a number, a broken list),
+// from a file and from --set: one line that names the key and repeats the value. Integer keys
+// also refuse fractions and negative counts.
+TEST(Config, EveryKeyRejectsNonFiniteAndMalformedValues) {
+  int checked = 0;
+  for (const KeyInfo& k : config_keys()) {
+    std::vector<std::string> values = {"nan", "-nan", "inf", "-inf", "1e999", "abc", "0x10", "1,,2", "1 2"};
+    if (k.range.find("integer") != std::string::npos) values.insert(values.end(), {"1.5", "-1", "1e3"});
+    const std::string section = k.name.substr(0, k.name.find('.')), key = k.name.substr(k.name.find('.') + 1);
+    for (const std::string& v : values) {
+      for (const bool from_set : {false, true}) {
+        SCOPED_TRACE(k.name + " = " + v + (from_set ? " [--set]" : " [file]"));
+        const std::string message = from_set ? error_of("", {k.name + "=" + v})
+                                             : error_of("[" + section + "]\n" + key + " = " + v + "\n");
+        EXPECT_NE(message, "(no InputError)");
+        EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+        EXPECT_NE(message.find(k.name), std::string::npos) << message;
+        EXPECT_NE(message.find(v), std::string::npos) << message;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 500);
+}
+
 TEST(Config, KeyTableIsCompleteAndPrinted) {
   const auto& keys = config_keys();
   std::set<std::string> names;
