@@ -1,5 +1,8 @@
 #include "engine/app/state_io.hpp"
 
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <string>
 
 #include "engine/core/error.hpp"
@@ -18,6 +21,28 @@ const auto& field(const Map& m, const std::string& name, std::size_t size) {
   return it->second;
 }
 constexpr std::size_t any = static_cast<std::size_t>(-1);
+
+// A checkpoint's checksum only proves the file is what was written; these checks keep a state
+// that no run could have produced (NaN, a non-positive radius) from reaching the engine, whose
+// predictions assume finite values.
+const std::vector<double>& finite(const std::vector<double>& v, const std::string& name) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      throw FileError("checkpoint: field '" + name + "' value " + std::to_string(i) + " is not finite");
+  return v;
+}
+const std::vector<double>& positive(const std::vector<double>& v, const std::string& name) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!(v[i] > 0.0) || !std::isfinite(v[i]))
+      throw FileError("checkpoint: field '" + name + "' value " + std::to_string(i) + " is not a positive number");
+  return v;
+}
+template <class Map> const auto& finite_field(const Map& m, const std::string& name, std::size_t size) {
+  return finite(field(m, name, size), name);
+}
+template <class Map> const auto& positive_field(const Map& m, const std::string& name, std::size_t size) {
+  return positive(field(m, name, size), name);
+}
 
 }  // namespace
 
@@ -72,18 +97,22 @@ void store_engine_state(const EngineState& s, CheckpointData& d) {
 
 EngineState load_engine_state(const CheckpointData& d) {
   EngineState s;
-  s.time = field(d.f64, "engine.time", 1)[0];
+  s.time = finite_field(d.f64, "engine.time", 1)[0];
   const std::size_t n = field(d.f64, "particles.t", any).size();
-  const auto& r = field(d.f64, "particles.r", 3 * n);
-  const auto& v = field(d.f64, "particles.v", 3 * n);
-  const auto& w = field(d.f64, "particles.w", 3 * n);
-  const auto& t = field(d.f64, "particles.t", n);
-  const auto& radius = field(d.f64, "particles.radius", n);
-  const auto& mass = field(d.f64, "particles.mass", n);
-  const auto& inertia = field(d.f64, "particles.inertia", n);
-  const auto& tc = field(d.f64, "particles.t_collision", n);
+  const auto& r = finite_field(d.f64, "particles.r", 3 * n);
+  const auto& v = finite_field(d.f64, "particles.v", 3 * n);
+  const auto& w = finite_field(d.f64, "particles.w", 3 * n);
+  const auto& t = finite_field(d.f64, "particles.t", n);
+  const auto& radius = positive_field(d.f64, "particles.radius", n);
+  const auto& mass = positive_field(d.f64, "particles.mass", n);
+  const auto& inertia = positive_field(d.f64, "particles.inertia", n);
+  const auto& tc = finite_field(d.f64, "particles.t_collision", n);
   const auto& counter = field(d.u64, "particles.counter", n);
   const auto& cell = field(d.i64, "particles.cell", n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (cell[i] < -1 || cell[i] > std::numeric_limits<std::int32_t>::max())
+      throw FileError("checkpoint: field 'particles.cell' value " + std::to_string(i) + " = " +
+                      std::to_string(cell[i]) + " is not a cell index");
   s.particles.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     Particle& p = s.particles[i];
@@ -109,15 +138,15 @@ EngineState load_engine_state(const CheckpointData& d) {
   tt.glued_collisions = c[6];
   tt.cell_crossings = c[7];
   tt.stale_events = c[8];
-  const auto& work = field(d.f64, "totals.work", 4);
-  const auto& dw = field(d.f64, "totals.dissipated_wall", 4);
-  const auto& tq = field(d.f64, "totals.torque", 4);
+  const auto& work = finite_field(d.f64, "totals.work", 4);
+  const auto& dw = finite_field(d.f64, "totals.dissipated_wall", 4);
+  const auto& tq = finite_field(d.f64, "totals.torque", 4);
   for (int k = 0; k < 4; ++k) {
     tt.work[k] = work[k];
     tt.dissipated_wall[k] = dw[k];
     tt.torque[k] = tq[k];
   }
-  const auto& sc = field(d.f64, "totals.scalars", 7);
+  const auto& sc = finite_field(d.f64, "totals.scalars", 7);
   tt.work_glued = sc[0];
   tt.dissipated_glued = sc[1];
   tt.dissipated_pp = sc[2];
@@ -125,12 +154,14 @@ EngineState load_engine_state(const CheckpointData& d) {
   tt.virial = sc[4];
   tt.ke_integral = sc[5];
   tt.measure_from = sc[6];
-  const auto& glued = field(d.f64, "glued", any);
+  const auto& glued = finite_field(d.f64, "glued", any);
   if (glued.size() % 4 != 0) throw FileError("checkpoint: field 'glued' is not a list of (x, y, z, radius)");
-  for (std::size_t k = 0; k < glued.size(); k += 4)
+  for (std::size_t k = 0; k < glued.size(); k += 4) {
+    if (!(glued[k + 3] > 0.0)) throw FileError("checkpoint: field 'glued': radius " + std::to_string(k / 4) + " is not positive");
     s.glued.push_back(GluedParticle{Vec3(glued[k], glued[k + 1], glued[k + 2]), glued[k + 3]});
+  }
   s.controller.steps = field(d.i64, "controller.steps", 1)[0];
-  const auto& cs = field(d.f64, "controller.state", 4);
+  const auto& cs = finite_field(d.f64, "controller.state", 4);
   s.controller.origin = cs[0];
   s.controller.y = cs[1];
   s.controller.v = cs[2];
