@@ -69,9 +69,12 @@ void read_section(const h5::File& f, const char* group, std::uintmax_t file_size
   const h5::Group g = f.group(group);
   for (const std::string& name : g.children()) {
     const h5::Dataset ds = g.open_dataset(name);
-    // Guards against a corrupted shape asking for more memory than the file could ever hold.
-    if (ds.rows() * ds.row_size() * sizeof(T) > file_size)
-      throw FileError(ds.where() + ": claims " + std::to_string(ds.rows() * ds.row_size()) +
+    // Guards against a corrupted shape asking for more memory than the file could ever hold
+    // (checkpoint arrays are stored uncompressed; the products must not overflow either).
+    std::uintmax_t bytes = 0;
+    if (__builtin_mul_overflow(ds.rows(), ds.row_size(), &bytes) || __builtin_mul_overflow(bytes, sizeof(T), &bytes) ||
+        bytes > file_size)
+      throw FileError(ds.where() + ": claims " + std::to_string(ds.rows()) + " x " + std::to_string(ds.row_size()) +
                       " values, more than the file holds (file truncated or corrupted?)");
     out[name] = ds.read<T>();
   }

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <system_error>
 
@@ -328,7 +329,10 @@ Dataset::Dataset(std::shared_ptr<const FileRef> file, std::string path, Id id)
     std::vector<hsize_t> dims(rank), maxdims(rank);
     H5Sget_simple_extent_dims(space.get(), dims.data(), maxdims.data());
     row_dims_.assign(dims.begin() + 1, dims.end());
-    row_size_ = product(row_dims_);
+    row_size_ = 1;
+    for (hsize_t d : row_dims_)
+      if (__builtin_mul_overflow(row_size_, static_cast<std::size_t>(d), &row_size_))
+        fail("its shape claims more values than memory can hold (file corrupted?)");
   }
   Id dcpl(H5Dget_create_plist(this->id()));
   extendable_ = rank > 0 && dcpl.valid() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED;
@@ -417,7 +421,27 @@ template <class T> void Dataset::read_into(std::uint64_t i0, std::uint64_t i1, T
   if (r < 0) fail("cannot read" + hint_for(last_failure(), "file truncated or corrupted?"));
 }
 
+void Dataset::check_read_size(std::uint64_t i0, std::uint64_t i1, std::size_t element_size) const {
+  if (i1 <= i0 || row_size_ == 0) return;
+  // A damaged or hostile shape can claim any number of values in a small file; refuse before
+  // allocating. Stored data cannot expand by more than deflate's limit (1032:1) plus one chunk.
+  std::size_t bytes = 0;
+  const bool overflow = __builtin_mul_overflow(static_cast<std::size_t>(i1 - i0), row_size_, &bytes) ||
+                        __builtin_mul_overflow(bytes, element_size, &bytes);
+  hsize_t file_size = 0;
+  Id file(H5Iget_file_id(id()));
+  if (!file.valid() || H5Fget_filesize(file.get(), &file_size) < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    file_size = std::numeric_limits<hsize_t>::max() / 2048;
+  }
+  const long double limit = 1100.0L * static_cast<long double>(file_size) + (1 << 20);
+  if (overflow || static_cast<long double>(bytes) > limit)
+    fail("claims " + std::to_string(i1 - i0) + " rows of " + std::to_string(row_size_) +
+         " values, more than the file can hold (file truncated or corrupted?)");
+}
+
 template <class T> std::vector<T> Dataset::read(std::uint64_t i0, std::uint64_t i1) const {
+  check_read_size(i0, i1, sizeof(T));
   std::vector<T> v(i1 >= i0 ? (i1 - i0) * row_size_ : 0);
   read_into(i0, i1, v.data());
   return v;

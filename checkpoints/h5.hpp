@@ -115,6 +115,10 @@ class Dataset : public Object {
   // Rows [i0, i1), flattened row-major; read() is the whole dataset.
   template <class T> std::vector<T> read(std::uint64_t i0, std::uint64_t i1) const;
   template <class T> std::vector<T> read() const { return read<T>(0, rows()); }
+  // FileError when rows [i0, i1) claim more bytes (elements of element_size) than the file could
+  // hold even compressed: a damaged shape. read() checks this; callers of read_into that size
+  // their own buffer from rows() call it first.
+  void check_read_size(std::uint64_t i0, std::uint64_t i1, std::size_t element_size) const;
   // Same, into a caller's buffer of at least (i1 - i0) * row_size() elements.
   template <class T> void read_into(std::uint64_t i0, std::uint64_t i1, T* out) const;
   // Sets the length of the first axis (growing fills with zeros; shrinking drops rows).

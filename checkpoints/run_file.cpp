@@ -299,8 +299,13 @@ struct Tables {
       if (!prof.has(std::string(prefix) + bin_fields[0].name)) continue;
       for (const auto& b : bin_fields) table->columns.push_back(prof.open_dataset(std::string(prefix) + b.name));
       table->on_disk = table->shortest();
+      // Every dataset of a bin family holds one row of `bins` values per window.
       const auto& dims = table->columns.front().row_dims();
-      *bins = dims.size() == 1 ? static_cast<int>(dims[0]) : 0;
+      for (const auto& c : table->columns)
+        if (c.row_dims().size() != 1 || c.row_dims() != dims || dims[0] > std::numeric_limits<int>::max())
+          throw FileError(c.where() + ": not one row of " + (dims.size() == 1 ? std::to_string(dims[0]) : "?") +
+                          " bins per window like " + table->columns.front().path() + " (file corrupted?)");
+      *bins = static_cast<int>(dims[0]);
     }
     h5::Group snap = f.group("/snapshots");
     t.snapshots.columns.push_back(snap.open_dataset("t"));
@@ -618,6 +623,7 @@ WallColumns RunFileReader::read_walls(std::uint64_t i0, std::uint64_t i1) const 
   for (std::size_t i = 0; i < std::size(wall_fields); ++i)
     std::visit([&](auto m) {
       auto& col = out.*m;
+      impl_->tables.walls.columns[i].check_read_size(i0, i1, sizeof(col[0]));
       col.resize(i1 - i0);
       impl_->tables.walls.columns[i].read_into(i0, i1, col.data());
     }, wall_fields[i].member);

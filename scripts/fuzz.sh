@@ -8,8 +8,8 @@
 # recipes' .ini files, and a real run.h5 and its checkpoints from a short run of the fuzz build's
 # own shearcell (plus "SCED" inputs, which switch the file targets to structure-aware edits; see
 # fuzz/fuzz_run_file.cpp). The corpus grows in build-fuzz/fuzz-corpus/ from run to run.
-# Crashes, timeouts and out-of-memory inputs are written to fuzz/crashes/; the script exits 1 if
-# this run added any. Re-run one: build-fuzz/bin/fuzz_run_file fuzz/crashes/<file>.
+# Crashes, timeouts and out-of-memory inputs are written to fuzz/crashes/ (libFuzzer restarts
+# after each within the budget); the script exits 1 if this run added any. Re-run one: build-fuzz/bin/fuzz_run_file fuzz/crashes/<file>.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 budget=${1:-120}
@@ -101,20 +101,33 @@ for t in "${targets[@]}"; do
   [[ $t == fuzz_config ]] && extra+=(-dict="$dict" -max_len=4096)
   [[ $t != fuzz_config ]] && extra+=(-max_len=400000)
   echo "fuzz: $t for ${budget}s (log: $log)"
-  start=$(date +%s)
-  # -fork=1 -ignore_*: keep fuzzing after a crash so one budget can find several.
-  set +e
-  "$build/bin/$t" -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 -max_total_time="$budget" \
-    -timeout=30 -rss_limit_mb=2560 -artifact_prefix="$crashes/$t-" -print_final_stats=1 "${extra[@]}" \
-    "$corpus" "$seeds/$t" >"$log" 2>&1
-  rc=$?
-  set -e
-  secs=$(($(date +%s) - start))
+  : >"$log"
+  start=$SECONDS
+  execs=0
+  sessions=0
+  # libFuzzer stops at the first crash; start it again (same corpus) until the budget is spent.
+  # (Its -fork mode would go on by itself, but restarts the process every few seconds, and the
+  # HDF5 targets spend most of a second just starting.)
+  while ((budget - (SECONDS - start) > 5)); do
+    session="$build/$t.session.log"
+    set +e
+    "$build/bin/$t" -max_total_time=$((budget - (SECONDS - start))) -timeout=30 -rss_limit_mb=2560 \
+      -artifact_prefix="$crashes/$t-" -print_final_stats=1 "${extra[@]}" "$corpus" "$seeds/$t" >"$session" 2>&1
+    rc=$?
+    set -e
+    cat "$session" >>"$log"
+    n=$(grep -oE 'stat::number_of_executed_units: [0-9]+' "$session" | awk '{print $2}')
+    [[ -n $n ]] || n=$(grep -oE '^#[0-9]+' "$session" | tail -1 | tr -d '#')
+    execs=$((execs + ${n:-0}))
+    sessions=$((sessions + 1))
+    ((rc == 0)) && break
+  done
+  rm -f "$session"
+  secs=$((SECONDS - start))
   new=$(find "$crashes" -maxdepth 1 -type f -name "$t-*" -newer "$stamp" | wc -l)
-  execs=$(grep -oE '#[0-9]+' "$log" | tail -1 | tr -d '#')
   cov=$(grep -oE 'cov: [0-9]+' "$log" | tail -1 | awk '{print $2}')
   files=$(find "$corpus" -type f | wc -l)
-  summary+=("$t: ${secs}s, ${execs:-0} executions, coverage ${cov:-?} edges, corpus $files inputs, $new new crash(es), libFuzzer exit $rc")
+  summary+=("$t: ${secs}s, $execs executions in $sessions session(s), coverage ${cov:-?} edges, corpus $files inputs, $new new crash(es)")
   ((new == 0)) || status=1
 done
 rm -f "$stamp"
