@@ -220,3 +220,14 @@ TEST(FuzzRegressions, HugeWallLogIsRefusedBeforeAllocating) {
   const std::string m = error_of<FileError>([&] { (void)r.read_walls(); });
   EXPECT_NE(m.find("/log/walls/t: claims 1099511627776 rows"), std::string::npos) << m;
 }
+
+// An include (or the configuration file itself) that is a device: reading /dev/zero never ended
+// (memory grew until the process was killed); a terminal would block. Found by review while
+// setting up the config target's includes, not by the fuzzer.
+TEST(FuzzRegressions, ConfigIncludeOfADeviceIsRefused) {
+  for (const char* device : {"/dev/zero", "/dev/null"}) {
+    const std::string m = error_of<FileError>([&] { (void)parse_config_text(std::string("include = ") + device + "\n", {}); });
+    EXPECT_EQ(m, std::string("cannot read config file ") + device + ": it is a device, not a file");
+    EXPECT_EQ(error_of<FileError>([&] { (void)load_config(device, {}); }), m);
+  }
+}

@@ -560,6 +560,10 @@ class Reader {
     if (!fs::exists(path, ec)) throw FileError("cannot read config file " + label + ": no such file");
     if (fs::is_directory(path, ec))
       throw FileError("cannot read config file " + label + ": it is a directory");
+    // A device (include = /dev/zero, a terminal) would be read forever or block; pipes, as in
+    // `shearcell run <(...)`, are fine.
+    if (fs::is_character_file(path, ec) || fs::is_block_file(path, ec))
+      throw FileError("cannot read config file " + label + ": it is a device, not a file");
     std::ifstream in(path, std::ios::binary);
     std::ostringstream text;
     text << in.rdbuf();
