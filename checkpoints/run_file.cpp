@@ -169,9 +169,19 @@ struct Table {
   }
 };
 
+// A table column holds one value per row: a damaged file with a 2-D dataset (or one of zero
+// width) in its place is refused, not indexed past its end.
+h5::Dataset open_column(const h5::Group& g, const std::string& name) {
+  h5::Dataset ds = g.open_dataset(name);
+  if (!ds.row_dims().empty())
+    throw FileError(ds.where() + ": has " + std::to_string(ds.row_dims().size() + 1) +
+                    " dimensions, expected a column of one value per row (file corrupted?)");
+  return ds;
+}
+
 template <class Row, std::size_t N> Table open_table(const h5::Group& g, const Field<Row> (&fields)[N]) {
   Table t;
-  for (const auto& f : fields) t.columns.push_back(g.open_dataset(f.name));
+  for (const auto& f : fields) t.columns.push_back(open_column(g, f.name));
   t.on_disk = t.shortest();
   return t;
 }
@@ -289,7 +299,7 @@ struct Tables {
   static Tables open(const h5::File& f) {
     Tables t;
     h5::Group walls = f.group("/log/walls");
-    for (const auto& w : wall_fields) t.walls.columns.push_back(walls.open_dataset(w.name));
+    for (const auto& w : wall_fields) t.walls.columns.push_back(open_column(walls, w.name));
     t.walls.on_disk = t.walls.shortest();
     t.series = open_table(f.group("/series"), series_fields);
     t.controller = open_table(f.group("/controller"), controller_fields);
@@ -308,9 +318,15 @@ struct Tables {
       *bins = static_cast<int>(dims[0]);
     }
     h5::Group snap = f.group("/snapshots");
-    t.snapshots.columns.push_back(snap.open_dataset("t"));
+    t.snapshots.columns.push_back(open_column(snap, "t"));
     if (snap.has("r")) {
-      for (const char* n : {"r", "v", "w"}) t.snapshots.columns.push_back(snap.open_dataset(n));
+      for (const char* n : {"r", "v", "w"}) {
+        t.snapshots.columns.push_back(snap.open_dataset(n));
+        const auto& c = t.snapshots.columns.back();
+        if (c.row_dims().size() != 2 || c.row_dims()[1] != 3 || c.row_dims() != t.snapshots.columns[1].row_dims() ||
+            c.row_dims()[0] > static_cast<hsize_t>(std::numeric_limits<int>::max()))
+          throw FileError(c.where() + ": not one [N][3] row per snapshot like /snapshots/r (file corrupted?)");
+      }
       const auto& dims = t.snapshots.columns[1].row_dims();
       t.n_snapshot = dims.size() == 2 ? static_cast<int>(dims[0]) : 0;
     }

@@ -231,3 +231,37 @@ TEST(FuzzRegressions, ConfigIncludeOfADeviceIsRefused) {
     EXPECT_EQ(error_of<FileError>([&] { (void)load_config(device, {}); }), m);
   }
 }
+
+// fuzz_run_file (crash-abc873b7): /series/events replaced by a 2-D dataset of zero width; series()
+// indexed the empty column it read for each of the table's rows (UBSan: reference binding to null).
+// Other columns and snapshot arrays of the wrong shape are refused the same way.
+TEST(FuzzRegressions, TableColumnsOfTheWrongShapeAreRefused) {
+  const fs::path path = test_dir() / "run.h5";
+  struct Case {
+    const char* dataset;
+    std::vector<hsize_t> dims;
+    hid_t type;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"/series/events", {3, 0}, H5T_STD_I64LE, "/series/events: has 2 dimensions, expected a column"},
+      {"/series/ke_rot", {3, 2}, H5T_IEEE_F64LE, "/series/ke_rot: has 2 dimensions, expected a column"},
+      {"/log/walls/pid", {3, 1}, H5T_STD_I32LE, "/log/walls/pid: has 2 dimensions, expected a column"},
+      {"/profiles/t_from", {1, 4, 2}, H5T_IEEE_F64LE, "/profiles/t_from: has 3 dimensions, expected a column"},
+      {"/snapshots/t", {1, 1}, H5T_IEEE_F64LE, "/snapshots/t: has 2 dimensions, expected a column"},
+      {"/snapshots/v", {1, 3, 2}, H5T_IEEE_F64LE, "/snapshots/v: not one [N][3] row per snapshot like /snapshots/r"},
+      {"/snapshots/w", {1, 2, 3}, H5T_IEEE_F64LE, "/snapshots/w: not one [N][3] row per snapshot like /snapshots/r"},
+  };
+  for (const Case& c : cases) {
+    write_small_run(path);
+    replace_dataset(path, c.dataset, c.dims, c.type);
+    const std::string m = error_of<FileError>([&] {
+      RunFileReader r(path);
+      (void)r.series();
+      (void)r.read_walls();
+      (void)r.profiles();
+      (void)r.snapshot(0);
+    });
+    EXPECT_NE(m.find(c.message), std::string::npos) << m;
+  }
+}
