@@ -43,6 +43,11 @@ cmake --build "$build" -j"$(nproc)" --target shearcell "${targets[@]}"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:max_malloc_fill_size=0:quarantine_size_mb=16:malloc_context_size=10}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export SHEARCELL_NO_FSYNC=1
+# libhdf5 leaks a few hundred bytes on some malformed files (allocations with no frame of ours in
+# the stack; seen with fuzz_checkpoint): not ours to fix, so not reported.
+supp="$build/lsan.supp"
+echo "leak:libhdf5_serial.so" >"$supp"
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$supp}
 
 # --- seed corpora (made once per build directory)
 seeds="$build/fuzz-seeds"
@@ -125,7 +130,7 @@ for t in "${targets[@]}"; do
   rm -f "$session"
   secs=$((SECONDS - start))
   new=$(find "$crashes" -maxdepth 1 -type f -name "$t-*" -newer "$stamp" | wc -l)
-  cov=$(grep -oE 'cov: [0-9]+' "$log" | tail -1 | awk '{print $2}')
+  cov=$(grep -oE 'cov: [0-9]+' "$log" | awk '{print $2}' | sort -n | tail -1)
   files=$(find "$corpus" -type f | wc -l)
   summary+=("$t: ${secs}s, $execs executions in $sessions session(s), coverage ${cov:-?} edges, corpus $files inputs, $new new crash(es)")
   ((new == 0)) || status=1
