@@ -121,8 +121,8 @@ for t in "${targets[@]}"; do
     rc=$?
     set -e
     cat "$session" >>"$log"
-    n=$(grep -oE 'stat::number_of_executed_units: [0-9]+' "$session" | awk '{print $2}')
-    [[ -n $n ]] || n=$(grep -oE '^#[0-9]+' "$session" | tail -1 | tr -d '#')
+    n=$(grep -oE 'stat::number_of_executed_units: [0-9]+' "$session" | awk '{print $2}' | tail -1 || true)
+    [[ -n $n ]] || n=$(grep -oE '^#[0-9]+' "$session" | tail -1 | tr -d '#' || true)
     execs=$((execs + ${n:-0}))
     sessions=$((sessions + 1))
     ((rc == 0)) && break
@@ -130,7 +130,7 @@ for t in "${targets[@]}"; do
   rm -f "$session"
   secs=$((SECONDS - start))
   new=$(find "$crashes" -maxdepth 1 -type f -name "$t-*" -newer "$stamp" | wc -l)
-  cov=$(grep -oE 'cov: [0-9]+' "$log" | awk '{print $2}' | sort -n | tail -1)
+  cov=$(grep -oE 'cov: [0-9]+' "$log" | awk '{print $2}' | sort -n | tail -1 || true)
   files=$(find "$corpus" -type f | wc -l)
   summary+=("$t: ${secs}s, $execs executions in $sessions session(s), coverage ${cov:-?} edges, corpus $files inputs, $new new crash(es)")
   ((new == 0)) || status=1
