@@ -994,6 +994,7 @@ Id writable_fapl() {
 void check_openable(const std::string& name, const std::filesystem::path& path) {
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory) fail_file(name, "cannot open (" + ec.message() + ")");
   if (!std::filesystem::exists(st)) fail_file(name, "cannot open (no such file)");
   if (std::filesystem::is_directory(st)) fail_file(name, "cannot open (is a directory)");
   if (::access(path.c_str(), R_OK) != 0) fail_file(name, std::string("cannot open (") + std::strerror(errno) + ")");

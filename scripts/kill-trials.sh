@@ -121,8 +121,15 @@ EOF
 
 echo "kill-trials: $trials trials, seed $seed, checkpoint_every $every s, runs in $work"
 ref="$work/reference"
-"$bin" run "$config" "${settings[@]}" --out "$ref" >"$work/reference.log" 2>&1 ||
-  { echo "kill-trials: the reference run failed:"; cat "$work/reference.log"; exit 1; }
+# Kills "during the run" land at a random moment within 60 % of the time the reference run
+# spent after its run file appeared (a fixed window misses fast machines: the run ends first).
+"$bin" run "$config" "${settings[@]}" --out "$ref" >"$work/reference.log" 2>&1 &
+ref_pid=$!
+until [[ -e "$ref/run.h5" ]] || ! kill -0 $ref_pid 2>/dev/null; do sleep 0.005; done
+ref_start=$(now_ms)
+wait $ref_pid || { echo "kill-trials: the reference run failed:"; cat "$work/reference.log"; exit 1; }
+ref_ms=$(( $(now_ms) - ref_start ))
+((ref_ms > 20)) || ref_ms=20
 
 printf '%-5s %-6s %-8s %-11s %-16s %-16s %-10s %-6s %s\n' trial kill ms phase "newest at kill" "resumed from" \
   "lost <" kills identical
@@ -154,7 +161,7 @@ for ((i = 1; i <= trials; i++)); do
       pid=$!
       # From the moment the run has a run file (its first checkpoint is written).
       until [[ -e "$dir/run.h5" ]] || ! kill -0 $pid 2>/dev/null; do sleep 0.005; done
-      delay=$(rand 0 2500)
+      delay=$(rand 0 $((ref_ms * 6 / 10)))
       sleep "$(printf '%d.%03d' $((delay / 1000)) $((delay % 1000)))"
     fi
     phase=run

@@ -114,6 +114,17 @@ TEST(FuzzRegressions, CheckpointWithNonFiniteStateIsRefused) {
   }
 }
 
+// A cell index that passes the loader's range check (>= -1, < 2^31) but lies outside the grid of
+// the scene must not be used to index the grid.
+TEST(FuzzRegressions, CheckpointWithACellOutsideTheGridIsRefused) {
+  CheckpointData d = ring_checkpoint();
+  d.i64.at("particles.cell")[2] = 123456789;
+  const fs::path path = test_dir() / "cell.h5";
+  write_checkpoint_file(path, d);
+  const std::string m = error_of<FileError>([&] { resume_from(path); });
+  EXPECT_NE(m.find("particle 2 is in cell 123456789, outside the grid"), std::string::npos) << m;
+}
+
 namespace {
 
 // Replaces dataset `path` of an HDF5 file by an empty chunked one of the given shape: no storage

@@ -478,9 +478,12 @@ TEST(RunFile, WriterKilledAtAnyMomentLeavesAResumableFile) {
       }
     }
     close(fds[1]);
+    // Kills and reaps the writer if the test stops early; once reaped (pid = 0) its pid may
+    // already belong to another process, which must not be signalled.
     struct Reaper {
       pid_t pid;
       ~Reaper() {
+        if (pid <= 0) return;
         kill(pid, SIGKILL);
         waitpid(pid, nullptr, 0);
       }
@@ -492,6 +495,7 @@ TEST(RunFile, WriterKilledAtAnyMomentLeavesAResumableFile) {
     kill(child, SIGKILL);
     int status = 0;
     waitpid(child, &status, 0);
+    reaper.pid = 0;
     ASSERT_TRUE(WIFSIGNALED(status)) << "the writer exited by itself, status " << status;
     // It may have flushed once more after the last report we read.
     RunLengths extra;

@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <limits>
 #include <sstream>
+#include <string>
 #include <type_traits>
 
 #include "engine/collision/collision_rule.hpp"
@@ -93,6 +94,10 @@ class Engine final : public EngineBase {
     for (std::size_t i = 0; i < particles.size(); ++i) {
       Particle& p = particles[i];
       if (p.cell < 0) p.cell = grid_.cell_of(p.position_at(time));
+      // A state from a damaged checkpoint (with a valid checksum) must not index outside the grid.
+      if (static_cast<std::size_t>(p.cell) >= grid_.count())
+        throw FileError("state: particle " + std::to_string(i) + " is in cell " + std::to_string(p.cell) +
+                        ", outside the grid of " + std::to_string(grid_.count()) + " cells");
       grid_.insert(static_cast<std::int32_t>(i), p.cell);
     }
     last_collision_.assign(particles.size(), -std::numeric_limits<double>::infinity());
