@@ -264,7 +264,7 @@ int soak(const Options& o) {
       CheckpointData data;
       data.t = leg.sim->time();
       data.config = to_ini(config);
-      store_engine_state(leg.sim->state(), data);
+      store_engine_state(*leg.sim, data);
       const CheckpointEntry entry = store.save(data);
       ckpt_bytes = fs::file_size(entry.path);
       const double c_write = cpu_seconds() - c0;

@@ -17,7 +17,8 @@ class Inspector : public Observer {
  public:
   Inspector(const Scene& s, double dt) : scene_(s), dt_(dt) {}
   double sample_interval() const override { return dt_; }
-  void sample(double, std::span<const Particle> ps) override {
+  void sample(double, const SampleView& view) override {
+    const std::vector<Particle> ps = view.streamed();
     worst_pair = std::max(worst_pair, testing::worst_pair_overlap(scene_, ps));
     worst_wall = std::max(worst_wall, testing::worst_wall_overlap(scene_, ps));
     for (const Particle& p : ps) all_finite = all_finite && p.r.allFinite() && p.v.allFinite() && p.w.allFinite();
@@ -38,8 +39,7 @@ TEST(EngineCouette, NoOverlapNoEscapeOverAMillionEvents) {
   Inspector inspect(sim.scene(), 0.02);
   sim.add_observer(&inspect);
   while (sim.totals().events < 1'000'000) sim.run_events(50000);
-  const std::vector<Particle> ps = sim.streamed_particles();
-  inspect.sample(sim.time(), ps);
+  inspect.sample(sim.time(), SampleView(sim.time(), sim.particles()));
   std::printf("%d samples over %.3f s: worst pair overlap %.3g, worst wall overlap %.3g <d>\n", inspect.samples,
               sim.time(), inspect.worst_pair, inspect.worst_wall);
   EXPECT_GT(inspect.samples, 50);

@@ -302,7 +302,7 @@ TEST(Profiles, VolumeFractionsSumToTheParticlesVolume) {
     layout.r_edges = profile_r_edges(s, bins);
     RunFileWriter writer = RunFileWriter::create(file, RunHeader{}, layout);
     ProfileObserver p(writer, s, layout.y_edges, layout.r_edges, 1.0, 1.0, [](double) { return 0.0; });
-    const std::vector<Particle> ps = sim.streamed_particles();
+    const SampleView ps(sim.time(), sim.particles());  // the particles as they are now
     p.sample(0.5, ps);
     p.sample(1.5, ps);  // closes the window [0, 1)
     writer.close();

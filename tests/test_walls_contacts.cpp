@@ -138,7 +138,7 @@ class AboveTheWall : public Observer {
  public:
   AboveTheWall(const Simulation& sim, double dt) : sim_(sim), dt_(dt), track_(sim.config()) {}
   double sample_interval() const override { return dt_; }
-  void sample(double t, std::span<const Particle> ps) override {
+  void sample(double t, const SampleView& ps) override {
     const double yb = track_.at(t);
     for (const Particle& p : ps) worst = std::max(worst, yb + p.radius - p.r.y());
     ++samples;

@@ -97,10 +97,10 @@ class Run {
     const Scene& s = sim_.scene();
     if (s.bottom_mode == BottomMode::stress) {
       controller_ = std::make_unique<ControllerObserver>(writer_);
-      const EngineState st = sim_.state();
+      const ControllerState& st = sim_.controller();
       const double dtau = config_.bottom.dtau;
-      controller_->set_last({st.controller.steps > 0 ? st.controller.origin + (st.controller.steps - 1) * dtau : st.time,
-                             st.controller.steps > 0 ? st.controller.y : 0.0, st.controller.v, 0.0});
+      controller_->set_last({st.steps > 0 ? st.origin + (st.steps - 1) * dtau : sim_.time(),
+                             st.steps > 0 ? st.y : 0.0, st.v, 0.0});
     }
     ControllerObserver* ctl = controller_.get();
     auto bottom = [&s, ctl](double t) { return ctl ? ctl->position(t) : bottom_at(s, t); };
@@ -134,7 +134,7 @@ class Run {
     data.t = sim_.time();
     data.config = config_text_;
     data.run_lengths = writer_.flush();
-    store_engine_state(sim_.state(), data);
+    store_engine_state(sim_, data);
     if (profiles_) profiles_->save(data);
     store_.save(data);
   }
@@ -217,7 +217,7 @@ RunLayout make_layout(const Config& c, const Simulation& sim) {
     layout.r_edges = profile_r_edges(s, c.output.rbins);
   }
   for (const Particle& p : sim.particles()) layout.diameters.push_back(2.0 * p.radius);
-  for (const GluedParticle& g : sim.state().glued) {
+  for (const GluedParticle& g : sim.glued()) {
     layout.glued.x.push_back(g.c0.x());
     layout.glued.y.push_back(g.c0.y());
     layout.glued.z.push_back(g.c0.z());
@@ -310,9 +310,17 @@ int resume_run(const RunOptions& o) {
   const Config config = parse_config_text(loaded->data.config, {});
   RunFileWriter writer = RunFileWriter::open_append(file);
   writer.truncate_to(loaded->data.run_lengths);
-  Simulation sim(config, load_engine_state(loaded->data));
+  EngineState state = load_engine_state(loaded->data);
+  // The particle arrays are consumed: freed before the engine is built, not held for the run.
+  for (const char* name : {"particles.r", "particles.v", "particles.w", "particles.t", "particles.radius",
+                           "particles.mass", "particles.inertia", "particles.t_collision"})
+    std::vector<double>().swap(loaded->data.f64[name]);
+  std::vector<std::uint64_t>().swap(loaded->data.u64["particles.counter"]);
+  std::vector<std::int64_t>().swap(loaded->data.i64["particles.cell"]);
+  Simulation sim(config, std::move(state));
   Run run(dir, config, loaded->data.config, std::move(sim), std::move(writer));
   run.restore_observers(loaded->data);
+  loaded.reset();
   const double t_end = end_time(config, o);
   if (!(t_end >= run.sim().time())) {
     std::cerr << "shearcell: the run is already at t = " << run.sim().time() << " s (>= " << t_end << " s)\n";

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <string>
 
 #include "engine/core/error.hpp"
@@ -23,13 +24,30 @@ constexpr std::size_t any = static_cast<std::size_t>(-1);
 
 }  // namespace
 
-void store_engine_state(const EngineState& s, CheckpointData& d) {
-  const std::size_t n = s.particles.size();
-  std::vector<double> r(3 * n), v(3 * n), w(3 * n), t(n), radius(n), mass(n), inertia(n), tc(n);
-  std::vector<std::uint64_t> counter(n);
-  std::vector<std::int64_t> cell(n);
+namespace {
+
+// `s` apart from its particles, which are `particles`. The arrays are filled where they are stored.
+void store_state(const EngineState& s, std::span<const Particle> particles, CheckpointData& d) {
+  const std::size_t n = particles.size();
+  auto f64 = [&](const char* name, std::size_t size) -> std::vector<double>& {
+    std::vector<double>& a = d.f64[name];
+    a.assign(size, 0.0);
+    return a;
+  };
+  std::vector<double>& r = f64("particles.r", 3 * n);
+  std::vector<double>& v = f64("particles.v", 3 * n);
+  std::vector<double>& w = f64("particles.w", 3 * n);
+  std::vector<double>& t = f64("particles.t", n);
+  std::vector<double>& radius = f64("particles.radius", n);
+  std::vector<double>& mass = f64("particles.mass", n);
+  std::vector<double>& inertia = f64("particles.inertia", n);
+  std::vector<double>& tc = f64("particles.t_collision", n);
+  std::vector<std::uint64_t>& counter = d.u64["particles.counter"];
+  counter.assign(n, 0);
+  std::vector<std::int64_t>& cell = d.i64["particles.cell"];
+  cell.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    const Particle& p = s.particles[i];
+    const Particle& p = particles[i];
     for (int k = 0; k < 3; ++k) {
       r[3 * i + k] = p.r[k];
       v[3 * i + k] = p.v[k];
@@ -44,16 +62,6 @@ void store_engine_state(const EngineState& s, CheckpointData& d) {
     cell[i] = p.cell;
   }
   d.f64["engine.time"] = {s.time};
-  d.f64["particles.r"] = r;
-  d.f64["particles.v"] = v;
-  d.f64["particles.w"] = w;
-  d.f64["particles.t"] = t;
-  d.f64["particles.radius"] = radius;
-  d.f64["particles.mass"] = mass;
-  d.f64["particles.inertia"] = inertia;
-  d.f64["particles.t_collision"] = tc;
-  d.u64["particles.counter"] = counter;
-  d.i64["particles.cell"] = cell;
   d.i64["engine.next_sample"] = s.next_sample;
   d.u64["engine.rng_state"] = {s.rng_state.begin(), s.rng_state.end()};
   const Totals& tt = s.totals;
@@ -71,6 +79,14 @@ void store_engine_state(const EngineState& s, CheckpointData& d) {
   d.f64["totals.scalars"] = {tt.work_glued, tt.dissipated_glued, tt.dissipated_pp, tt.torque_glued,
                              tt.virial, tt.ke_integral, tt.measure_from};
   d.f64["engine.kinetic"] = {s.kinetic.begin(), s.kinetic.end()};
+}
+
+}  // namespace
+
+void store_engine_state(const EngineState& s, CheckpointData& d) { store_state(s, s.particles, d); }
+
+void store_engine_state(const Simulation& sim, CheckpointData& d) {
+  store_state(sim.state_except_particles(), sim.particles(), d);
 }
 
 EngineState load_engine_state(const CheckpointData& d) {

@@ -16,11 +16,12 @@ void WallLogObserver::on_wall_contact(const WallContact& c) {
                               c.impulse.z(), c.vb});
 }
 
-void SeriesObserver::sample(double t, std::span<const Particle> ps) {
+void SeriesObserver::sample(double t, const SampleView& ps) {
   SeriesRow row;
   row.t = t;
-  row.ke_trans = translational_energy(ps);
-  row.ke_rot = rotational_energy(ps);
+  // Free flight changes neither velocities nor spins: the energies read the stored states.
+  row.ke_trans = translational_energy(ps.stored());
+  row.ke_rot = rotational_energy(ps.stored());
   const double v = scene_.characteristic_speed();
   const double unit = 0.5 * units::sphere_mass(units::mean_diameter) * v * v;
   row.scaled_energy = unit > 0.0 ? (row.ke_trans + row.ke_rot) / static_cast<double>(ps.size()) / unit : 0.0;
@@ -70,7 +71,7 @@ ProfileObserver::ProfileObserver(RunFileWriter& out, const Scene& scene, std::ve
   r_.resize(r_edges_.size() - 1);
 }
 
-void ProfileObserver::sample(double t, std::span<const Particle> ps) {
+void ProfileObserver::sample(double t, const SampleView& ps) {
   // Sample k belongs to window floor(t / window); a sample in a new window closes the previous.
   const auto w = static_cast<std::int64_t>(std::floor(t / window_ * (1.0 + 1e-12)));
   if (w != window_index_) {
@@ -88,7 +89,7 @@ void ProfileObserver::sample(double t, std::span<const Particle> ps) {
   auto& vr = vr_;
   if (!shells_) {
     double a_min = std::numeric_limits<double>::infinity(), a_max = 0.0;
-    for (const Particle& p : ps) {
+    for (const Particle& p : ps.stored()) {
       a_min = std::min(a_min, p.radius);
       a_max = std::max(a_max, p.radius);
     }
@@ -223,14 +224,17 @@ void ProfileObserver::load(const CheckpointData& data) {
   }
 }
 
-void SnapshotObserver::sample(double t, std::span<const Particle> ps) {
+void SnapshotObserver::sample(double t, const SampleView& ps) {
   std::vector<double> r(3 * ps.size()), v(3 * ps.size()), w(3 * ps.size());
-  for (std::size_t i = 0; i < ps.size(); ++i)
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const Particle& p = ps.stored()[i];
+    const Vec3 ri = ps.position(i);
     for (int k = 0; k < 3; ++k) {
-      r[3 * i + k] = ps[i].r[k];
-      v[3 * i + k] = ps[i].v[k];
-      w[3 * i + k] = ps[i].w[k];
+      r[3 * i + k] = ri[k];
+      v[3 * i + k] = p.v[k];
+      w[3 * i + k] = p.w[k];
     }
+  }
   out_.append_snapshot(t, r, v, w);
 }
 

@@ -34,7 +34,7 @@ class SeriesObserver final : public Observer {
                  std::function<double(double)> bottom)
       : out_(out), scene_(scene), totals_(totals), dt_(dt), bottom_(std::move(bottom)) {}
   double sample_interval() const override { return dt_; }
-  void sample(double t, std::span<const Particle> ps) override;
+  void sample(double t, const SampleView& ps) override;
 
  private:
   RunFileWriter& out_;
@@ -54,7 +54,7 @@ class ProfileObserver final : public Observer {
   ProfileObserver(RunFileWriter& out, const Scene& scene, std::vector<double> y_edges, std::vector<double> r_edges,
                   double window, double dt, std::function<double(double)> bottom);
   double sample_interval() const override { return dt_; }
-  void sample(double t, std::span<const Particle> ps) override;
+  void sample(double t, const SampleView& ps) override;
   // Writes the current window if it is complete at time t (a run ending on a window boundary).
   void close_complete_window(double t);
   void save(CheckpointData& data) const;
@@ -104,7 +104,7 @@ class SnapshotObserver final : public Observer {
  public:
   SnapshotObserver(RunFileWriter& out, double dt) : out_(out), dt_(dt) {}
   double sample_interval() const override { return dt_; }
-  void sample(double t, std::span<const Particle> ps) override;
+  void sample(double t, const SampleView& ps) override;
 
  private:
   RunFileWriter& out_;

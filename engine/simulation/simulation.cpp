@@ -31,15 +31,12 @@ void EngineBase::refresh_next_sample_time() {
 }
 
 void EngineBase::fire_samples(double t) {
-  std::vector<Particle> copy;
+  // The stored states and t: each observer streams what it reads, no copy of the particles.
+  const SampleView view(t, particles);
   for (std::size_t k = 0; k < observers.size(); ++k) {
     const double dt = observers[k]->sample_interval();
     if (!(dt > 0.0) || static_cast<double>(next_sample[k]) * dt != t) continue;
-    if (copy.empty()) {
-      copy = particles;
-      for (Particle& p : copy) p.stream_to(t);
-    }
-    observers[k]->sample(t, copy);
+    observers[k]->sample(t, view);
     ++next_sample[k];
   }
   refresh_next_sample_time();
@@ -121,9 +118,17 @@ std::span<const Particle> Simulation::particles() const { return engine_->partic
 const Totals& Simulation::totals() const { return engine_->totals; }
 
 EngineState Simulation::state() const {
+  EngineState s = state_except_particles();
+  s.particles = engine_->particles;
+  return s;
+}
+
+const std::vector<GluedParticle>& Simulation::glued() const { return engine_->glued; }
+const ControllerState& Simulation::controller() const { return engine_->controller; }
+
+EngineState Simulation::state_except_particles() const {
   EngineState s;
   s.time = engine_->time;
-  s.particles = engine_->particles;
   s.totals = engine_->totals;
   s.totals.ke_integral = engine_->ke_integral();
   s.kinetic = engine_->kinetic_state();
@@ -169,6 +174,16 @@ double rotational_energy(std::span<const Particle> ps) {
 double angular_momentum_y(std::span<const Particle> ps) {
   double l = 0.0;
   for (const Particle& p : ps) l += p.mass * (p.r.z() * p.v.x() - p.r.x() * p.v.z()) + p.inertia * p.w.y();
+  return l;
+}
+double angular_momentum_y(const SampleView& ps) {
+  double l = 0.0;
+  const std::span<const Particle> stored = ps.stored();
+  for (std::size_t i = 0; i < stored.size(); ++i) {
+    const Particle& p = stored[i];
+    const Vec3 r = ps.position(i);
+    l += p.mass * (r.z() * p.v.x() - r.x() * p.v.z()) + p.inertia * p.w.y();
+  }
   return l;
 }
 

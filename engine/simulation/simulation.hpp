@@ -71,6 +71,11 @@ class Simulation {
   std::span<const Particle> particles() const;
   const Totals& totals() const;
   EngineState state() const;
+  // state() without its particles (an empty particles list): with particles(), what a checkpoint
+  // stores, without a copy of the particle array.
+  EngineState state_except_particles() const;
+  const std::vector<GluedParticle>& glued() const;
+  const ControllerState& controller() const;
   // Particles streamed to the current time (copies).
   std::vector<Particle> streamed_particles() const;
 
@@ -91,5 +96,7 @@ double translational_energy(std::span<const Particle> particles);
 double rotational_energy(std::span<const Particle> particles);
 // Total y angular momentum about the cell axis, orbital + spin.
 double angular_momentum_y(std::span<const Particle> particles);
+// The same of the particles streamed to the view's time, bit for bit, without copying them.
+double angular_momentum_y(const SampleView& particles);
 
 }  // namespace shearcell
