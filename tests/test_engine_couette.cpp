@@ -33,6 +33,33 @@ class Inspector : public Observer {
   double dt_;
 };
 
+// What observers are handed is, particle by particle, what stream_to makes of a copy, bit for bit
+// (SampleView replaced a streamed copy of the whole array; the run's outputs must not change).
+TEST(EngineCouette, SampleViewIsTheStreamedCopyBitForBit) {
+  const Config c = parse_config_text("", {"run.seed=11"});
+  Simulation sim(c);
+  sim.run_events(20000);
+  const std::vector<Particle> copy = sim.streamed_particles();  // stream_to on a copy
+  const SampleView view(sim.time(), sim.particles());
+  ASSERT_EQ(view.size(), copy.size());
+  int lagging = 0;  // particles whose stored state is older than the sample time
+  std::size_t i = 0;
+  for (const Particle& p : view) {
+    lagging += sim.particles()[i].t < sim.time() ? 1 : 0;
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(p.r[k], copy[i].r[k]) << "particle " << i;
+      ASSERT_EQ(view.position(i)[k], copy[i].r[k]) << "particle " << i;
+      ASSERT_EQ(p.v[k], copy[i].v[k]);
+      ASSERT_EQ(p.w[k], copy[i].w[k]);
+    }
+    ASSERT_EQ(p.t, copy[i].t);
+    ++i;
+  }
+  EXPECT_GT(lagging, static_cast<int>(copy.size()) / 2) << "the check should stream most particles";
+  EXPECT_EQ(angular_momentum_y(view), angular_momentum_y(copy));
+  EXPECT_EQ(view.streamed().size(), copy.size());
+}
+
 TEST(EngineCouette, NoOverlapNoEscapeOverAMillionEvents) {
   const Config c = parse_config_text("", {"run.seed=7"});  // the typical cell
   Simulation sim(c);
