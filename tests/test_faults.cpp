@@ -532,31 +532,39 @@ TEST_F(Faults, SigkillTrialsResumeFromTheNewestCheckpointAndEndIdentical) {
   for (int trial = 0; trial < trials; ++trial) {
     const bool in_checkpoint = trial % 2 == 1;
     const fs::path dir = scratch("kill-" + std::to_string(trial));
-    const pid_t pid = spawn(shearcell_bin() + " run " + empty_config() + kSettings + " --out " + dir.string(),
-                            in_checkpoint ? "150" : nullptr);
-    ASSERT_GT(pid, 0);
     const fs::path ckpts = dir / "checkpoints";
-    if (in_checkpoint) {
-      // The k-th checkpoint write (k = 2..6), killed at a random moment of its first pause.
-      const int k = std::uniform_int_distribution<int>(2, 6)(rng);
-      const int at_ms = std::uniform_int_distribution<int>(0, 140)(rng);
-      for (int seen = 0; seen < k;) {
-        while (!has_tmp(ckpts)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-        if (++seen == k) break;
-        while (has_tmp(ckpts)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(at_ms));
-    } else {
-      while (!fs::exists(dir / "run.h5")) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      std::this_thread::sleep_for(std::chrono::milliseconds(std::uniform_int_distribution<int>(0, 600)(rng)));
-    }
-    Killed at;
-    at.mid_checkpoint = has_tmp(ckpts);
-    ::kill(pid, SIGKILL);
-    int st = 0;
-    ::waitpid(pid, &st, 0);
     SCOPED_TRACE("trial " + std::to_string(trial) + (in_checkpoint ? " (mid-checkpoint)" : " (run)"));
-    ASSERT_TRUE(WIFSIGNALED(st)) << "the run finished before the kill";
+    // A kill at a random moment of the run: on a fast machine the run may end first, so the
+    // window shrinks until the kill lands (the harness's timing, not a result of the run).
+    const int k = std::uniform_int_distribution<int>(2, 6)(rng);  // the k-th checkpoint write
+    const int at_ms = std::uniform_int_distribution<int>(0, 140)(rng);
+    int delay_ms = std::uniform_int_distribution<int>(0, 600)(rng);
+    Killed at;
+    int st = 0;
+    for (int attempt = 0; attempt < 8; ++attempt, delay_ms /= 2) {
+      fs::remove_all(dir);
+      const pid_t pid = spawn(shearcell_bin() + " run " + empty_config() + kSettings + " --out " + dir.string(),
+                              in_checkpoint ? "150" : nullptr);
+      ASSERT_GT(pid, 0);
+      if (in_checkpoint) {
+        // Killed at a random moment of the k-th checkpoint write's first pause.
+        for (int seen = 0; seen < k;) {
+          while (!has_tmp(ckpts)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          if (++seen == k) break;
+          while (has_tmp(ckpts)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(at_ms));
+      } else {
+        while (!fs::exists(dir / "run.h5")) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+      }
+      at.mid_checkpoint = has_tmp(ckpts);
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &st, 0);
+      if (WIFSIGNALED(st)) break;
+      ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "the run failed before the kill";
+    }
+    ASSERT_TRUE(WIFSIGNALED(st)) << "the run always finished before the kill";
     mid += at.mid_checkpoint;
     const auto list = CheckpointStore(dir).list();
     ASSERT_FALSE(list.empty());

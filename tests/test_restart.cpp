@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -102,13 +103,18 @@ class Restart : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     straight_ = new fs::path(scratch("straight"));
+    const auto start = std::chrono::steady_clock::now();
     const auto r = run_command(shearcell_bin() + " run " + empty_config() + kSettings + " --out " + straight_->string());
+    straight_ms_ = static_cast<int>(
+        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count());
     ASSERT_EQ(r.status, 0) << r.output;
   }
   static void TearDownTestSuite() { delete straight_; }
   static fs::path* straight_;
+  static int straight_ms_;  // wall-clock duration of the straight run on this machine
 };
 fs::path* Restart::straight_ = nullptr;
+int Restart::straight_ms_ = 0;
 
 TEST_F(Restart, StopAndResumeAtSeveralPointsIsBitIdentical) {
   const fs::path dir = scratch("stepwise");
@@ -128,7 +134,9 @@ TEST_F(Restart, StopAndResumeAtSeveralPointsIsBitIdentical) {
 // since the last checkpoint, and the result is the straight run's.
 TEST_F(Restart, SigkillAtRandomMomentsThenResumeIsBitIdentical) {
   std::mt19937_64 rng(20261213);
-  std::uniform_int_distribution<int> delay_ms(20, 900);
+  // Kill moments within 90 % of the straight run's duration here, so most attempts are killed on
+  // a fast machine as on a slow one.
+  std::uniform_int_distribution<int> delay_ms(20, std::max(40, straight_ms_ * 9 / 10));
   const int trials = 10;
   int total_kills = 0;
   for (int trial = 0; trial < trials; ++trial) {

@@ -83,7 +83,10 @@ RunHeader make_header(const Config& c, const std::string& config_text, const Sim
   h.t_end = sim.time();
   std::string walls;
   for (int w = 0; w < 4; ++w)
-    if (c.output.log_walls[w]) walls += (walls.empty() ? "" : ",") + std::string(wall_name(static_cast<WallId>(w)));
+    if (c.output.log_walls[w]) {
+      if (!walls.empty()) walls += ',';
+      walls += wall_name(static_cast<WallId>(w));
+    }
   h.walls_logged = walls;
   return h;
 }
