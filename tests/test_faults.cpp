@@ -28,6 +28,7 @@
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
 #include "tests/support/programs.hpp"
+#include "tests/support/run_compare.hpp"
 
 namespace fs = std::filesystem;
 
@@ -78,27 +79,7 @@ std::string read_text(const fs::path& p) {
 
 int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
-void expect_same_log(const fs::path& a, const fs::path& b) {
-  RunFileReader ra(a / "run.h5"), rb(b / "run.h5");
-  const RunLengths la = ra.lengths(), lb = rb.lengths();
-  ASSERT_EQ(la, lb) << a << " vs " << b;
-  ASSERT_GT(la.walls, 1000u);
-  const WallColumns ca = ra.read_walls(0, la.walls), cb = rb.read_walls(0, lb.walls);
-  for (std::size_t i = 0; i < ca.size(); ++i) ASSERT_EQ(ca[i], cb[i]) << "wall record " << i;
-  const auto sa = ra.series(), sb = rb.series();
-  ASSERT_EQ(sa.size(), sb.size());
-  for (std::size_t i = 0; i < sa.size(); ++i) ASSERT_EQ(sa[i], sb[i]) << "series row " << i;
-  const Profiles pa = ra.profiles(), pb = rb.profiles();
-  ASSERT_EQ(pa.windows.size(), pb.windows.size());
-  for (std::size_t i = 0; i < pa.windows.size(); ++i) ASSERT_EQ(pa.windows[i], pb.windows[i]) << "profile " << i;
-  for (std::uint64_t k = 0; k < la.snapshots; ++k) {
-    const Snapshot x = ra.snapshot(k), y = rb.snapshot(k);
-    ASSERT_EQ(x.t, y.t);
-    ASSERT_EQ(x.r, y.r) << "snapshot " << k;
-    ASSERT_EQ(x.v, y.v) << "snapshot " << k;
-  }
-  EXPECT_EQ(ra.header().t_end, rb.header().t_end);
-}
+using testing::expect_same_log;
 
 // The newest checkpoint, which must load (and pass its checksum) without skipping any.
 LoadedCheckpoint newest(const fs::path& dir) {
