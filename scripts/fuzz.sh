@@ -18,19 +18,7 @@ targets=("$@")
 ((${#targets[@]})) || targets=(fuzz_config fuzz_run_file fuzz_checkpoint)
 
 # --- packages: the project's own, plus clang and its runtime (libFuzzer, sanitizers).
-"$root/scripts/setup.sh" >/dev/null
-packages=(clang-14 libclang-rt-14-dev hdf5-tools)
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  SUDO=""
-  [[ $(id -u) -eq 0 ]] || SUDO="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq "${missing[@]}"
-fi
+"$root/scripts/setup.sh" clang-14 libclang-rt-14-dev hdf5-tools >/dev/null
 clangxx=$(command -v clang++-14 || command -v clang++)
 clangc=$(command -v clang-14 || command -v clang)
 

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Install the Debian packages shearcell needs (idempotent). Run as root (or with sudo).
+# Extra package names on the command line are installed too (scripts/fuzz.sh: clang and its runtime).
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   libhdf5-dev hdf5-tools libeigen3-dev libgsl-dev libfftw3-dev libboost-program-options-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-h5py python3-matplotlib python3-numpy snakemake
+  "$@"
 )
 missing=()
 for p in "${packages[@]}"; do
