@@ -8,8 +8,6 @@
 // their local times, lower id first. The stress-controlled wall adds one global event, the
 // controller step at t0 + k dtau, executed before any particle event at the same time.
 // docs/walls.md explains the walls, the glued particles and the collapse guard.
-#include <emmintrin.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -21,7 +19,9 @@
 #include "engine/collision/collision_rule.hpp"
 #include "engine/core/error.hpp"
 #include "engine/dynamics/free_flight.hpp"
+#include "engine/dynamics/pair_scan.hpp"
 #include "engine/scheduler/cell_grid.hpp"
+#include "engine/scheduler/cell_members.hpp"
 #include "engine/scheduler/event_queue.hpp"
 #include "engine/simulation/engine_base.hpp"
 #include "engine/walls/cylinder_wall.hpp"
@@ -90,7 +90,10 @@ class Engine final : public EngineBase {
         glued_ = GluedSpheres(glued, scene.top_omega, scene.y_top, scene.r_inner, 0.5 * scene.d_max,
                               scene.root_tolerance);
     }
-    grid_.resize_particles(particles.size());
+    if (Periodic && particles.size() >= (std::size_t{1} << (32 - kImageBits)))
+      throw InputError("particles.n = " + std::to_string(particles.size()) + ": a periodic box holds at most " +
+                       std::to_string((std::size_t{1} << (32 - kImageBits)) - 1) + " particles");
+    members_.reset(grid_.count(), particles.size());
     for (std::size_t i = 0; i < particles.size(); ++i) {
       Particle& p = particles[i];
       if (p.cell < 0) p.cell = grid_.cell_of(p.position_at(time));
@@ -98,7 +101,7 @@ class Engine final : public EngineBase {
       if (static_cast<std::size_t>(p.cell) >= grid_.count())
         throw FileError("state: particle " + std::to_string(i) + " is in cell " + std::to_string(p.cell) +
                         ", outside the grid of " + std::to_string(grid_.count()) + " cells");
-      grid_.insert(static_cast<std::int32_t>(i), p.cell);
+      members_.insert(static_cast<std::int32_t>(i), p.cell);
     }
     last_collision_.assign(particles.size(), -std::numeric_limits<double>::infinity());
     last_interval_.assign(particles.size(), std::numeric_limits<double>::infinity());
@@ -245,23 +248,9 @@ class Engine final : public EngineBase {
     // Pairs in the neighbouring cells. In the periodic box the image of a neighbour cell comes
     // from the cell coordinates (with >= 3 cells per axis two neighbour cells touch through one
     // image only), not from the minimum image at t_ref, which may be long before the contact.
-    //
-    // Canonical form (SPEC §7): both particles streamed to t_ref = max(t_lo, t_hi), dr = r_lo -
-    // r_hi, dv = v_lo - v_hi. Computed here from i's side (dr = r_i - r_j - image, dv = v_i - v_j)
-    // it is bit for bit the same up to the sign of dr and dv: IEEE subtraction and rounding are
-    // antisymmetric (fl(x - y) = -fl(y - x)), so dr.dv, |dr|^2 and |dv|^2, and with them the
-    // contact time, are identical, with no lower/higher-id selection per candidate. The rejects
-    // come cheapest first; their order changes no outcome (each is a "no contact").
-    // SSE2 pairs (x, y) of the first cache line of a Particle (r at offset 0, v at 32: 16-byte
-    // aligned); every operation is the IEEE operation of the scalar expression in the comment, so
-    // the results are those of the scalar form bit for bit.
-    static_assert(offsetof(Particle, r) == 0 && offsetof(Particle, t) == 24 && offsetof(Particle, v) == 32 &&
-                      offsetof(Particle, radius) == 56,
-                  "the pair loop loads (r.x, r.y) and (v.x, v.y) as 16-byte pairs");
-    const __m128d a_rxy = _mm_load_pd(&a.r[0]), a_vxy = _mm_load_pd(&a.v[0]);
-    const double a_rz = a.r[2], a_vz = a.v[2], a_t = a.t, a_radius = a.radius;
-    const double a_vmax = std::max(std::max(std::abs(a.v[0]), std::abs(a.v[1])), std::abs(a.v[2]));
-    // The neighbour cells from the cell coordinates, their periodic images per axis. The scan
+    // The candidates are gathered from the cell lists first (prefetching each one's first cache
+    // line when the particles exceed the caches), then scanned by the pair kernel
+    // (pair_scan.hpp: canonical contact times, the earliest under the total order). The scan
     // order does not matter: the earliest event under the strict total order is the same in any
     // order.
     int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
@@ -270,92 +259,34 @@ class Engine final : public EngineBase {
     const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
     const int dim_x = grid_.dim(0), dim_xy = grid_.dim(0) * grid_.dim(1);
     const Particle* const ps = particles.data();
-    double imx[3] = {0.0, 0.0, 0.0}, imy[3] = {0.0, 0.0, 0.0}, imz[3] = {0.0, 0.0, 0.0};
-    if constexpr (Periodic) {
-      for (int k = 0; k < 3; ++k) {
-        imx[k] = sx[k] * box_[0];
-        imy[k] = sy[k] * box_[1];
-        imz[k] = sz[k] * box_[2];
-      }
-    }
-    // The contact test of candidate j (in the neighbour cell with image im_xy, im_z).
-    const auto test = [&](std::int32_t j, __m128d im_xy, double im_z) __attribute__((always_inline)) {
-      const Particle& hb = ps[j];
-      // t_ref = max(t_i, t_j); d = (r_i + v_i (t_ref - t_i)) - (r_j + v_j (t_ref - t_j))
-      // - image; dv = v_i - v_j; b = (d_x dv_x + d_y dv_y) + d_z dv_z.
-      const double t_ref = std::max(a_t, hb.t);
-      const double sa = t_ref - a_t, sb = t_ref - hb.t;
-      const __m128d b_vxy = _mm_load_pd(&hb.v[0]);
-      __m128d d_xy = _mm_sub_pd(_mm_add_pd(a_rxy, _mm_mul_pd(a_vxy, _mm_set1_pd(sa))),
-                                _mm_add_pd(_mm_load_pd(&hb.r[0]), _mm_mul_pd(b_vxy, _mm_set1_pd(sb))));
-      double dz = (a_rz + a_vz * sa) - (hb.r[2] + hb.v[2] * sb);
-      if constexpr (Periodic) {
-        d_xy = _mm_sub_pd(d_xy, im_xy);
-        dz -= im_z;
-      }
-      const __m128d dv_xy = _mm_sub_pd(a_vxy, b_vxy);
-      const double dvz = a_vz - hb.v[2];
-      const __m128d p_xy = _mm_mul_pd(d_xy, dv_xy);
-      const double b_dot = (_mm_cvtsd_f64(p_xy) + _mm_cvtsd_f64(_mm_unpackhi_pd(p_xy, p_xy))) + dz * dvz;
-      if (b_dot >= 0.0) return;  // separating: the cheap reject first
-      const double dx = _mm_cvtsd_f64(d_xy), dy = _mm_cvtsd_f64(_mm_unpackhi_pd(d_xy, d_xy));
-      const double dvx = _mm_cvtsd_f64(dv_xy), dvy = _mm_cvtsd_f64(_mm_unpackhi_pd(dv_xy, dv_xy));
-      // flight::pair_contact, with the round-off guard moved after its rejects.
-      const double sigma = a_radius + hb.radius;
-      const double c2 = dx * dx + dy * dy + dz * dz - sigma * sigma;
-      double disc = 0.0;
-      if (c2 > 0.0) {
-        const double a2 = dvx * dvx + dvy * dvy + dvz * dvz;
-        disc = b_dot * b_dot - a2 * c2;
-        if (disc < 0.0) return;  // passing by
-      }
-      // An approach slower than the round-off of the velocities themselves is no approach:
-      // a collision could not reverse it (the impulse would vanish below the velocities'
-      // last bits), and a touching pair moving fast together would "collide now" forever.
-      const double v_scale =
-          std::max(a_vmax, std::max(std::max(std::abs(hb.v[0]), std::abs(hb.v[1])), std::abs(hb.v[2])));
-      if (b_dot >= -flight::resolution * sigma * v_scale) return;
-      const double dt = c2 <= 0.0 ? 0.0 : c2 / (-b_dot + std::sqrt(disc));
-      consider(best, Event{t_ref + dt, EventKind::pair, i, j, hb.counter});
-    };
-    if (!gather_) {
-      // Small systems (the particles fit the caches): test while walking the cell lists.
-      for (int kz = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky) {
-          const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
-          for (int kx = 0; kx < nx; ++kx) {
-            const __m128d im_xy = _mm_set_pd(imy[ky], imx[kx]);
-            for (std::int32_t j = grid_.head(row + qx[kx]); j >= 0; j = grid_.next(j))
-              if (j != i) test(j, im_xy, imz[kz]);
+    // Whole rows are copied (capacity entries, count of them real): no branch per particle.
+    const int cap = members_.capacity();
+    if (cand_.size() < static_cast<std::size_t>(27 * cap)) cand_.resize(static_cast<std::size_t>(27 * cap));
+    std::uint32_t* const out = cand_.data();
+    int n_cand = 0;
+    for (int kz = 0; kz < nz; ++kz)
+      for (int ky = 0; ky < ny; ++ky) {
+        const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
+        for (int kx = 0; kx < nx; ++kx) {
+          const std::int32_t cell = row + qx[kx];
+          const std::int32_t* src = members_.row(cell);
+          std::uint32_t* dst = out + n_cand;
+          if constexpr (Periodic) {
+            const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
+            for (int k = 0; k < cap; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
+          } else {
+            for (int k = 0; k < cap; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
           }
+          const int count = members_.count(cell);
+          if (gather_)
+            for (int k = 0; k < count; ++k) __builtin_prefetch(ps + src[k]);
+          n_cand += count;
         }
-    } else {
-      // Large systems: gather the candidates first, prefetching each one's first cache line, so
-      // that the cache misses overlap; then test them.
-      __m128d image_xy[27];
-      double image_z[27];
-      int n_cand = 0;
-      int n_cells = 0;
-      for (int kz = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky) {
-          const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
-          for (int kx = 0; kx < nx; ++kx) {
-            image_xy[n_cells] = _mm_set_pd(imy[ky], imx[kx]);
-            image_z[n_cells] = imz[kz];
-            for (std::int32_t j = grid_.head(row + qx[kx]); j >= 0; j = grid_.next(j)) {
-              if (j == i) continue;
-              __builtin_prefetch(ps + j);
-              if (static_cast<std::size_t>(n_cand) == cand_.size()) cand_.resize(2 * cand_.size());
-              cand_[n_cand++] = static_cast<std::uint32_t>(j) << 5 | static_cast<std::uint32_t>(n_cells);
-            }
-            ++n_cells;
-          }
-        }
-      for (int k = 0; k < n_cand; ++k) {
-        const std::uint32_t cell_k = cand_[k] & 31u;
-        test(static_cast<std::int32_t>(cand_[k] >> 5), image_xy[cell_k], image_z[cell_k]);
       }
-    }
+    // The particle itself is among them (its own cell, no image): a pair at zero separation and
+    // zero relative velocity is no approach, so the kernel never returns it.
+    const PairHit hit = scan_pairs<Periodic>(ps, a, PairCandidates{out, n_cand, {box_[0], box_[1], box_[2]}});
+    if (hit.partner >= 0) consider(best, Event{hit.t, EventKind::pair, i, hit.partner, ps[hit.partner].counter});
     queue_.set(i, best);
   }
 
@@ -533,9 +464,9 @@ class Engine final : public EngineBase {
       }
     }
     c[axis] = q;
-    grid_.remove(i, p.cell);
+    members_.remove(i, p.cell);
     p.cell = grid_.index(c[0], c[1], c[2]);
-    grid_.insert(i, p.cell);
+    members_.insert(i, p.cell);
     ++totals.cell_crossings;
     predict(i);
   }
@@ -598,13 +529,16 @@ class Engine final : public EngineBase {
     redo_.clear();
     for (; iy < grid_.dim(1) && grid_.lower(1, iy) - a_max <= reach; ++iy)
       for (int iz = 0; iz < grid_.dim(2); ++iz)
-        for (int ix = 0; ix < grid_.dim(0); ++ix)
-          for (std::int32_t j = grid_.head(grid_.index(ix, iy, iz)); j >= 0; j = grid_.next(j)) {
+        for (int ix = 0; ix < grid_.dim(0); ++ix) {
+          const std::int32_t cell = grid_.index(ix, iy, iz);
+          for (int k = 0; k < members_.count(cell); ++k) {
+            const std::int32_t j = members_.row(cell)[k];
             const Particle& p = particles[j];
             const double te = std::min(t1, queue_.of(j).t);
             const double y_low = std::min(p.r.y() + p.v.y() * (t0 - p.t), p.r.y() + p.v.y() * (te - p.t));
             if (y_low - p.radius <= reach) redo_.push_back(j);
           }
+        }
     for (std::int32_t j : redo_) predict(j);
   }
 
@@ -668,15 +602,15 @@ class Engine final : public EngineBase {
     return "glued particle " + std::to_string(-5 - partner);
   }
 
-  // The pair loop's gathered candidates: id << 5 | index of the neighbour cell (0..26).
-  std::vector<std::uint32_t> cand_ = std::vector<std::uint32_t>(256);
-  // Gather before testing: the particle array exceeds what the caches hold (measured: at
-  // N = 32000 the gathering pass with prefetches is ~12 % faster, at N = 2048 ~7 % slower).
+  // The pair loop's candidates (pair_scan.hpp entries).
+  std::vector<std::uint32_t> cand_;
+  // Prefetch while gathering: the particle array exceeds what the caches hold.
   bool gather_ = false;
 
   Scene scene_;
   Vec3 box_ = Vec3::Zero(), half_box_ = Vec3::Zero();
   CellGrid grid_;
+  CellMembers members_;
   EventQueue queue_;
   TopWall top_;
   Bottom bottom_;

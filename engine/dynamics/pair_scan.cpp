@@ -1,0 +1,226 @@
+#include "engine/dynamics/pair_scan.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+
+#include "engine/core/error.hpp"
+#include "engine/dynamics/free_flight.hpp"
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+namespace shearcell {
+
+namespace {
+
+constexpr double kNever = std::numeric_limits<double>::infinity();
+
+// Smaller time first, then the smaller partner id.
+inline bool better(double t, std::int32_t j, const PairHit& best) {
+  return t < best.t || (t == best.t && j < best.partner);
+}
+
+PairKernel initial_kernel() {
+  const char* env = std::getenv("SHEARCELL_PAIR_KERNEL");
+  if (env && std::strcmp(env, "scalar") == 0) return PairKernel::scalar;
+  return cpu_has_avx2() ? PairKernel::avx2 : PairKernel::scalar;
+}
+
+PairKernel& kernel_in_use() {
+  static PairKernel kernel = initial_kernel();
+  return kernel;
+}
+
+#if defined(__x86_64__)
+// Four candidates' first cache lines [r_x r_y r_z t | v_x v_y v_z radius], transposed to one
+// register per field.
+struct Lanes {
+  __m256d rx, ry, rz, t, vx, vy, vz, radius;
+};
+
+__attribute__((target("avx2"))) inline Lanes load_lanes(const Particle* p0, const Particle* p1,
+                                                         const Particle* p2, const Particle* p3) {
+  const __m256d l0 = _mm256_load_pd(&p0->r[0]), l1 = _mm256_load_pd(&p1->r[0]);
+  const __m256d l2 = _mm256_load_pd(&p2->r[0]), l3 = _mm256_load_pd(&p3->r[0]);
+  const __m256d h0 = _mm256_load_pd(&p0->v[0]), h1 = _mm256_load_pd(&p1->v[0]);
+  const __m256d h2 = _mm256_load_pd(&p2->v[0]), h3 = _mm256_load_pd(&p3->v[0]);
+  Lanes s;
+  // unpacklo(l0, l1) = [x0 x1 z0 z1], unpackhi(l0, l1) = [y0 y1 t0 t1].
+  const __m256d a0 = _mm256_unpacklo_pd(l0, l1), a1 = _mm256_unpackhi_pd(l0, l1);
+  const __m256d a2 = _mm256_unpacklo_pd(l2, l3), a3 = _mm256_unpackhi_pd(l2, l3);
+  s.rx = _mm256_permute2f128_pd(a0, a2, 0x20);
+  s.rz = _mm256_permute2f128_pd(a0, a2, 0x31);
+  s.ry = _mm256_permute2f128_pd(a1, a3, 0x20);
+  s.t = _mm256_permute2f128_pd(a1, a3, 0x31);
+  const __m256d b0 = _mm256_unpacklo_pd(h0, h1), b1 = _mm256_unpackhi_pd(h0, h1);
+  const __m256d b2 = _mm256_unpacklo_pd(h2, h3), b3 = _mm256_unpackhi_pd(h2, h3);
+  s.vx = _mm256_permute2f128_pd(b0, b2, 0x20);
+  s.vz = _mm256_permute2f128_pd(b0, b2, 0x31);
+  s.vy = _mm256_permute2f128_pd(b1, b3, 0x20);
+  s.radius = _mm256_permute2f128_pd(b1, b3, 0x31);
+  return s;
+}
+
+template <bool Periodic>
+__attribute__((target("avx2"))) PairHit scan_avx2(const Particle* ps, const Particle& a,
+                                                   const PairCandidates& c) {
+  static_assert(offsetof(Particle, r) == 0 && offsetof(Particle, t) == 24 && offsetof(Particle, v) == 32 &&
+                    offsetof(Particle, radius) == 56,
+                "the AVX2 kernel loads [r t] and [v radius] as 32-byte halves of the first cache line");
+  const __m256d arx = _mm256_set1_pd(a.r[0]), ary = _mm256_set1_pd(a.r[1]), arz = _mm256_set1_pd(a.r[2]);
+  const __m256d avx = _mm256_set1_pd(a.v[0]), avy = _mm256_set1_pd(a.v[1]), avz = _mm256_set1_pd(a.v[2]);
+  const __m256d at = _mm256_set1_pd(a.t), arad = _mm256_set1_pd(a.radius);
+  const __m256d avmax = _mm256_set1_pd(std::max(std::max(std::abs(a.v[0]), std::abs(a.v[1])), std::abs(a.v[2])));
+  const __m256d zero = _mm256_setzero_pd(), never = _mm256_set1_pd(kNever);
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  const __m256d neg_res = _mm256_set1_pd(-flight::resolution);
+  const __m128i lane = _mm_set_epi32(3, 2, 1, 0);
+  const __m256d box_x = _mm256_set1_pd(c.box[0]), box_y = _mm256_set1_pd(c.box[1]), box_z = _mm256_set1_pd(c.box[2]);
+  __m256d best_t = never, best_j = never;
+  for (int k = 0; k < c.count; k += 4) {
+    const int left = c.count - k;
+    // Lanes past the end read the owner itself and are masked out.
+    const __m128i live = _mm_cmplt_epi32(lane, _mm_set1_epi32(left));
+    const __m256d in_range = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(live));
+    const __m128i e = _mm_maskload_epi32(reinterpret_cast<const int*>(c.entry + k), live);
+    const __m128i id = Periodic ? _mm_srli_epi32(e, kImageBits) : e;
+    alignas(16) std::int32_t ids[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(ids), id);
+    const Particle* p0 = ps + ids[0];
+    const Particle* p1 = left > 1 ? ps + ids[1] : &a;
+    const Particle* p2 = left > 2 ? ps + ids[2] : &a;
+    const Particle* p3 = left > 3 ? ps + ids[3] : &a;
+    const Lanes b = load_lanes(p0, p1, p2, p3);
+    const __m256d jv = _mm256_cvtepi32_pd(id);
+    // t_ref = max(t_a, t_j) (std::max(t_a, t_j) = t_j > t_a ? t_j : t_a, as _mm256_max_pd(t_j, t_a)).
+    const __m256d t_ref = _mm256_max_pd(b.t, at);
+    const __m256d sa = _mm256_sub_pd(t_ref, at), sb = _mm256_sub_pd(t_ref, b.t);
+    __m256d dx = _mm256_sub_pd(_mm256_add_pd(arx, _mm256_mul_pd(avx, sa)), _mm256_add_pd(b.rx, _mm256_mul_pd(b.vx, sb)));
+    __m256d dy = _mm256_sub_pd(_mm256_add_pd(ary, _mm256_mul_pd(avy, sa)), _mm256_add_pd(b.ry, _mm256_mul_pd(b.vy, sb)));
+    __m256d dz = _mm256_sub_pd(_mm256_add_pd(arz, _mm256_mul_pd(avz, sa)), _mm256_add_pd(b.rz, _mm256_mul_pd(b.vz, sb)));
+    if constexpr (Periodic) {
+      // image_a = s_a * box_a, s_a = ((e >> 2a) & 3) - 1: exact, as in the scalar kernel.
+      const __m128i three = _mm_set1_epi32(3), one = _mm_set1_epi32(1);
+      const __m128i sx = _mm_sub_epi32(_mm_and_si128(e, three), one);
+      const __m128i sy = _mm_sub_epi32(_mm_and_si128(_mm_srli_epi32(e, 2), three), one);
+      const __m128i sz = _mm_sub_epi32(_mm_and_si128(_mm_srli_epi32(e, 4), three), one);
+      dx = _mm256_sub_pd(dx, _mm256_mul_pd(_mm256_cvtepi32_pd(sx), box_x));
+      dy = _mm256_sub_pd(dy, _mm256_mul_pd(_mm256_cvtepi32_pd(sy), box_y));
+      dz = _mm256_sub_pd(dz, _mm256_mul_pd(_mm256_cvtepi32_pd(sz), box_z));
+    }
+    const __m256d dvx = _mm256_sub_pd(avx, b.vx), dvy = _mm256_sub_pd(avy, b.vy), dvz = _mm256_sub_pd(avz, b.vz);
+    const __m256d bd = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dvx), _mm256_mul_pd(dy, dvy)), _mm256_mul_pd(dz, dvz));
+    const __m256d sigma = _mm256_add_pd(arad, b.radius);
+    const __m256d c2 = _mm256_sub_pd(
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz)),
+        _mm256_mul_pd(sigma, sigma));
+    const __m256d a2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dvx, dvx), _mm256_mul_pd(dvy, dvy)), _mm256_mul_pd(dvz, dvz));
+    const __m256d disc = _mm256_sub_pd(_mm256_mul_pd(bd, bd), _mm256_mul_pd(a2, c2));
+    // v_scale = max(|v_a|_inf, |v_j|_inf); the slowest approach a collision can reverse.
+    const __m256d vmax_b = _mm256_max_pd(_mm256_max_pd(_mm256_andnot_pd(sign, b.vx), _mm256_andnot_pd(sign, b.vy)),
+                                         _mm256_andnot_pd(sign, b.vz));
+    const __m256d v_scale = _mm256_max_pd(vmax_b, avmax);
+    const __m256d threshold = _mm256_mul_pd(_mm256_mul_pd(neg_res, sigma), v_scale);
+    const __m256d touching = _mm256_cmp_pd(c2, zero, _CMP_LE_OQ);
+    // Approaching (b < 0 and faster than round-off) and either touching or not passing by.
+    __m256d valid = _mm256_and_pd(in_range, _mm256_cmp_pd(bd, threshold, _CMP_LT_OQ));
+    valid = _mm256_and_pd(valid, _mm256_cmp_pd(bd, zero, _CMP_LT_OQ));
+    valid = _mm256_and_pd(valid, _mm256_or_pd(touching, _mm256_cmp_pd(disc, zero, _CMP_GE_OQ)));
+    if (_mm256_movemask_pd(valid) == 0) continue;
+    // dt = c / (-b + sqrt(disc)), or 0 when touching.
+    const __m256d root = _mm256_sqrt_pd(_mm256_max_pd(disc, zero));
+    const __m256d dt = _mm256_blendv_pd(_mm256_div_pd(c2, _mm256_add_pd(_mm256_xor_pd(bd, sign), root)), zero, touching);
+    const __m256d t = _mm256_blendv_pd(never, _mm256_add_pd(t_ref, dt), valid);
+    const __m256d earlier = _mm256_or_pd(
+        _mm256_cmp_pd(t, best_t, _CMP_LT_OQ),
+        _mm256_and_pd(_mm256_cmp_pd(t, best_t, _CMP_EQ_OQ), _mm256_cmp_pd(jv, best_j, _CMP_LT_OQ)));
+    best_t = _mm256_blendv_pd(best_t, t, earlier);
+    best_j = _mm256_blendv_pd(best_j, jv, earlier);
+  }
+  alignas(32) double ts[4], js[4];
+  _mm256_store_pd(ts, best_t);
+  _mm256_store_pd(js, best_j);
+  PairHit hit{kNever, -1};
+  for (int l = 0; l < 4; ++l)
+    if (ts[l] < kNever && better(ts[l], static_cast<std::int32_t>(js[l]), hit))
+      hit = PairHit{ts[l], static_cast<std::int32_t>(js[l])};
+  return hit;
+}
+#endif
+
+}  // namespace
+
+bool cpu_has_avx2() {
+#if defined(__x86_64__)
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+PairKernel pair_kernel() { return kernel_in_use(); }
+
+void set_pair_kernel(PairKernel kernel) {
+  if (kernel == PairKernel::avx2 && !cpu_has_avx2()) throw InputError("pair kernel avx2: this CPU has no AVX2");
+  kernel_in_use() = kernel;
+}
+
+template <bool Periodic>
+PairHit scan_pairs_scalar(const Particle* ps, const Particle& a, const PairCandidates& c) {
+  const double a_vmax = std::max(std::max(std::abs(a.v[0]), std::abs(a.v[1])), std::abs(a.v[2]));
+  PairHit hit{kNever, -1};
+  for (int k = 0; k < c.count; ++k) {
+    const std::uint32_t e = c.entry[k];
+    const std::int32_t j = static_cast<std::int32_t>(Periodic ? e >> kImageBits : e);
+    const Particle& b = ps[j];
+    const double t_ref = std::max(a.t, b.t);
+    const double sa = t_ref - a.t, sb = t_ref - b.t;
+    double dx = (a.r[0] + a.v[0] * sa) - (b.r[0] + b.v[0] * sb);
+    double dy = (a.r[1] + a.v[1] * sa) - (b.r[1] + b.v[1] * sb);
+    double dz = (a.r[2] + a.v[2] * sa) - (b.r[2] + b.v[2] * sb);
+    if constexpr (Periodic) {
+      dx -= (static_cast<int>(e & 3u) - 1) * c.box[0];
+      dy -= (static_cast<int>(e >> 2 & 3u) - 1) * c.box[1];
+      dz -= (static_cast<int>(e >> 4 & 3u) - 1) * c.box[2];
+    }
+    const double dvx = a.v[0] - b.v[0], dvy = a.v[1] - b.v[1], dvz = a.v[2] - b.v[2];
+    const double bd = (dx * dvx + dy * dvy) + dz * dvz;
+    if (bd >= 0.0) continue;  // separating
+    const double sigma = a.radius + b.radius;
+    const double c2 = dx * dx + dy * dy + dz * dz - sigma * sigma;
+    double disc = 0.0;
+    if (c2 > 0.0) {
+      const double a2 = dvx * dvx + dvy * dvy + dvz * dvz;
+      disc = bd * bd - a2 * c2;
+      if (disc < 0.0) continue;  // passing by
+    }
+    // An approach slower than the round-off of the velocities themselves is no approach: a
+    // collision could not reverse it (the impulse would vanish below the velocities' last bits),
+    // and a touching pair moving fast together would "collide now" forever.
+    const double v_scale = std::max(a_vmax, std::max(std::max(std::abs(b.v[0]), std::abs(b.v[1])), std::abs(b.v[2])));
+    if (bd >= -flight::resolution * sigma * v_scale) continue;
+    const double dt = c2 <= 0.0 ? 0.0 : c2 / (-bd + std::sqrt(disc));
+    const double t = t_ref + dt;
+    if (better(t, j, hit)) hit = PairHit{t, j};
+  }
+  return hit;
+}
+
+template <bool Periodic>
+PairHit scan_pairs(const Particle* ps, const Particle& a, const PairCandidates& c) {
+#if defined(__x86_64__)
+  if (kernel_in_use() == PairKernel::avx2) return scan_avx2<Periodic>(ps, a, c);
+#endif
+  return scan_pairs_scalar<Periodic>(ps, a, c);
+}
+
+template PairHit scan_pairs<true>(const Particle*, const Particle&, const PairCandidates&);
+template PairHit scan_pairs<false>(const Particle*, const Particle&, const PairCandidates&);
+template PairHit scan_pairs_scalar<true>(const Particle*, const Particle&, const PairCandidates&);
+template PairHit scan_pairs_scalar<false>(const Particle*, const Particle&, const PairCandidates&);
+
+}  // namespace shearcell

@@ -1,0 +1,62 @@
+#pragma once
+// The earliest pair contact among the candidates of one prediction: the inner loop of the event
+// engine (docs/performance.md §8). One particle `a` against a list of candidate partners (ids
+// into the particle array, and in the periodic box the image shift to subtract from each
+// candidate's separation; PairCandidates). The result is the earliest contact under the engine's total order:
+// the smallest time, and among equal times the smallest partner id (for a fixed owner the order
+// of event.hpp by lower then higher id is the order of the partner's id).
+//
+// Each candidate's contact time is the canonical one of SPEC §7, computed from the predicting
+// side: t_ref = max(t_a, t_j), d = (r_a + v_a (t_ref - t_a)) - (r_j + v_j (t_ref - t_j)) - image,
+// dv = v_a - v_j, b = (d_x dv_x + d_y dv_y) + d_z dv_z, c = ((d_x^2 + d_y^2) + d_z^2) - sigma^2;
+// IEEE subtraction is antisymmetric, so the pair's time is the same bit for bit from either side.
+//
+// Two kernels compute it: a plain scalar one (the reference, and the path on CPUs without AVX2)
+// and a branch-free AVX2 one, four candidates at a time. Every lane performs the IEEE operations
+// of the scalar expression in the same order, with no fused multiply-add, so both return the same
+// time and partner bit for bit; tests/test_pair_scan.cpp checks them against each other and
+// against a brute-force prediction, and whole runs with either kernel against each other.
+#include <cstdint>
+
+#include "engine/particles/particle.hpp"
+
+namespace shearcell {
+
+// The candidates of one prediction, one 32-bit entry each. In the Couette cell an entry is the
+// partner's id. In the periodic box it is id << 6 | image code: bits 2a..2a+1 hold the partner's
+// periodic image along axis a plus one (0, 1, 2 for -1, 0, +1 box lengths), the image being
+// subtracted from the separation as s_a * box_a. Ids are therefore below 2^26 there.
+struct PairCandidates {
+  const std::uint32_t* entry;
+  int count;
+  double box[3];
+};
+inline constexpr int kImageBits = 6;
+inline constexpr std::uint32_t image_code(int sx, int sy, int sz) {
+  return static_cast<std::uint32_t>((sx + 1) | (sy + 1) << 2 | (sz + 1) << 4);
+}
+
+// The earliest contact found: partner id (-1 for none) and its time (+inf for none).
+struct PairHit {
+  double t;
+  std::int32_t partner;
+};
+
+enum class PairKernel { scalar, avx2 };
+
+// The kernel in use: AVX2 where the CPU has it, unless the environment variable
+// SHEARCELL_PAIR_KERNEL=scalar asks for the reference kernel (for comparisons).
+PairKernel pair_kernel();
+// Choose the kernel for the rest of the process (tests compare whole runs with both). Asking
+// for AVX2 on a CPU without it throws InputError.
+void set_pair_kernel(PairKernel kernel);
+bool cpu_has_avx2();
+
+template <bool Periodic>
+PairHit scan_pairs(const Particle* particles, const Particle& a, const PairCandidates& c);
+
+// The reference kernel, whatever pair_kernel() says.
+template <bool Periodic>
+PairHit scan_pairs_scalar(const Particle* particles, const Particle& a, const PairCandidates& c);
+
+}  // namespace shearcell

@@ -1,0 +1,204 @@
+// The pair kernels (engine/dynamics/pair_scan.hpp): the AVX2 kernel against the scalar reference
+// bit for bit on random and edge-case candidate lists, both against an independent per-pair
+// computation with flight::pair_contact, and whole runs with either kernel against each other.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "engine/dynamics/free_flight.hpp"
+#include "engine/dynamics/pair_scan.hpp"
+#include "engine/scene/config.hpp"
+#include "engine/simulation/simulation.hpp"
+
+namespace shearcell {
+namespace {
+
+constexpr double kNever = std::numeric_limits<double>::infinity();
+
+// Restores the kernel in use when a test ends.
+class KernelScope {
+ public:
+  KernelScope() : saved_(pair_kernel()) {}
+  ~KernelScope() { set_pair_kernel(saved_); }
+
+ private:
+  PairKernel saved_;
+};
+
+PairHit scan_with(PairKernel kernel, bool periodic, const std::vector<Particle>& ps, const Particle& a,
+                  const PairCandidates& c) {
+  KernelScope scope;
+  set_pair_kernel(kernel);
+  return periodic ? scan_pairs<true>(ps.data(), a, c) : scan_pairs<false>(ps.data(), a, c);
+}
+
+// Independent reference: each candidate on its own with flight::pair_contact on the two
+// particles streamed to the later local time, the image added to the partner's position, and
+// the round-off rule of free_flight.hpp; the earliest, ties to the smaller id.
+PairHit reference(bool periodic, const std::vector<Particle>& ps, const Particle& a, const PairCandidates& c) {
+  PairHit best{kNever, -1};
+  for (int k = 0; k < c.count; ++k) {
+    const std::uint32_t e = c.entry[k];
+    const std::int32_t j = static_cast<std::int32_t>(periodic ? e >> kImageBits : e);
+    const Particle& b = ps[static_cast<std::size_t>(j)];
+    const double t_ref = std::max(a.t, b.t);
+    Vec3 rb = b.position_at(t_ref);
+    if (periodic)
+      for (int axis = 0; axis < 3; ++axis) rb[axis] += (static_cast<int>(e >> (2 * axis) & 3u) - 1) * c.box[axis];
+    const Vec3 dr = a.position_at(t_ref) - rb, dv = a.v - b.v;
+    const double sigma = a.radius + b.radius;
+    const double v_scale = std::max(a.v.cwiseAbs().maxCoeff(), b.v.cwiseAbs().maxCoeff());
+    if (!(dr.dot(dv) < -flight::resolution * sigma * v_scale)) continue;
+    const double dt = flight::pair_contact(dr, dv, sigma);
+    if (!std::isfinite(dt)) continue;
+    const double t = t_ref + dt;
+    if (t < best.t || (t == best.t && j < best.partner)) best = PairHit{t, j};
+  }
+  return best;
+}
+
+struct Case {
+  std::vector<Particle> particles;
+  std::vector<std::uint32_t> entries;
+  std::int32_t owner = 0;
+  double box[3] = {6.0, 7.0, 8.0};
+};
+
+// A random owner and candidates around it: mostly near misses and contacts ahead, some
+// overlapping (touching) pairs, slow and resting pairs, duplicates with equal times, the owner
+// itself among the candidates.
+Case random_case(std::mt19937_64& rng, bool periodic, int count) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Case c;
+  const int n = count + 4;
+  c.particles.resize(static_cast<std::size_t>(n));
+  c.owner = static_cast<std::int32_t>(rng() % static_cast<std::uint64_t>(n));
+  for (int j = 0; j < n; ++j) {
+    Particle& p = c.particles[static_cast<std::size_t>(j)];
+    p = Particle::sphere(0.8 + 0.4 * (0.5 + 0.5 * u(rng)), Vec3(1.5 * u(rng), 1.5 * u(rng), 1.5 * u(rng)),
+                         Vec3(u(rng), u(rng), u(rng)));
+    p.t = 0.25 * (1.0 + u(rng));
+    const std::uint64_t kind = rng() % 10;
+    if (kind == 0) p.v = Vec3::Zero();
+    if (kind == 1) p.v *= 1e-18;
+  }
+  for (int k = 0; k < count; ++k) {
+    std::uint32_t j = static_cast<std::uint32_t>(rng() % static_cast<std::uint64_t>(n));
+    if (k > 0 && rng() % 8 == 0) {
+      // A copy of the previous candidate under another id: an exactly equal contact time.
+      const std::uint32_t prev = periodic ? c.entries.back() >> kImageBits : c.entries.back();
+      c.particles[j] = c.particles[prev];
+    }
+    if (periodic) {
+      int s[3];
+      for (int& x : s) x = static_cast<int>(rng() % 3) - 1;
+      if (rng() % 2 == 0) s[0] = s[1] = s[2] = 0;
+      if (static_cast<std::int32_t>(j) == c.owner) s[0] = s[1] = s[2] = 0;  // itself: no image
+      c.entries.push_back(j << kImageBits | image_code(s[0], s[1], s[2]));
+    } else {
+      c.entries.push_back(j);
+    }
+  }
+  return c;
+}
+
+void check_kernels(bool periodic) {
+  if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar kernel runs";
+  std::mt19937_64 rng(20261213);
+  int found = 0, ties = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const int count = trial % 14;
+    const Case c = random_case(rng, periodic, count);
+    const Particle& a = c.particles[static_cast<std::size_t>(c.owner)];
+    const PairCandidates pc{c.entries.data(), count, {c.box[0], c.box[1], c.box[2]}};
+    const PairHit s = scan_with(PairKernel::scalar, periodic, c.particles, a, pc);
+    const PairHit v = scan_with(PairKernel::avx2, periodic, c.particles, a, pc);
+    ASSERT_EQ(s.partner, v.partner) << "trial " << trial << " (seed 20261213)";
+    if (s.partner >= 0) {
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(s.t), std::bit_cast<std::uint64_t>(v.t)) << "trial " << trial;
+    }
+    ASSERT_NE(s.partner, c.owner) << "the particle itself returned as its partner, trial " << trial;
+    const PairHit r = reference(periodic, c.particles, a, pc);
+    ASSERT_EQ(s.partner >= 0, r.partner >= 0) << "trial " << trial;
+    if (r.partner >= 0) {
+      EXPECT_NEAR(s.t, r.t, 1e-12 * (1.0 + std::abs(r.t))) << "trial " << trial;
+      if (s.t == r.t) {
+        EXPECT_EQ(s.partner, r.partner) << "trial " << trial;
+      }
+      ++found;
+    }
+    int at_best = 0;
+    for (int k = 0; k < count; ++k) {
+      const std::int32_t j = static_cast<std::int32_t>(periodic ? c.entries[k] >> kImageBits : c.entries[k]);
+      if (s.partner >= 0 && j != s.partner && c.particles[j].r == c.particles[s.partner].r &&
+          c.particles[j].v == c.particles[s.partner].v && c.particles[j].t == c.particles[s.partner].t)
+        ++at_best;
+    }
+    ties += at_best > 0;
+  }
+  // The random cases must exercise contacts and equal-time ties, or the comparison says little.
+  EXPECT_GT(found, 3000);
+  EXPECT_GT(ties, 100);
+}
+
+TEST(PairScan, Avx2MatchesScalarBitForBitPeriodic) { check_kernels(true); }
+TEST(PairScan, Avx2MatchesScalarBitForBitWalls) { check_kernels(false); }
+
+// Equal contact times go to the smaller partner id, whatever the candidates' order and lane.
+TEST(PairScan, EqualTimesGoToTheSmallerId) {
+  std::vector<Particle> ps(12);
+  for (Particle& p : ps) p = Particle::sphere(1.0, Vec3(2.0, 0.0, 0.0), Vec3(-1.0, 0.0, 0.0));
+  ps[0] = Particle::sphere(1.0, Vec3::Zero(), Vec3::Zero());
+  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx2}) {
+    if (kernel == PairKernel::avx2 && !cpu_has_avx2()) continue;
+    for (int first = 1; first < 12; ++first) {
+      std::vector<std::uint32_t> e;
+      for (int k = 0; k < 11; ++k) e.push_back(static_cast<std::uint32_t>(1 + (first + 10 - 1 + k) % 11));
+      e.insert(e.begin() + (first % 5), 0u);  // the owner itself, too
+      const PairHit h = scan_with(kernel, false, ps, ps[0], PairCandidates{e.data(), static_cast<int>(e.size()), {0, 0, 0}});
+      EXPECT_EQ(h.partner, 1) << "first " << first;
+      EXPECT_EQ(h.t, 1.0);
+    }
+  }
+}
+
+// Whole runs with either kernel: the same trajectory, bit for bit (periodic polydisperse; the
+// Couette cell with glued particles and the oscillating bottom).
+void expect_same_run(const Config& config, std::uint64_t events) {
+  if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
+  KernelScope scope;
+  std::vector<EngineState> end;
+  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx2}) {
+    set_pair_kernel(kernel);
+    Simulation sim(config);
+    sim.run_events(events);
+    end.push_back(sim.state());
+  }
+  ASSERT_EQ(end[0].time, end[1].time);
+  EXPECT_EQ(end[0].totals.events, end[1].totals.events);
+  EXPECT_EQ(end[0].totals.pair_collisions, end[1].totals.pair_collisions);
+  EXPECT_EQ(end[0].totals.virial, end[1].totals.virial);
+  EXPECT_EQ(end[0].totals.work, end[1].totals.work);
+  for (std::size_t i = 0; i < end[0].particles.size(); ++i) {
+    ASSERT_EQ(end[0].particles[i].r, end[1].particles[i].r) << i;
+    ASSERT_EQ(end[0].particles[i].v, end[1].particles[i].v) << i;
+    ASSERT_EQ(end[0].particles[i].w, end[1].particles[i].w) << i;
+  }
+}
+
+TEST(PairScan, WholeRunsAreTheSameWithEitherKernel) {
+  expect_same_run(parse_config_text("", {"cell.geometry=periodic", "particles.n=600", "cell.nu=0.45", "run.seed=5",
+                                         "particles.d_min=0.7", "particles.d_max=1.2", "particles.epsilon=1",
+                                         "particles.mu=0"}),
+                  60000);
+  expect_same_run(parse_config_text("", {"run.seed=9", "top.glued=100", "bottom.mode=oscillating",
+                                         "bottom.amplitude=0.5"}),
+                  60000);
+}
+
+}  // namespace
+}  // namespace shearcell
