@@ -12,7 +12,8 @@ enum class EventKind : std::uint8_t {
   glued = 2,      // collision with a glued particle (partner = glued index)
   cell = 3,       // crossing into a neighbouring cell (partner = 2*axis + (v > 0))
   horizon = 4,    // end of a bounded search window: predict again (no state change)
-  none = 5,       // nothing will ever happen to this particle
+  shell = 5,      // the particle leaves its neighbour shell (periodic box): new neighbour list
+  none = 6,       // nothing will ever happen to this particle
 };
 
 struct Event {

@@ -23,6 +23,7 @@
 #include "engine/scheduler/cell_grid.hpp"
 #include "engine/scheduler/cell_members.hpp"
 #include "engine/scheduler/event_queue.hpp"
+#include "engine/scheduler/neighbour_lists.hpp"
 #include "engine/simulation/engine_base.hpp"
 #include "engine/walls/cylinder_wall.hpp"
 #include "engine/walls/glued_particles.hpp"
@@ -31,6 +32,17 @@
 #include "engine/walls/stress_wall.hpp"
 
 namespace shearcell {
+
+// The neighbour shells' radius in the periodic box: a quarter of the largest diameter (neighbour
+// distance 1.5 d_max, Smallenburg 2022's alpha = 0.5; docs/performance.md §8 measures 0.1 to
+// 0.35), smaller where the box is too small for three grid cells of d_max + 2 w per side; 0 when
+// it would be below 1e-3 d_max (the engine then uses the cell lists).
+inline double neighbour_shell_width(const Scene& scene) {
+  const double side = std::min(std::min(scene.box[0], scene.box[1]), scene.box[2]);
+  const double room = 0.5 * (side / 3.0 - scene.d_max) * (1.0 - 1e-9);
+  const double w = std::min(0.25 * scene.d_max, room);
+  return w >= 1e-3 * scene.d_max ? w : 0.0;
+}
 
 // Limits of the inelastic-collapse guard (docs/walls.md).
 namespace collapse {
@@ -41,7 +53,7 @@ inline constexpr std::uint64_t rate_events = std::uint64_t{1} << 20;
 inline constexpr double rate_window = 1e-9;
 }  // namespace collapse
 
-template <bool Periodic, bool Smooth, class Bottom = FixedBottomWall, bool Glued = false>
+template <bool Periodic, bool Smooth, class Bottom = FixedBottomWall, bool Glued = false, bool Shells = false>
 class Engine final : public EngineBase {
   static constexpr bool kStress = std::is_same_v<Bottom, StressBottomWall>;
   static constexpr bool kOscillating = std::is_same_v<Bottom, OscillatingBottomWall>;
@@ -49,6 +61,7 @@ class Engine final : public EngineBase {
   static constexpr bool kWindow = kOscillating || Glued;
   static_assert(!Periodic || (std::is_same_v<Bottom, FixedBottomWall> && !Glued),
                 "a periodic scene has no walls");
+  static_assert(!Shells || Periodic, "neighbour shells serve the periodic box only");
 
  public:
   Engine(const Scene& scene, EngineState state) : scene_(scene) {
@@ -61,7 +74,14 @@ class Engine final : public EngineBase {
     controller = state.controller;
     box_ = scene.box;
     half_box_ = 0.5 * box_;
-    if constexpr (Periodic) {
+    if constexpr (Shells) {
+      shell_ = shell_width(scene);
+      grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max + 2.0 * shell_, {true, true, true}, false);
+      // The upper faces where the cell engine's grid has them (dims * (box / dims), not always
+      // box itself): the wraps, and with them the trajectory, are the cell engine's bit for bit.
+      const CellGrid cells(Vec3::Zero(), box_, scene.d_max, {true, true, true}, false);
+      for (int a = 0; a < 3; ++a) face_[a] = cells.upper(a, cells.dim(a) - 1);
+    } else if constexpr (Periodic) {
       grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max, {true, true, true}, false);
     } else {
       const double margin = scene.d_max;
@@ -94,7 +114,8 @@ class Engine final : public EngineBase {
       throw InputError("particles.n = " + std::to_string(particles.size()) + ": a periodic box holds at most " +
                        std::to_string((std::size_t{1} << (32 - kImageBits)) - 1) + " particles");
     members_.reset(grid_.count(), particles.size());
-    for (std::size_t i = 0; i < particles.size(); ++i) {
+    if constexpr (Shells) build_shells();
+    for (std::size_t i = 0; !Shells && i < particles.size(); ++i) {
       Particle& p = particles[i];
       if (p.cell < 0) p.cell = grid_.cell_of(p.position_at(time));
       // A state from a damaged checkpoint (with a valid checksum) must not index outside the grid.
@@ -209,6 +230,10 @@ class Engine final : public EngineBase {
   // wall, the current controller interval; for glued particles, the time slab of `time`: see
   // glued_particles.hpp).
   void predict(std::int32_t i) {
+    if constexpr (Shells) {
+      predict_in_shell(i);
+      return;
+    }
     const Particle& a = particles[i];
     Event best;
     best.owner = i;
@@ -300,6 +325,16 @@ class Engine final : public EngineBase {
       predict(e.owner);
       return;
     }
+    // Likewise a shell exit: a resumed run builds its shells afresh, and a new neighbour list
+    // changes no state.
+    if constexpr (Shells) {
+      if (e.kind == EventKind::shell) {
+        time = std::max(time, e.t);
+        rebuild_shell(e.owner, e.t);
+        predict(e.owner);
+        return;
+      }
+    }
     ++totals.events;
     guard_rate(e);
     switch (e.kind) {
@@ -320,6 +355,7 @@ class Engine final : public EngineBase {
         time = std::max(time, e.t);
         predict(e.owner);
         return;
+      case EventKind::shell:  // handled above
       case EventKind::none:
         return;
     }
@@ -441,6 +477,10 @@ class Engine final : public EngineBase {
   }
 
   void cross(std::int32_t i, int code, double t) {
+    if constexpr (Shells) {
+      wrap(i, code, t);
+      return;
+    }
     Particle& p = particles[i];
     time = std::max(time, t);
     const int axis = code / 2;
@@ -469,6 +509,196 @@ class Engine final : public EngineBase {
     members_.insert(i, p.cell);
     ++totals.cell_crossings;
     predict(i);
+  }
+
+  // ---- neighbour shells (periodic box; docs/architecture.md) -------------------------------
+  //
+  // Every particle has a shell, a sphere of radius shell_ about its centre (its position when
+  // the shell was built), and a list of the particles whose shells overlap its own. Until it
+  // leaves its shell (the shell event) a particle stays within shell_ of its centre, so two
+  // particles can only touch while both are in their shells if the shells overlap: the list
+  // holds every possible partner, and the prediction scans only it (no cells). Shell events and
+  // new lists change no particle's state, so the trajectory is that of the all-pairs
+  // prediction, and a resumed run, which builds its shells afresh, follows it bit for bit.
+  // The stored positions wrap when a particle crosses a face of the box (a cell event), as
+  // before; the centres move with them, and the image codes of the lists follow.
+
+  static double shell_width(const Scene& scene) {
+    const double w = neighbour_shell_width(scene);
+    if (!(w > 0.0)) throw InputError("cell.box: too small a periodic box for the neighbour shells");
+    return w;
+  }
+
+  // Places i's shell about the (unwrapped) point c: its grid cell, the centre folded into the
+  // box (ĉ, kept with the radius for the neighbour search) and the image between the two,
+  // c = ĉ + image * box per axis (centres follow their particles slightly out of the box until
+  // the wrap).
+  void place_shell(std::int32_t i, const Vec3& c) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    int q[3];
+    ShellCentre& sc = shell_centre_[ui];
+    for (int a = 0; a < 3; ++a) {
+      int k = static_cast<int>(std::floor(c[a] / grid_.size(a)));
+      int img = 0;
+      if (k < 0) {
+        k += grid_.dim(a);
+        img = -1;
+      } else if (k >= grid_.dim(a)) {
+        k -= grid_.dim(a);
+        img = 1;
+      }
+      if (k < 0 || k >= grid_.dim(a)) {
+        std::ostringstream msg;
+        msg.precision(17);
+        msg << "particle " << i << " is outside the periodic box at t = " << time << " (shell centre " << c.x()
+            << ", " << c.y() << ", " << c.z() << ")";
+        throw SimulationError(msg.str());
+      }
+      q[a] = k;
+      sc.c[a] = img == 0 ? c[a] : c[a] - img * box_[a];
+      centre_image_[ui][a] = static_cast<std::int8_t>(img);
+    }
+    sc.radius = particles[ui].radius;
+    centre_cell_[ui] = grid_.index(q[0], q[1], q[2]);
+  }
+
+  // The particles whose shells overlap i's, from the 27 cells about its centre's cell, each with
+  // the image s (box lengths) that brings it next to i in the particles' own coordinates:
+  // appended to i's list as (j, s) and to j's as (i, -s). `only_above`: only j > i (building all
+  // lists at once). The distance test is branch-free (a found partner is written, then kept or
+  // overwritten): about one candidate in four is in.
+  void collect_neighbours(std::int32_t i, bool only_above) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    const ShellCentre ci = shell_centre_[ui];
+    const auto ii = centre_image_[ui];
+    const auto c = grid_.coords(centre_cell_[ui]);
+    int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
+    const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
+    const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
+    const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
+    const double reach0 = ci.radius + 2.0 * shell_ + 1e-9;  // a margin of 1e-9 <d> for round-off
+    const std::size_t need = static_cast<std::size_t>(27 * members_.capacity());
+    if (found_.size() < need) found_.resize(need);
+    int n = 0;
+    for (int kz = 0; kz < nz; ++kz)
+      for (int ky = 0; ky < ny; ++ky)
+        for (int kx = 0; kx < nx; ++kx) {
+          const std::int32_t cell = grid_.index(qx[kx], qy[ky], qz[kz]);
+          const std::int32_t* row = members_.row(cell);
+          const int count = members_.count(cell);
+          const double ox = ci.c[0] - sx[kx] * box_[0], oy = ci.c[1] - sy[ky] * box_[1], oz = ci.c[2] - sz[kz] * box_[2];
+          const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
+          for (int k = 0; k < count; ++k) {
+            const std::int32_t j = row[k];
+            const ShellCentre& cj = shell_centre_[static_cast<std::size_t>(j)];
+            const double dx = ox - cj.c[0], dy = oy - cj.c[1], dz = oz - cj.c[2];
+            const double reach = reach0 + cj.radius;
+            const bool in = dx * dx + dy * dy + dz * dz < reach * reach && (only_above ? j > i : j != i);
+            found_[static_cast<std::size_t>(n)] = static_cast<std::uint32_t>(j) << kImageBits | code;
+            n += in;
+          }
+        }
+    for (int k = 0; k < n; ++k) {
+      const std::uint32_t e = found_[static_cast<std::size_t>(k)];
+      const std::int32_t j = static_cast<std::int32_t>(e >> kImageBits);
+      const auto ij = centre_image_[static_cast<std::size_t>(j)];
+      int s[3];
+      for (int a = 0; a < 3; ++a) s[a] = static_cast<int>(e >> (2 * a) & 3u) - 1 + ii[a] - ij[a];
+      if (std::abs(s[0]) > 1 || std::abs(s[1]) > 1 || std::abs(s[2]) > 1)
+        throw SimulationError("neighbour shells: particles " + std::to_string(i) + " and " + std::to_string(j) +
+                              " overlap through an image beyond the next box");
+      lists_.append(i, static_cast<std::uint32_t>(j) << kImageBits | image_code(s[0], s[1], s[2]));
+      lists_.append(j, static_cast<std::uint32_t>(i) << kImageBits | image_code(-s[0], -s[1], -s[2]));
+    }
+  }
+
+  void build_shells() {
+    const std::size_t n = particles.size();
+    shell_centre_.resize(n);
+    centre_cell_.resize(n);
+    centre_image_.resize(n);
+    lists_.reset(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      particles[i].cell = -1;  // the cell lists are not used here
+      place_shell(static_cast<std::int32_t>(i), particles[i].position_at(time));
+      members_.insert(static_cast<std::int32_t>(i), centre_cell_[i]);
+    }
+    for (std::size_t i = 0; i < n; ++i) collect_neighbours(static_cast<std::int32_t>(i), true);
+  }
+
+  // A new shell about the particle's position at t, and its new neighbour list.
+  void rebuild_shell(std::int32_t i, double t) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    const std::uint32_t* old = lists_.row(i);
+    for (int k = 0, n = lists_.count(i); k < n; ++k) {
+      const std::int32_t j = static_cast<std::int32_t>(old[k] >> kImageBits);
+      lists_.remove_at(j, lists_.position(j, i));
+    }
+    lists_.clear(i);
+    members_.remove(i, centre_cell_[ui]);
+    place_shell(i, particles[ui].position_at(t));
+    members_.insert(i, centre_cell_[ui]);
+    collect_neighbours(i, false);
+    ++shell_rebuilds_;
+  }
+
+  // The stored position crosses a face of the box: wrap it (a change of the stored state, so
+  // predictions made with the old coordinates are invalidated). The shell stays where it is
+  // in the box, its image against the particle's coordinates shifts by -dir; so do the images
+  // of i's partners seen from i, and i's seen from them by +dir.
+  void wrap(std::int32_t i, int code, double t) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    Particle& p = particles[ui];
+    time = std::max(time, t);
+    const int axis = code / 2;
+    const int dir = (code % 2) ? 1 : -1;
+    p.r[axis] -= dir * box_[axis];
+    ++p.counter;
+    centre_image_[ui][axis] = static_cast<std::int8_t>(centre_image_[ui][axis] - dir);
+    const std::uint32_t step = 1u << (2 * axis);
+    std::uint32_t* mine = lists_.row(i);
+    for (int k = 0, n = lists_.count(i); k < n; ++k) {
+      const std::int32_t j = static_cast<std::int32_t>(mine[k] >> kImageBits);
+      mine[k] = dir > 0 ? mine[k] - step : mine[k] + step;
+      std::uint32_t& theirs = lists_.row(j)[lists_.position(j, i)];
+      theirs = dir > 0 ? theirs + step : theirs - step;
+    }
+    ++totals.cell_crossings;
+    predict(i);
+  }
+
+  // Face crossings (wraps), the shell exit, and the pairs of the neighbour list.
+  void predict_in_shell(std::int32_t i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    const Particle& a = particles[ui];
+    Event best;
+    best.owner = i;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double v = a.v[axis];
+      if (v > 0.0) consider(best, Event{a.t + (face_[axis] - a.r[axis]) / v, EventKind::cell, i, 2 * axis + 1, 0});
+      else if (v < 0.0) consider(best, Event{a.t + (0.0 - a.r[axis]) / v, EventKind::cell, i, 2 * axis, 0});
+    }
+    // |r + v s - centre| = shell_: the later root (cancellation-free form for b > 0); the
+    // centre in the particle's coordinates.
+    const ShellCentre& sc = shell_centre_[ui];
+    const auto img = centre_image_[ui];
+    Vec3 d;
+    for (int k = 0; k < 3; ++k) d[k] = a.r[k] - (img[k] == 0 ? sc.c[k] : sc.c[k] + img[k] * box_[k]);
+    const double a2 = a.v.squaredNorm();
+    if (a2 > 0.0) {
+      const double b = d.dot(a.v), c = d.squaredNorm() - shell_ * shell_;
+      const double root = std::sqrt(std::max(b * b - a2 * c, 0.0));
+      const double s = b > 0.0 ? (c < 0.0 ? -c / (b + root) : 0.0) : (root - b) / a2;
+      consider(best, Event{a.t + s, EventKind::shell, i, 0, 0});
+    }
+    const std::uint32_t* list = lists_.row(i);
+    const int n = lists_.count(i);
+    const Particle* const ps = particles.data();
+    if (gather_)
+      for (int k = 0; k < n; ++k) __builtin_prefetch(ps + (list[k] >> kImageBits));
+    const PairHit hit = scan_pairs<true>(ps, a, PairCandidates{list, n, {box_[0], box_[1], box_[2]}});
+    if (hit.partner >= 0) consider(best, Event{hit.t, EventKind::pair, i, hit.partner, ps[hit.partner].counter});
+    queue_.set(i, best);
   }
 
   // ---- stress-controlled bottom wall ------------------------------------------------------
@@ -611,6 +841,19 @@ class Engine final : public EngineBase {
   Vec3 box_ = Vec3::Zero(), half_box_ = Vec3::Zero();
   CellGrid grid_;
   CellMembers members_;
+  // Neighbour shells (periodic box).
+  double shell_ = 0.0;
+  double face_[3] = {0.0, 0.0, 0.0};
+  struct alignas(32) ShellCentre {
+    double c[3];
+    double radius;
+  };
+  std::vector<ShellCentre> shell_centre_;
+  std::vector<std::uint32_t> found_;
+  std::vector<std::int32_t> centre_cell_;
+  std::vector<std::array<std::int8_t, 3>> centre_image_;
+  NeighbourLists lists_;
+  std::uint64_t shell_rebuilds_ = 0;
   EventQueue queue_;
   TopWall top_;
   Bottom bottom_;

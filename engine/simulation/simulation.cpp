@@ -1,7 +1,9 @@
 #include "engine/simulation/simulation.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <string_view>
 
 #include "engine/core/error.hpp"
 #include "engine/init/initial_state.hpp"
@@ -51,9 +53,37 @@ std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) 
   return std::make_unique<Engine<false, false, Bottom, false>>(scene, std::move(state));
 }
 
+}  // namespace
+
+namespace {
+PeriodicNeighbours initial_neighbours() {
+  const char* env = std::getenv("SHEARCELL_NEIGHBOURS");
+  if (env && std::string_view(env) == "cells") return PeriodicNeighbours::cells;
+  if (env && std::string_view(env) == "shells") return PeriodicNeighbours::shells;
+  return PeriodicNeighbours::automatic;
+}
+PeriodicNeighbours& neighbours_override() {
+  static PeriodicNeighbours choice = initial_neighbours();
+  return choice;
+}
+}  // namespace
+
+void set_periodic_neighbours(PeriodicNeighbours choice) { neighbours_override() = choice; }
+
+bool periodic_engine_uses_shells(const Scene& scene) {
+  if (neighbour_shell_width(scene) == 0.0) return false;
+  return neighbours_override() != PeriodicNeighbours::cells;
+}
+
+namespace {
+
 std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
   const bool smooth = scene.particle_law.elastic_smooth();
   if (scene.geometry == Geometry::periodic) {
+    if (periodic_engine_uses_shells(scene)) {
+      if (smooth) return std::make_unique<Engine<true, true, FixedBottomWall, false, true>>(scene, std::move(state));
+      return std::make_unique<Engine<true, false, FixedBottomWall, false, true>>(scene, std::move(state));
+    }
     if (smooth) return std::make_unique<Engine<true, true>>(scene, std::move(state));
     return std::make_unique<Engine<true, false>>(scene, std::move(state));
   }

@@ -20,6 +20,16 @@
 
 namespace shearcell {
 
+// The periodic engine's neighbour finding: neighbour shells (docs/performance.md §8: faster at
+// every density measured), the cell lists in a box too small for shells. Both give the same
+// trajectory bit for bit (tests/test_neighbour_shells.cpp); only the counts of non-collision
+// events differ (the shells' wraps are their only cell crossings).
+bool periodic_engine_uses_shells(const Scene& scene);
+// Overrides the choice for the simulations built afterwards in this process (tests and
+// benchmarks compare the two; also SHEARCELL_NEIGHBOURS=cells|shells in the environment).
+enum class PeriodicNeighbours { automatic, cells, shells };
+void set_periodic_neighbours(PeriodicNeighbours choice);
+
 // Everything needed to continue a run exactly (SPEC §7), apart from the configuration.
 struct EngineState {
   double time = 0.0;

@@ -1,0 +1,93 @@
+// The periodic engine's two neighbour schemes, cell lists and neighbour shells
+// (engine/simulation/engine.hpp), give the same trajectory bit for bit: both find the earliest
+// canonical pair contact among every possible partner, and both wrap the stored positions at the
+// same faces. The cell engine is itself checked against the brute-force all-pairs prediction
+// (test_engine_periodic.cpp), so this compares the shells with that reference, collision by
+// collision, over many shell rebuilds and wraps.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "engine/scene/config.hpp"
+#include "engine/simulation/simulation.hpp"
+
+namespace shearcell {
+namespace {
+
+class NeighboursScope {
+ public:
+  ~NeighboursScope() { set_periodic_neighbours(PeriodicNeighbours::automatic); }
+};
+
+struct End {
+  EngineState state;
+  double pressure;
+};
+
+End run_with(PeriodicNeighbours scheme, const Config& config, double t_end) {
+  set_periodic_neighbours(scheme);
+  Simulation sim(config);
+  sim.run_until(t_end);
+  return End{sim.state(), sim.compressibility()};
+}
+
+void expect_same_trajectory(const std::vector<std::string>& keys, double t_end, std::uint64_t min_collisions) {
+  NeighboursScope scope;
+  const Config config = parse_config_text("", keys);
+  const End cells = run_with(PeriodicNeighbours::cells, config, t_end);
+  const End shells = run_with(PeriodicNeighbours::shells, config, t_end);
+  const Totals& a = cells.state.totals;
+  const Totals& b = shells.state.totals;
+  ASSERT_GE(a.pair_collisions, min_collisions) << "too short a run to say much";
+  EXPECT_EQ(a.pair_collisions, b.pair_collisions);
+  EXPECT_EQ(a.virial, b.virial);
+  EXPECT_EQ(a.ke_integral, b.ke_integral);
+  EXPECT_EQ(a.dissipated_pp, b.dissipated_pp);
+  EXPECT_EQ(cells.pressure, shells.pressure);
+  ASSERT_EQ(cells.state.time, shells.state.time);
+  ASSERT_EQ(cells.state.particles.size(), shells.state.particles.size());
+  for (std::size_t i = 0; i < cells.state.particles.size(); ++i) {
+    const Particle& p = cells.state.particles[i];
+    const Particle& q = shells.state.particles[i];
+    ASSERT_EQ(p.r, q.r) << "particle " << i;
+    ASSERT_EQ(p.v, q.v) << "particle " << i;
+    ASSERT_EQ(p.w, q.w) << "particle " << i;
+    ASSERT_EQ(p.t, q.t) << "particle " << i;
+    ASSERT_EQ(p.counter, q.counter) << "particle " << i;
+  }
+}
+
+const std::vector<std::string> kElastic = {"cell.geometry=periodic", "particles.epsilon=1", "particles.mu=0"};
+
+std::vector<std::string> with(std::vector<std::string> base, const std::vector<std::string>& extra) {
+  base.insert(base.end(), extra.begin(), extra.end());
+  return base;
+}
+
+TEST(NeighbourShells, SameTrajectoryAsTheCellListsDense) {
+  expect_same_trajectory(with(kElastic, {"particles.n=1000", "cell.nu=0.5", "run.seed=3"}), 2.0, 100000);
+}
+
+TEST(NeighbourShells, SameTrajectoryAsTheCellListsPolydisperseDilute) {
+  // Long flights: many wraps and shell exits per collision.
+  expect_same_trajectory(with(kElastic, {"particles.n=800", "cell.nu=0.1", "run.seed=4", "particles.d_min=0.6",
+                                         "particles.d_max=1.4"}),
+                         6.0, 20000);
+}
+
+TEST(NeighbourShells, SameTrajectoryRoughInelastic) {
+  expect_same_trajectory({"cell.geometry=periodic", "particles.n=600", "cell.nu=0.45", "run.seed=5",
+                          "particles.epsilon=0.9", "particles.mu=0.3"},
+                         0.5, 8000);
+}
+
+TEST(NeighbourShells, SameTrajectoryInABoxOfBarelyThreeCells) {
+  // Side 3.5 <d> for d_max = 1.1: shells of 0.033 <d>, every pair through the images.
+  expect_same_trajectory(with(kElastic, {"cell.box=3.5,3.5,3.5", "particles.n=12", "run.seed=6", "particles.d_min=0.9",
+                                         "particles.d_max=1.1"}),
+                         60.0, 10000);
+}
+
+}  // namespace
+}  // namespace shearcell
