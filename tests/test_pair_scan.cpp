@@ -108,6 +108,7 @@ Case random_case(std::mt19937_64& rng, bool periodic, int count) {
 
 void check_kernels(bool periodic) {
   if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar kernel runs";
+  const bool wide = cpu_has_avx512();
   std::mt19937_64 rng(20261213);
   int found = 0, ties = 0;
   for (int trial = 0; trial < 20000; ++trial) {
@@ -116,10 +117,14 @@ void check_kernels(bool periodic) {
     const Particle& a = c.particles[static_cast<std::size_t>(c.owner)];
     const PairCandidates pc{c.entries.data(), count, {c.box[0], c.box[1], c.box[2]}};
     const PairHit s = scan_with(PairKernel::scalar, periodic, c.particles, a, pc);
-    const PairHit v = scan_with(PairKernel::avx2, periodic, c.particles, a, pc);
-    ASSERT_EQ(s.partner, v.partner) << "trial " << trial << " (seed 20261213)";
-    if (s.partner >= 0) {
-      ASSERT_EQ(std::bit_cast<std::uint64_t>(s.t), std::bit_cast<std::uint64_t>(v.t)) << "trial " << trial;
+    for (const PairKernel kernel : {PairKernel::avx2, PairKernel::avx512}) {
+      if (kernel == PairKernel::avx512 && !wide) continue;
+      const PairHit v = scan_with(kernel, periodic, c.particles, a, pc);
+      ASSERT_EQ(s.partner, v.partner) << "trial " << trial << " (seed 20261213), kernel " << static_cast<int>(kernel);
+      if (s.partner >= 0) {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(s.t), std::bit_cast<std::uint64_t>(v.t))
+            << "trial " << trial << ", kernel " << static_cast<int>(kernel);
+      }
     }
     ASSERT_NE(s.partner, c.owner) << "the particle itself returned as its partner, trial " << trial;
     const PairHit r = reference(periodic, c.particles, a, pc);
@@ -145,16 +150,16 @@ void check_kernels(bool periodic) {
   EXPECT_GT(ties, 100);
 }
 
-TEST(PairScan, Avx2MatchesScalarBitForBitPeriodic) { check_kernels(true); }
-TEST(PairScan, Avx2MatchesScalarBitForBitWalls) { check_kernels(false); }
+TEST(PairScan, VectorKernelsMatchScalarBitForBitPeriodic) { check_kernels(true); }
+TEST(PairScan, VectorKernelsMatchScalarBitForBitWalls) { check_kernels(false); }
 
 // Equal contact times go to the smaller partner id, whatever the candidates' order and lane.
 TEST(PairScan, EqualTimesGoToTheSmallerId) {
   std::vector<Particle> ps(12);
   for (Particle& p : ps) p = Particle::sphere(1.0, Vec3(2.0, 0.0, 0.0), Vec3(-1.0, 0.0, 0.0));
   ps[0] = Particle::sphere(1.0, Vec3::Zero(), Vec3::Zero());
-  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx2}) {
-    if (kernel == PairKernel::avx2 && !cpu_has_avx2()) continue;
+  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx2, PairKernel::avx512}) {
+    if (!cpu_has(kernel)) continue;
     for (int first = 1; first < 12; ++first) {
       std::vector<std::uint32_t> e;
       for (int k = 0; k < 11; ++k) e.push_back(static_cast<std::uint32_t>(1 + (first + 10 - 1 + k) % 11));
@@ -172,21 +177,24 @@ void expect_same_run(const Config& config, std::uint64_t events) {
   if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
   KernelScope scope;
   std::vector<EngineState> end;
-  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx2}) {
+  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx2, PairKernel::avx512}) {
+    if (!cpu_has(kernel)) continue;
     set_pair_kernel(kernel);
     Simulation sim(config);
     sim.run_events(events);
     end.push_back(sim.state());
   }
-  ASSERT_EQ(end[0].time, end[1].time);
-  EXPECT_EQ(end[0].totals.events, end[1].totals.events);
-  EXPECT_EQ(end[0].totals.pair_collisions, end[1].totals.pair_collisions);
-  EXPECT_EQ(end[0].totals.virial, end[1].totals.virial);
-  EXPECT_EQ(end[0].totals.work, end[1].totals.work);
-  for (std::size_t i = 0; i < end[0].particles.size(); ++i) {
-    ASSERT_EQ(end[0].particles[i].r, end[1].particles[i].r) << i;
-    ASSERT_EQ(end[0].particles[i].v, end[1].particles[i].v) << i;
-    ASSERT_EQ(end[0].particles[i].w, end[1].particles[i].w) << i;
+  for (std::size_t k = 1; k < end.size(); ++k) {
+    ASSERT_EQ(end[0].time, end[k].time);
+    EXPECT_EQ(end[0].totals.events, end[k].totals.events);
+    EXPECT_EQ(end[0].totals.pair_collisions, end[k].totals.pair_collisions);
+    EXPECT_EQ(end[0].totals.virial, end[k].totals.virial);
+    EXPECT_EQ(end[0].totals.work, end[k].totals.work);
+    for (std::size_t i = 0; i < end[0].particles.size(); ++i) {
+      ASSERT_EQ(end[0].particles[i].r, end[k].particles[i].r) << i;
+      ASSERT_EQ(end[0].particles[i].v, end[k].particles[i].v) << i;
+      ASSERT_EQ(end[0].particles[i].w, end[k].particles[i].w) << i;
+    }
   }
 }
 

@@ -27,6 +27,8 @@ inline bool better(double t, std::int32_t j, const PairHit& best) {
 PairKernel initial_kernel() {
   const char* env = std::getenv("SHEARCELL_PAIR_KERNEL");
   if (env && std::strcmp(env, "scalar") == 0) return PairKernel::scalar;
+  if (env && std::strcmp(env, "avx2") == 0 && cpu_has_avx2()) return PairKernel::avx2;
+  if (cpu_has_avx512()) return PairKernel::avx512;
   return cpu_has_avx2() ? PairKernel::avx2 : PairKernel::scalar;
 }
 
@@ -150,6 +152,111 @@ __attribute__((target("avx2"))) PairHit scan_avx2(const Particle* ps, const Part
       hit = PairHit{ts[l], static_cast<std::int32_t>(js[l])};
   return hit;
 }
+
+// Eight candidates' first cache lines, one 64-byte load each, transposed to one register per
+// field (three rounds of unpack and 128-bit shuffles).
+struct Lanes8 {
+  __m512d rx, ry, rz, t, vx, vy, vz, radius;
+};
+
+__attribute__((target("avx512f,avx512vl"))) inline Lanes8 load_lanes8(const Particle* const p[8]) {
+  __m512d r[8];
+  for (int k = 0; k < 8; ++k) r[k] = _mm512_load_pd(&p[k]->r[0]);
+  __m512d t[8], u[8];
+  for (int k = 0; k < 4; ++k) {
+    t[2 * k] = _mm512_unpacklo_pd(r[2 * k], r[2 * k + 1]);
+    t[2 * k + 1] = _mm512_unpackhi_pd(r[2 * k], r[2 * k + 1]);
+  }
+  // u[0] = fields 0/4 of rows 0-3, u[1] = 2/6, u[2] = 1/5, u[3] = 3/7; u[4..7] the same of rows 4-7.
+  for (int h = 0; h < 2; ++h) {
+    u[4 * h + 0] = _mm512_shuffle_f64x2(t[4 * h + 0], t[4 * h + 2], 0x88);
+    u[4 * h + 1] = _mm512_shuffle_f64x2(t[4 * h + 0], t[4 * h + 2], 0xDD);
+    u[4 * h + 2] = _mm512_shuffle_f64x2(t[4 * h + 1], t[4 * h + 3], 0x88);
+    u[4 * h + 3] = _mm512_shuffle_f64x2(t[4 * h + 1], t[4 * h + 3], 0xDD);
+  }
+  Lanes8 s;
+  s.rx = _mm512_shuffle_f64x2(u[0], u[4], 0x88);
+  s.vx = _mm512_shuffle_f64x2(u[0], u[4], 0xDD);
+  s.rz = _mm512_shuffle_f64x2(u[1], u[5], 0x88);
+  s.vz = _mm512_shuffle_f64x2(u[1], u[5], 0xDD);
+  s.ry = _mm512_shuffle_f64x2(u[2], u[6], 0x88);
+  s.vy = _mm512_shuffle_f64x2(u[2], u[6], 0xDD);
+  s.t = _mm512_shuffle_f64x2(u[3], u[7], 0x88);
+  s.radius = _mm512_shuffle_f64x2(u[3], u[7], 0xDD);
+  return s;
+}
+
+template <bool Periodic>
+__attribute__((target("avx512f,avx512vl"))) PairHit scan_avx512(const Particle* ps, const Particle& a,
+                                                                 const PairCandidates& c) {
+  const __m512d arx = _mm512_set1_pd(a.r[0]), ary = _mm512_set1_pd(a.r[1]), arz = _mm512_set1_pd(a.r[2]);
+  const __m512d avx = _mm512_set1_pd(a.v[0]), avy = _mm512_set1_pd(a.v[1]), avz = _mm512_set1_pd(a.v[2]);
+  const __m512d at = _mm512_set1_pd(a.t), arad = _mm512_set1_pd(a.radius);
+  const __m512d avmax = _mm512_set1_pd(std::max(std::max(std::abs(a.v[0]), std::abs(a.v[1])), std::abs(a.v[2])));
+  const __m512d zero = _mm512_setzero_pd(), never = _mm512_set1_pd(kNever);
+  const __m512i sign = _mm512_set1_epi64(static_cast<long long>(0x8000000000000000ull));
+  const __m512d neg_res = _mm512_set1_pd(-flight::resolution);
+  const __m512d box_x = _mm512_set1_pd(c.box[0]), box_y = _mm512_set1_pd(c.box[1]), box_z = _mm512_set1_pd(c.box[2]);
+  __m512d best_t = never, best_j = never;
+  for (int k = 0; k < c.count; k += 8) {
+    const int left = c.count - k;
+    const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xFF) : static_cast<__mmask8>((1u << left) - 1u);
+    const __m256i e = _mm256_maskz_loadu_epi32(live, c.entry + k);
+    const __m256i id = Periodic ? _mm256_srli_epi32(e, kImageBits) : e;
+    alignas(32) std::int32_t ids[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ids), id);
+    // Lanes past the end read the owner itself and are masked out.
+    const Particle* p[8];
+    for (int l = 0; l < 8; ++l) p[l] = l < left ? ps + ids[l] : &a;
+    const Lanes8 b = load_lanes8(p);
+    const __m512d jv = _mm512_cvtepi32_pd(id);
+    const __m512d t_ref = _mm512_max_pd(b.t, at);
+    const __m512d sa = _mm512_sub_pd(t_ref, at), sb = _mm512_sub_pd(t_ref, b.t);
+    __m512d dx = _mm512_sub_pd(_mm512_add_pd(arx, _mm512_mul_pd(avx, sa)), _mm512_add_pd(b.rx, _mm512_mul_pd(b.vx, sb)));
+    __m512d dy = _mm512_sub_pd(_mm512_add_pd(ary, _mm512_mul_pd(avy, sa)), _mm512_add_pd(b.ry, _mm512_mul_pd(b.vy, sb)));
+    __m512d dz = _mm512_sub_pd(_mm512_add_pd(arz, _mm512_mul_pd(avz, sa)), _mm512_add_pd(b.rz, _mm512_mul_pd(b.vz, sb)));
+    if constexpr (Periodic) {
+      const __m256i three = _mm256_set1_epi32(3), one = _mm256_set1_epi32(1);
+      const __m256i sx = _mm256_sub_epi32(_mm256_and_si256(e, three), one);
+      const __m256i sy = _mm256_sub_epi32(_mm256_and_si256(_mm256_srli_epi32(e, 2), three), one);
+      const __m256i sz = _mm256_sub_epi32(_mm256_and_si256(_mm256_srli_epi32(e, 4), three), one);
+      dx = _mm512_sub_pd(dx, _mm512_mul_pd(_mm512_cvtepi32_pd(sx), box_x));
+      dy = _mm512_sub_pd(dy, _mm512_mul_pd(_mm512_cvtepi32_pd(sy), box_y));
+      dz = _mm512_sub_pd(dz, _mm512_mul_pd(_mm512_cvtepi32_pd(sz), box_z));
+    }
+    const __m512d dvx = _mm512_sub_pd(avx, b.vx), dvy = _mm512_sub_pd(avy, b.vy), dvz = _mm512_sub_pd(avz, b.vz);
+    const __m512d bd = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dvx), _mm512_mul_pd(dy, dvy)), _mm512_mul_pd(dz, dvz));
+    const __m512d sigma = _mm512_add_pd(arad, b.radius);
+    const __m512d c2 = _mm512_sub_pd(
+        _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz)),
+        _mm512_mul_pd(sigma, sigma));
+    const __m512d a2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dvx, dvx), _mm512_mul_pd(dvy, dvy)), _mm512_mul_pd(dvz, dvz));
+    const __m512d disc = _mm512_sub_pd(_mm512_mul_pd(bd, bd), _mm512_mul_pd(a2, c2));
+    const __m512d vmax_b = _mm512_max_pd(_mm512_max_pd(_mm512_abs_pd(b.vx), _mm512_abs_pd(b.vy)), _mm512_abs_pd(b.vz));
+    const __m512d v_scale = _mm512_max_pd(vmax_b, avmax);
+    const __m512d threshold = _mm512_mul_pd(_mm512_mul_pd(neg_res, sigma), v_scale);
+    const __mmask8 touching = _mm512_cmp_pd_mask(c2, zero, _CMP_LE_OQ);
+    __mmask8 valid = live & _mm512_cmp_pd_mask(bd, threshold, _CMP_LT_OQ) & _mm512_cmp_pd_mask(bd, zero, _CMP_LT_OQ);
+    valid &= touching | _mm512_cmp_pd_mask(disc, zero, _CMP_GE_OQ);
+    if (valid == 0) continue;
+    const __m512d root = _mm512_sqrt_pd(_mm512_max_pd(disc, zero));
+    const __m512d neg_b = _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(bd), sign));
+    const __m512d dt = _mm512_mask_blend_pd(touching, _mm512_div_pd(c2, _mm512_add_pd(neg_b, root)), zero);
+    const __m512d t = _mm512_mask_blend_pd(valid, never, _mm512_add_pd(t_ref, dt));
+    const __mmask8 earlier = _mm512_cmp_pd_mask(t, best_t, _CMP_LT_OQ) |
+                             (_mm512_cmp_pd_mask(t, best_t, _CMP_EQ_OQ) & _mm512_cmp_pd_mask(jv, best_j, _CMP_LT_OQ));
+    best_t = _mm512_mask_blend_pd(earlier, best_t, t);
+    best_j = _mm512_mask_blend_pd(earlier, best_j, jv);
+  }
+  alignas(64) double ts[8], js[8];
+  _mm512_store_pd(ts, best_t);
+  _mm512_store_pd(js, best_j);
+  PairHit hit{kNever, -1};
+  for (int l = 0; l < 8; ++l)
+    if (ts[l] < kNever && better(ts[l], static_cast<std::int32_t>(js[l]), hit))
+      hit = PairHit{ts[l], static_cast<std::int32_t>(js[l])};
+  return hit;
+}
 #endif
 
 }  // namespace
@@ -162,10 +269,27 @@ bool cpu_has_avx2() {
 #endif
 }
 
+bool cpu_has_avx512() {
+#if defined(__x86_64__)
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl");
+#else
+  return false;
+#endif
+}
+
+bool cpu_has(PairKernel kernel) {
+  switch (kernel) {
+    case PairKernel::scalar: return true;
+    case PairKernel::avx2: return cpu_has_avx2();
+    case PairKernel::avx512: return cpu_has_avx512();
+  }
+  return false;
+}
+
 PairKernel pair_kernel() { return kernel_in_use(); }
 
 void set_pair_kernel(PairKernel kernel) {
-  if (kernel == PairKernel::avx2 && !cpu_has_avx2()) throw InputError("pair kernel avx2: this CPU has no AVX2");
+  if (!cpu_has(kernel)) throw InputError("pair kernel: this CPU lacks the instructions of the one asked for");
   kernel_in_use() = kernel;
 }
 
@@ -213,7 +337,11 @@ PairHit scan_pairs_scalar(const Particle* ps, const Particle& a, const PairCandi
 template <bool Periodic>
 PairHit scan_pairs(const Particle* ps, const Particle& a, const PairCandidates& c) {
 #if defined(__x86_64__)
-  if (kernel_in_use() == PairKernel::avx2) return scan_avx2<Periodic>(ps, a, c);
+  switch (kernel_in_use()) {
+    case PairKernel::avx512: return scan_avx512<Periodic>(ps, a, c);
+    case PairKernel::avx2: return scan_avx2<Periodic>(ps, a, c);
+    case PairKernel::scalar: break;
+  }
 #endif
   return scan_pairs_scalar<Periodic>(ps, a, c);
 }

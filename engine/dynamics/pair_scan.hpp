@@ -11,11 +11,11 @@
 // dv = v_a - v_j, b = (d_x dv_x + d_y dv_y) + d_z dv_z, c = ((d_x^2 + d_y^2) + d_z^2) - sigma^2;
 // IEEE subtraction is antisymmetric, so the pair's time is the same bit for bit from either side.
 //
-// Two kernels compute it: a plain scalar one (the reference, and the path on CPUs without AVX2)
-// and a branch-free AVX2 one, four candidates at a time. Every lane performs the IEEE operations
+// Three kernels compute it: a plain scalar one (the reference, and the path on CPUs without
+// AVX2) and branch-free AVX2 and AVX-512 ones, four and eight candidates at a time. Every lane performs the IEEE operations
 // of the scalar expression in the same order, with no fused multiply-add, so both return the same
 // time and partner bit for bit; tests/test_pair_scan.cpp checks them against each other and
-// against a brute-force prediction, and whole runs with either kernel against each other.
+// against a brute-force prediction, and whole runs with each kernel against each other.
 #include <cstdint>
 
 #include "engine/particles/particle.hpp"
@@ -42,15 +42,17 @@ struct PairHit {
   std::int32_t partner;
 };
 
-enum class PairKernel { scalar, avx2 };
+enum class PairKernel { scalar, avx2, avx512 };
 
-// The kernel in use: AVX2 where the CPU has it, unless the environment variable
-// SHEARCELL_PAIR_KERNEL=scalar asks for the reference kernel (for comparisons).
+// The kernel in use: the widest the CPU has (AVX-512 F+VL, else AVX2, else scalar), unless the
+// environment variable SHEARCELL_PAIR_KERNEL=scalar|avx2 asks for a narrower one (comparisons).
 PairKernel pair_kernel();
-// Choose the kernel for the rest of the process (tests compare whole runs with both). Asking
-// for AVX2 on a CPU without it throws InputError.
+// Choose the kernel for the rest of the process (tests compare whole runs with each). Asking
+// for one the CPU lacks throws InputError.
 void set_pair_kernel(PairKernel kernel);
+bool cpu_has(PairKernel kernel);
 bool cpu_has_avx2();
+bool cpu_has_avx512();
 
 template <bool Periodic>
 PairHit scan_pairs(const Particle* particles, const Particle& a, const PairCandidates& c);

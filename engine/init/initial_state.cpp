@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
@@ -60,12 +62,34 @@ class Packer {
       std::swap(sites[k], sites[std::min(j, k)]);
     }
     pos_.assign(sites.begin(), sites.begin() + static_cast<std::ptrdiff_t>(n_));
+    order_in_space(pos_);
     cell_.resize(n_);
     for (std::size_t i = 0; i < n_; ++i) {
       cell_[i] = grid_.cell_of(pos_[i]);
       grid_.insert(static_cast<std::int32_t>(i), cell_[i]);
     }
     return spacing;
+  }
+
+  // The chosen sites in Z (Morton) order of a grid of spacing d_max: particles near in space
+  // get near ids, so the engine's particles, queue and neighbour lists are read from nearby
+  // memory (at N = 10^6 a random order makes every candidate a cache miss). The sites are a
+  // random choice and the diameters are independent draws, so the order changes no statistics.
+  void order_in_space(std::vector<Vec3>& sites) const {
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> key(sites.size());
+    for (std::size_t k = 0; k < sites.size(); ++k) {
+      std::uint64_t code = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double u = std::floor((sites[k][a] - lo_[a]) / s_.d_max);
+        const std::uint64_t q = u <= 0.0 ? 0 : std::min<std::uint64_t>(static_cast<std::uint64_t>(u), (1u << 21) - 1);
+        for (int b = 0; b < 21; ++b) code |= (q >> b & 1u) << (3 * b + a);
+      }
+      key[k] = {code, static_cast<std::uint32_t>(k)};
+    }
+    std::sort(key.begin(), key.end());
+    std::vector<Vec3> sorted(sites.size());
+    for (std::size_t k = 0; k < sites.size(); ++k) sorted[k] = sites[key[k].second];
+    sites.swap(sorted);
   }
 
   // Push the full-size spheres apart: FIRE minimisation (Bitzek et al. 2006) of the harmonic
