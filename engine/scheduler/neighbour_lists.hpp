@@ -2,8 +2,7 @@
 // Neighbour lists of the periodic engine's shells (docs/architecture.md, "neighbour shells"):
 // particle i's list holds an entry (pair_scan.hpp: id << 6 | image code) for every particle whose
 // shell overlaps i's. Lists are symmetric (j in i's list with image s exactly when i is in j's
-// with -s), kept in fixed-capacity rows that double when one fills up. The order of a list never
-// matters to the dynamics.
+// with -s). The order of a list never matters to the dynamics.
 #include <algorithm>
 #include <cstdint>
 #include <vector>
@@ -14,22 +13,52 @@ namespace shearcell {
 
 class NeighbourLists {
  public:
-  static constexpr int kInitialCapacity = 16;
+  // Entries held in place per particle (64 B); a longer list spills into a vector of its own
+  // until it is short again (memory: 72 B per particle instead of rows as long as the longest).
+  static constexpr int kInline = 16;
 
   void reset(std::size_t particles) {
-    capacity_ = kInitialCapacity;
-    slots_.assign(particles * static_cast<std::size_t>(capacity_), 0);
+    inline_.assign(particles * static_cast<std::size_t>(kInline), 0);
     count_.assign(particles, 0);
+    spill_of_.assign(particles, -1);
+    spills_.clear();
+    free_spills_.clear();
   }
-  int capacity() const { return capacity_; }
   int count(std::int32_t i) const { return static_cast<int>(count_[static_cast<std::size_t>(i)]); }
-  const std::uint32_t* row(std::int32_t i) const { return slots_.data() + offset(i); }
-  std::uint32_t* row(std::int32_t i) { return slots_.data() + offset(i); }
+  const std::uint32_t* row(std::int32_t i) const {
+    const std::int32_t s = spill_of_[static_cast<std::size_t>(i)];
+    return s < 0 ? inline_.data() + offset(i) : spills_[static_cast<std::size_t>(s)].data();
+  }
+  std::uint32_t* row(std::int32_t i) {
+    const std::int32_t s = spill_of_[static_cast<std::size_t>(i)];
+    return s < 0 ? inline_.data() + offset(i) : spills_[static_cast<std::size_t>(s)].data();
+  }
+  // Particles whose lists are spilled now (diagnostics, benchmarks).
+  std::size_t spilled() const { return spills_.size() - free_spills_.size(); }
 
-  void clear(std::int32_t i) { count_[static_cast<std::size_t>(i)] = 0; }
+  void clear(std::int32_t i) {
+    const std::size_t ui = static_cast<std::size_t>(i);
+    count_[ui] = 0;
+    if (spill_of_[ui] >= 0) {
+      free_spills_.push_back(spill_of_[ui]);
+      spill_of_[ui] = -1;
+    }
+  }
   void append(std::int32_t i, std::uint32_t entry) {
-    if (count_[static_cast<std::size_t>(i)] == static_cast<std::uint32_t>(capacity_)) grow();
-    slots_[offset(i) + count_[static_cast<std::size_t>(i)]++] = entry;
+    const std::size_t ui = static_cast<std::size_t>(i);
+    const std::uint32_t n = count_[ui];
+    if (spill_of_[ui] < 0) {
+      if (n < static_cast<std::uint32_t>(kInline)) {
+        inline_[offset(i) + n] = entry;
+        count_[ui] = n + 1;
+        return;
+      }
+      spill(i);
+    }
+    std::vector<std::uint32_t>& v = spills_[static_cast<std::size_t>(spill_of_[ui])];
+    if (v.size() <= n) v.resize(2 * static_cast<std::size_t>(n));
+    v[n] = entry;
+    count_[ui] = n + 1;
   }
   // The position of partner j in i's list, which holds it exactly once (the lists are
   // symmetric): a sum over the list, which compiles to vector compares without a branch.
@@ -47,22 +76,27 @@ class NeighbourLists {
   }
 
  private:
-  std::size_t offset(std::int32_t i) const {
-    return static_cast<std::size_t>(i) * static_cast<std::size_t>(capacity_);
-  }
-  void grow() {
-    const int wider = 2 * capacity_;
-    std::vector<std::uint32_t> slots(count_.size() * static_cast<std::size_t>(wider), 0);
-    for (std::size_t i = 0; i < count_.size(); ++i)
-      std::copy_n(slots_.data() + i * static_cast<std::size_t>(capacity_), count_[i],
-                  slots.data() + i * static_cast<std::size_t>(wider));
-    slots_.swap(slots);
-    capacity_ = wider;
+  std::size_t offset(std::int32_t i) const { return static_cast<std::size_t>(i) * static_cast<std::size_t>(kInline); }
+  void spill(std::int32_t i) {
+    std::int32_t s;
+    if (!free_spills_.empty()) {
+      s = free_spills_.back();
+      free_spills_.pop_back();
+    } else {
+      s = static_cast<std::int32_t>(spills_.size());
+      spills_.emplace_back();
+    }
+    std::vector<std::uint32_t>& v = spills_[static_cast<std::size_t>(s)];
+    if (v.size() < 2 * static_cast<std::size_t>(kInline)) v.resize(2 * static_cast<std::size_t>(kInline));
+    std::copy_n(inline_.data() + offset(i), kInline, v.data());
+    spill_of_[static_cast<std::size_t>(i)] = s;
   }
 
-  int capacity_ = kInitialCapacity;
-  std::vector<std::uint32_t> slots_;
+  std::vector<std::uint32_t> inline_;
   std::vector<std::uint32_t> count_;
+  std::vector<std::int32_t> spill_of_;
+  std::vector<std::vector<std::uint32_t>> spills_;
+  std::vector<std::int32_t> free_spills_;
 };
 
 }  // namespace shearcell

@@ -22,7 +22,7 @@
 #include "engine/dynamics/pair_scan.hpp"
 #include "engine/scheduler/cell_grid.hpp"
 #include "engine/scheduler/cell_members.hpp"
-#include "engine/scheduler/event_queue.hpp"
+#include "engine/scheduler/calendar_queue.hpp"
 #include "engine/scheduler/neighbour_lists.hpp"
 #include "engine/simulation/engine_base.hpp"
 #include "engine/walls/cylinder_wall.hpp"
@@ -124,9 +124,11 @@ class Engine final : public EngineBase {
                         ", outside the grid of " + std::to_string(grid_.count()) + " cells");
       members_.insert(static_cast<std::int32_t>(i), p.cell);
     }
-    last_collision_.assign(particles.size(), -std::numeric_limits<double>::infinity());
-    last_interval_.assign(particles.size(), std::numeric_limits<double>::infinity());
-    streak_.assign(particles.size(), 0);
+    if constexpr (!Smooth) {
+      last_collision_.assign(particles.size(), -std::numeric_limits<double>::infinity());
+      last_interval_.assign(particles.size(), std::numeric_limits<double>::infinity());
+      streak_.assign(particles.size(), 0);
+    }
     rate_time_ = time;
     rate_events_ = totals.events;
     gather_ = particles.size() * sizeof(Particle) > (std::size_t{1} << 20);
@@ -777,6 +779,8 @@ class Engine final : public EngineBase {
   // A particle whose successive collisions (with any partner: particle, wall or glued sphere)
   // come ever closer in time, max_streak times in a row.
   void guard_collision(std::int32_t i, double t, std::int32_t partner) {
+    // Elastic smooth spheres lose no energy: no collapse to guard against (20 B per particle).
+    if constexpr (Smooth) return;
     const double dt = t - last_collision_[i];
     if (dt < last_interval_[i] || dt == 0.0) {
       if (++streak_[i] >= collapse::max_streak) {
@@ -854,7 +858,7 @@ class Engine final : public EngineBase {
   std::vector<std::array<std::int8_t, 3>> centre_image_;
   NeighbourLists lists_;
   std::uint64_t shell_rebuilds_ = 0;
-  EventQueue queue_;
+  CalendarQueue queue_;
   TopWall top_;
   Bottom bottom_;
   InnerCylinder inner_;

@@ -1,0 +1,281 @@
+#pragma once
+// One event per particle in a calendar queue (Paul 2007, J. Comput. Phys. 221, 615): O(1) per
+// update on average, where the indexed heap (event_queue.hpp) costs O(log N) and, at large N, a
+// cache miss per level. Time is cut into bins of equal width; the next `bins` bins after the
+// current one hold their events in doubly linked lists, later events wait in an overflow list
+// (moved in once per "year" of `bins` bins), and the current bin's events sit in a small binary
+// heap. The minimum is taken under the strict total order of event.hpp, and two events in
+// different bins have different times, so the queue returns exactly the event the heap returns:
+// the bin width only changes the cost, never the order (tests/test_calendar_queue.cpp compares
+// them on random sequences).
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "engine/scheduler/event.hpp"
+
+namespace shearcell {
+
+class CalendarQueue {
+ public:
+  void reset(std::size_t n) {
+    events_.assign(n, Event{});
+    for (std::size_t i = 0; i < n; ++i) events_[i].owner = static_cast<std::int32_t>(i);
+    where_.assign(n, kOverflow);
+    next_.assign(n, -1);
+    prev_.assign(n, -1);
+    hpos_.assign(n, -1);
+    heap_.clear();
+    std::size_t bins = 16;
+    while (bins < n) bins *= 2;
+    head_.assign(bins, -1);
+    mask_ = static_cast<std::int64_t>(bins) - 1;
+    in_bins_ = 0;
+    overflow_ = -1;
+    overflow_size_ = 0;
+    for (std::size_t i = n; i-- > 0;) push_list(overflow_, static_cast<std::int32_t>(i));
+    overflow_size_ = n;
+    calibrated_ = false;
+  }
+  std::size_t size() const { return events_.size(); }
+  // How often the bins were sized (diagnostics and tests).
+  std::uint64_t calibrations() const { return calibrations_; }
+  const Event& of(std::int32_t i) const { return events_[static_cast<std::size_t>(i)]; }
+
+  const Event& top() {
+    while (heap_.empty()) {
+      if (in_bins_ == 0) {
+        if (!recalibrate()) return earliest_of_all();  // no finite event at all
+        continue;
+      }
+      advance();
+    }
+    return events_[static_cast<std::size_t>(heap_.front().id)];
+  }
+
+  void set(std::int32_t i, const Event& e) {
+    remove(i);
+    Event& slot = events_[static_cast<std::size_t>(i)];
+    slot = e;
+    slot.owner = i;
+    insert(i);
+  }
+
+ private:
+  static constexpr std::int32_t kOverflow = -2;
+  static constexpr std::int32_t kHeap = -1;
+  struct Node {
+    double t;
+    std::int32_t id;
+  };
+
+  // ---- bins ----
+  std::int64_t bin_of(double t) const {
+    const double b = std::floor((t - t0_) * inv_width_);
+    // Far beyond the window (or before the origin by more than any window): clamped, which
+    // keeps them in the overflow (or the heap) where they belong.
+    if (b > 4e18) return std::numeric_limits<std::int64_t>::max() / 2;
+    if (b < -4e18) return std::numeric_limits<std::int64_t>::min() / 2;
+    return static_cast<std::int64_t>(b);
+  }
+  void push_list(std::int32_t& head, std::int32_t i) {
+    prev_[static_cast<std::size_t>(i)] = -1;
+    next_[static_cast<std::size_t>(i)] = head;
+    if (head >= 0) prev_[static_cast<std::size_t>(head)] = i;
+    head = i;
+  }
+  void unlink(std::int32_t& head, std::int32_t i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    if (prev_[u] >= 0) next_[static_cast<std::size_t>(prev_[u])] = next_[u];
+    else head = next_[u];
+    if (next_[u] >= 0) prev_[static_cast<std::size_t>(next_[u])] = prev_[u];
+  }
+
+  void insert(std::int32_t i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const double t = events_[u].t;
+    if (!calibrated_ || !(t < std::numeric_limits<double>::infinity())) {
+      where_[u] = kOverflow;
+      push_list(overflow_, i);
+      ++overflow_size_;
+      return;
+    }
+    const std::int64_t b = bin_of(t);
+    if (b <= current_) {
+      where_[u] = kHeap;
+      heap_push(i);
+    } else if (b - current_ <= mask_) {
+      const std::int32_t slot = static_cast<std::int32_t>(b & mask_);
+      where_[u] = slot;
+      push_list(head_[static_cast<std::size_t>(slot)], i);
+      ++in_bins_;
+    } else {
+      where_[u] = kOverflow;
+      push_list(overflow_, i);
+      ++overflow_size_;
+    }
+  }
+
+  void remove(std::int32_t i) {
+    const std::size_t u = static_cast<std::size_t>(i);
+    const std::int32_t w = where_[u];
+    if (w == kHeap) {
+      heap_erase(i);
+    } else if (w == kOverflow) {
+      unlink(overflow_, i);
+      --overflow_size_;
+    } else {
+      unlink(head_[static_cast<std::size_t>(w)], i);
+      --in_bins_;
+    }
+  }
+
+  // The next bin becomes the current one: its events go into the heap. After every `bins`
+  // bins (a year) the overflow events that now fall inside the window move into the bins; and
+  // if the year's bins held on average fewer than 1/16 or more than 8 events each (the events'
+  // spacing has changed, as in a cooling granular gas), the bins are sized anew.
+  void advance() {
+    ++current_;
+    if (current_ >= year_end_) {
+      const std::uint64_t bins = static_cast<std::uint64_t>(mask_ + 1);
+      const bool resize = pushes_ < bins / 16 || pushes_ > 8 * bins;
+      pushes_ = 0;
+      if (resize && recalibrate()) return;
+      year_end_ = current_ + mask_ + 1;
+      std::int32_t i = overflow_;
+      overflow_ = -1;
+      overflow_size_ = 0;
+      while (i >= 0) {
+        const std::int32_t next = next_[static_cast<std::size_t>(i)];
+        insert(i);
+        i = next;
+      }
+    }
+    std::int32_t& head = head_[static_cast<std::size_t>(current_ & mask_)];
+    for (std::int32_t i = head; i >= 0;) {
+      const std::int32_t next = next_[static_cast<std::size_t>(i)];
+      where_[static_cast<std::size_t>(i)] = kHeap;
+      heap_push(i);
+      --in_bins_;
+      i = next;
+    }
+    head = -1;
+  }
+
+  // Bins sized from the events themselves: the window of `bins` bins spans twice the mean look-
+  // ahead of the finite events, starting at the earliest one. Returns false if none is finite.
+  bool recalibrate() {
+    double t_min = std::numeric_limits<double>::infinity(), sum = 0.0;
+    std::size_t finite = 0;
+    for (std::size_t u = 0; u < events_.size(); ++u) {
+      const double t = events_[u].t;
+      if (t < std::numeric_limits<double>::infinity()) {
+        t_min = std::min(t_min, t);
+        sum += t;
+        ++finite;
+      }
+    }
+    if (finite == 0) return false;
+    const double ahead = sum / static_cast<double>(finite) - t_min;
+    const double bins = static_cast<double>(mask_ + 1);
+    double width = 2.0 * ahead / bins;
+    if (!(width > 0.0) || !std::isfinite(width)) width = 1.0;
+    // Widths far below the times' own resolution would make empty bins of a single time.
+    width = std::max(width, 1e-12 * std::max(1.0, std::abs(t_min)));
+    t0_ = t_min;
+    inv_width_ = 1.0 / width;
+    calibrated_ = true;
+    ++calibrations_;
+    // Everything back in: the heap (the bin of t_min and any earlier), bins, overflow.
+    std::vector<std::int32_t> all;
+    all.reserve(events_.size());
+    for (const Node& n : heap_) all.push_back(n.id);
+    heap_.clear();
+    for (std::int32_t i = overflow_; i >= 0; i = next_[static_cast<std::size_t>(i)]) all.push_back(i);
+    overflow_ = -1;
+    overflow_size_ = 0;
+    for (std::size_t s = 0; s < head_.size(); ++s) {
+      for (std::int32_t i = head_[s]; i >= 0; i = next_[static_cast<std::size_t>(i)]) all.push_back(i);
+      head_[s] = -1;
+    }
+    in_bins_ = 0;
+    current_ = 0;
+    year_end_ = mask_ + 1;
+    pushes_ = 0;
+    for (std::int32_t i : all) insert(i);
+    return true;
+  }
+
+  // Only events at t = +inf are left (all in the overflow): the earliest under the total order.
+  const Event& earliest_of_all() const {
+    std::size_t best = 0;
+    for (std::size_t u = 1; u < events_.size(); ++u)
+      if (earlier(events_[u], events_[best])) best = u;
+    return events_[best];
+  }
+
+  // ---- the current bin's binary heap ----
+  bool less(const Node& a, const Node& b) const {
+    return a.t < b.t ||
+           (a.t == b.t && earlier(events_[static_cast<std::size_t>(a.id)], events_[static_cast<std::size_t>(b.id)]));
+  }
+  void place(std::size_t slot, const Node& node) {
+    heap_[slot] = node;
+    hpos_[static_cast<std::size_t>(node.id)] = static_cast<std::int32_t>(slot);
+  }
+  void heap_push(std::int32_t i) {
+    ++pushes_;
+    heap_.push_back(Node{events_[static_cast<std::size_t>(i)].t, i});
+    sift_up(heap_.size() - 1);
+  }
+  void heap_erase(std::int32_t i) {
+    const std::size_t slot = static_cast<std::size_t>(hpos_[static_cast<std::size_t>(i)]);
+    const Node last = heap_.back();
+    heap_.pop_back();
+    hpos_[static_cast<std::size_t>(i)] = -1;
+    if (slot == heap_.size()) return;
+    place(slot, last);
+    sift_up(slot);
+    sift_down(static_cast<std::size_t>(hpos_[static_cast<std::size_t>(last.id)]));
+  }
+  void sift_up(std::size_t slot) {
+    const Node node = heap_[slot];
+    while (slot > 0) {
+      const std::size_t parent = (slot - 1) / 2;
+      if (!less(node, heap_[parent])) break;
+      place(slot, heap_[parent]);
+      slot = parent;
+    }
+    place(slot, node);
+  }
+  void sift_down(std::size_t slot) {
+    const Node node = heap_[slot];
+    const std::size_t n = heap_.size();
+    while (true) {
+      std::size_t child = 2 * slot + 1;
+      if (child >= n) break;
+      if (child + 1 < n && less(heap_[child + 1], heap_[child])) ++child;
+      if (!less(heap_[child], node)) break;
+      place(slot, heap_[child]);
+      slot = child;
+    }
+    place(slot, node);
+  }
+
+  std::vector<Event> events_;
+  std::vector<std::int32_t> where_, next_, prev_, hpos_;
+  std::vector<std::int32_t> head_;
+  std::vector<Node> heap_;
+  std::int32_t overflow_ = -1;
+  std::size_t overflow_size_ = 0;
+  std::size_t in_bins_ = 0;
+  std::int64_t mask_ = 15;
+  std::int64_t current_ = 0, year_end_ = 16;
+  double t0_ = 0.0, inv_width_ = 1.0;
+  bool calibrated_ = false;
+  std::uint64_t pushes_ = 0;  // events that entered the heap this year
+  std::uint64_t calibrations_ = 0;
+};
+
+}  // namespace shearcell
