@@ -73,15 +73,19 @@ struct WallField {
   const char* name;
   const char* units;
   WallMember member;
+  bool compress;  // deflate + shuffle
 };
 
+// The contact point and impulse columns are stored without deflate: their bits are nearly
+// random, deflate saved ~10 % of them at ~1 us per logged collision, a sixth of the engine's
+// time per collision (docs/performance.md §8.3); the other columns compress several-fold.
 const WallField wall_fields[] = {
-    {"t", "s", &WallColumns::t},           {"wall", "enum", &WallColumns::wall},
-    {"glued", "1", &WallColumns::glued},   {"pid", "id", &WallColumns::pid},
-    {"d", kLength, &WallColumns::d},       {"x", kLength, &WallColumns::x},
-    {"y", kLength, &WallColumns::y},       {"z", kLength, &WallColumns::z},
-    {"jx", kImpulse, &WallColumns::jx},    {"jy", kImpulse, &WallColumns::jy},
-    {"jz", kImpulse, &WallColumns::jz},    {"vb", kVelocity, &WallColumns::vb},
+    {"t", "s", &WallColumns::t, true},           {"wall", "enum", &WallColumns::wall, true},
+    {"glued", "1", &WallColumns::glued, true},   {"pid", "id", &WallColumns::pid, true},
+    {"d", kLength, &WallColumns::d, true},       {"x", kLength, &WallColumns::x, false},
+    {"y", kLength, &WallColumns::y, false},      {"z", kLength, &WallColumns::z, false},
+    {"jx", kImpulse, &WallColumns::jx, false},   {"jy", kImpulse, &WallColumns::jy, false},
+    {"jz", kImpulse, &WallColumns::jz, false},   {"vb", kVelocity, &WallColumns::vb, true},
 };
 
 const Field<SeriesRow> series_fields[] = {
@@ -447,7 +451,8 @@ RunFileWriter RunFileWriter::create(const std::filesystem::path& path, const Run
   for (const auto& w : wall_fields)
     std::visit([&](auto m) {
       using F = Elem<decltype(std::declval<WallColumns&>().*m)>;
-      t.walls.columns.push_back(create_column<F>(walls, w.name, w.units, {.row_dims = {}, .chunk_rows = kWallChunk}));
+      t.walls.columns.push_back(
+          create_column<F>(walls, w.name, w.units, {.row_dims = {}, .chunk_rows = kWallChunk, .compress = w.compress}));
     }, w.member);
 
   h5::Group series = root.create_group("series");

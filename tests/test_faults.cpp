@@ -399,7 +399,7 @@ void append_some(RunFileWriter& w, RunLengths& at, std::uint64_t walls, double t
   w.set_t_end(t);
 }
 
-TEST(FlushKills, AKillBeforeAnySingleWriteOfAFlushLeavesAResumableFile) {
+TEST(FlushKills, AKillBeforeWritesOfAFlushLeavesAResumableFile) {
   const fs::path file = scratch("flush-kill") / "run.h5";
   fs::create_directories(file.parent_path());
   RunHeader h;
@@ -421,10 +421,12 @@ TEST(FlushKills, AKillBeforeAnySingleWriteOfAFlushLeavesAResumableFile) {
       }
       w.close();
     }
-    // Every write of the small flush; every 5th of the one across a chunk (each point costs a
-    // rewrite of a 64k-record chunk).
-    const long step = before < 10000 ? 1 : 5;
-    for (long k = 0;; k += step) {
+    // Every one of the first 32 writes of the flush, then every 48th of the small flush and every
+    // 64th of the one across a chunk (a flush of the wall log's uncompressed columns makes ~800
+    // writes; each point costs a run-file copy and a fork).
+    const long stride = before < 10000 ? 48 : 64;
+    const int points_before = points;
+    for (long k = 0;; k += k < 32 ? 1 : stride) {
       SCOPED_TRACE("batch " + std::to_string(batch) + ", killed before write " + std::to_string(k));
       fs::copy_file(pristine, file, fs::copy_options::overwrite_existing);
       const pid_t pid = ::fork();
@@ -468,13 +470,13 @@ TEST(FlushKills, AKillBeforeAnySingleWriteOfAFlushLeavesAResumableFile) {
       }
       ++points;
       if (finished) {
-        std::cout << "[ flush kills ] " << k + 1 << " kill points for a flush of " << batch << " records after "
-                  << base.walls << "\n";
+        std::cout << "[ flush kills ] " << points - points_before << " kill points among the " << k << " writes of a flush of "
+                  << batch << " records after " << base.walls << "\n";
         break;
       }
     }
   }
-  EXPECT_GT(points, 60) << "a flush has many writes: the interposer did not see them";
+  EXPECT_GT(points, 80) << "a flush has many writes: the interposer did not see them";
 }
 
 

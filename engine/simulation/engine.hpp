@@ -298,13 +298,18 @@ class Engine final : public EngineBase {
           const std::int32_t cell = row + qx[kx];
           const std::int32_t* src = members_.row(cell);
           std::uint32_t* dst = out + n_cand;
+          // The first four always (one vector move; cells hold about one particle), the rest
+          // only for a fuller cell.
+          const int count = members_.count(cell);
+          const int copy = count <= 4 ? 4 : cap;
           if constexpr (Periodic) {
             const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
-            for (int k = 0; k < cap; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
+            for (int k = 0; k < 4; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
+            for (int k = 4; k < copy; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
           } else {
-            for (int k = 0; k < cap; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
+            for (int k = 0; k < 4; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
+            for (int k = 4; k < copy; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
           }
-          const int count = members_.count(cell);
           if (gather_)
             for (int k = 0; k < count; ++k) __builtin_prefetch(ps + src[k]);
           n_cand += count;
