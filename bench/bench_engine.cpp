@@ -25,6 +25,7 @@
 #include "engine/dynamics/free_flight.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/scene/config.hpp"
+#include "engine/scheduler/calendar_queue.hpp"
 #include "engine/scheduler/event_queue.hpp"
 #include "engine/simulation/simulation.hpp"
 
@@ -153,10 +154,11 @@ BENCHMARK(BM_PairContact);
 // one a random interval later (the mean interval between events of one particle is N times the
 // mean interval between events, scaled to 1 here) and gives a random other particle a new one
 // too, as a pair collision does for its two particles: two set() and one top() per iteration.
-void BM_EventQueue(benchmark::State& state) {
+template <class Queue>
+void run_queue(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   Rng rng(13);
-  EventQueue q;
+  Queue q;
   q.reset(n);
   for (std::size_t i = 0; i < n; ++i)
     q.set(static_cast<std::int32_t>(i), Event{rng.uniform(), EventKind::pair, 0, 0, 0});
@@ -180,7 +182,11 @@ void BM_EventQueue(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
+// The indexed 4-ary heap (the calendar's reference) and the calendar queue the engine uses.
+void BM_EventQueue(benchmark::State& state) { run_queue<EventQueue>(state); }
+void BM_CalendarQueue(benchmark::State& state) { run_queue<CalendarQueue>(state); }
 BENCHMARK(BM_EventQueue)->Arg(2000)->Arg(30000)->Arg(1000000);
+BENCHMARK(BM_CalendarQueue)->Arg(2000)->Arg(30000)->Arg(1000000);
 
 // ---- whole runs ---------------------------------------------------------------------------
 

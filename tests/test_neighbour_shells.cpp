@@ -89,5 +89,28 @@ TEST(NeighbourShells, SameTrajectoryInABoxOfBarelyThreeCells) {
                          60.0, 10000);
 }
 
+// Freeing the shells for a checkpoint (release_rebuildable) and building them afresh changes
+// nothing of the trajectory, nor the count of events.
+TEST(NeighbourShells, ReleasingAndRebuildingTheShellsChangesNothing) {
+  const Config config = parse_config_text("", with(kElastic, {"particles.n=700", "cell.nu=0.45", "run.seed=8"}));
+  Simulation straight(config), released(config);
+  for (int k = 1; k <= 20; ++k) {
+    straight.run_until(0.05 * k);
+    released.run_until(0.05 * k);
+    released.release_rebuildable();
+    if (k % 3 == 0) released.release_rebuildable();  // twice in a row: the second is a no-op
+  }
+  const EngineState a = straight.state(), b = released.state();
+  ASSERT_GT(a.totals.pair_collisions, 20000u);
+  EXPECT_EQ(a.totals.events, b.totals.events);
+  EXPECT_EQ(a.totals.virial, b.totals.virial);
+  ASSERT_EQ(a.time, b.time);
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    ASSERT_EQ(a.particles[i].r, b.particles[i].r) << i;
+    ASSERT_EQ(a.particles[i].v, b.particles[i].v) << i;
+    ASSERT_EQ(a.particles[i].t, b.particles[i].t) << i;
+  }
+}
+
 }  // namespace
 }  // namespace shearcell

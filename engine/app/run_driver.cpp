@@ -137,6 +137,7 @@ class Run {
     data.t = sim_.time();
     data.config = config_text_;
     data.run_lengths = writer_.flush();
+    sim_.release_rebuildable();
     store_engine_state(sim_, data);
     if (profiles_) profiles_->save(data);
     store_.save(data);

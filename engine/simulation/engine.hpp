@@ -147,6 +147,7 @@ class Engine final : public EngineBase {
   }
 
   StopReason run_until(double t_end, const std::atomic<bool>* stop) override {
+    rebuild_if_released();
     std::uint64_t n = 0;
     while (true) {
       const Event& e = queue_.top();
@@ -175,6 +176,7 @@ class Engine final : public EngineBase {
   }
 
   void run_events(std::uint64_t count) override {
+    rebuild_if_released();
     for (std::uint64_t k = 0; k < count;) {
       const Event& e = queue_.top();
       const double tg = next_sample_time();
@@ -202,6 +204,19 @@ class Engine final : public EngineBase {
     else return totals.ke_integral + ke_now_ * (time - ke_time_);
   }
   std::array<double, 3> kinetic_state() const override { return {totals.ke_integral, ke_now_, ke_time_}; }
+
+  void release_rebuildable() override {
+    if constexpr (Shells) {
+      if (released_) return;
+      released_ = true;
+      shell_centre_ = {};
+      centre_cell_ = {};
+      centre_image_ = {};
+      lists_ = NeighbourLists{};
+      members_ = CellMembers{};
+      found_ = {};
+    }
+  }
   void reset_measurement() override {
     totals.virial = 0.0;
     totals.ke_integral = 0.0;
@@ -518,6 +533,18 @@ class Engine final : public EngineBase {
     predict(i);
   }
 
+  // Shells built afresh at `time` after release_rebuildable, and every particle predicted again
+  // (its shell event has changed; its pair and wrap events are the same).
+  void rebuild_if_released() {
+    if constexpr (Shells) {
+      if (!released_) return;
+      released_ = false;
+      members_.reset(grid_.count(), particles.size());
+      build_shells();
+      for (std::size_t i = 0; i < particles.size(); ++i) predict(static_cast<std::int32_t>(i));
+    }
+  }
+
   // ---- neighbour shells (periodic box; docs/architecture.md) -------------------------------
   //
   // Every particle has a shell, a sphere of radius shell_ about its centre (its position when
@@ -646,7 +673,6 @@ class Engine final : public EngineBase {
     place_shell(i, particles[ui].position_at(t));
     members_.insert(i, centre_cell_[ui]);
     collect_neighbours(i, false);
-    ++shell_rebuilds_;
   }
 
   // The stored position crosses a face of the box: wrap it (a change of the stored state, so
@@ -862,7 +888,7 @@ class Engine final : public EngineBase {
   std::vector<std::int32_t> centre_cell_;
   std::vector<std::array<std::int8_t, 3>> centre_image_;
   NeighbourLists lists_;
-  std::uint64_t shell_rebuilds_ = 0;
+  bool released_ = false;
   CalendarQueue queue_;
   TopWall top_;
   Bottom bottom_;

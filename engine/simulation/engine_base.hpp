@@ -19,6 +19,10 @@ class EngineBase {
   // The running integral's state, EngineState::kinetic.
   virtual std::array<double, 3> kinetic_state() const = 0;
   virtual void reset_measurement() = 0;
+  // Frees what the engine can rebuild from the particles alone (the periodic engine's neighbour
+  // shells), until the next run call rebuilds it: a checkpoint's buffers then take its place in
+  // memory. Changes no trajectory (the shells never do).
+  virtual void release_rebuildable() {}
 
   void add_observer(Observer* o);
 

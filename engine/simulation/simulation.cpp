@@ -142,6 +142,7 @@ StopReason Simulation::run_until(double t_end, const std::atomic<bool>* stop) {
   return engine_->run_until(t_end, stop);
 }
 void Simulation::run_events(std::uint64_t count) { engine_->run_events(count); }
+void Simulation::release_rebuildable() { engine_->release_rebuildable(); }
 
 double Simulation::time() const { return engine_->time; }
 std::span<const Particle> Simulation::particles() const { return engine_->particles; }

@@ -74,6 +74,8 @@ class Simulation {
   StopReason run_until(double t_end, const std::atomic<bool>* stop = nullptr);
   // Execute exactly `count` more events (tests and benchmarks).
   void run_events(std::uint64_t count);
+  // EngineBase::release_rebuildable: before a checkpoint is assembled (peak memory at large N).
+  void release_rebuildable();
 
   double time() const;
   const Config& config() const { return config_; }
