@@ -706,17 +706,25 @@ class Engine final : public EngineBase {
     const Particle& a = particles[ui];
     Event best;
     best.owner = i;
-    for (int axis = 0; axis < 3; ++axis) {
-      const double v = a.v[axis];
-      if (v > 0.0) consider(best, Event{a.t + (face_[axis] - a.r[axis]) / v, EventKind::cell, i, 2 * axis + 1, 0});
-      else if (v < 0.0) consider(best, Event{a.t + (0.0 - a.r[axis]) / v, EventKind::cell, i, 2 * axis, 0});
-    }
-    // |r + v s - centre| = shell_: the later root (cancellation-free form for b > 0); the
-    // centre in the particle's coordinates.
+    // The centre in the particle's coordinates.
     const ShellCentre& sc = shell_centre_[ui];
     const auto img = centre_image_[ui];
-    Vec3 d;
-    for (int k = 0; k < 3; ++k) d[k] = a.r[k] - (img[k] == 0 ? sc.c[k] : sc.c[k] + img[k] * box_[k]);
+    Vec3 centre, d;
+    for (int k = 0; k < 3; ++k) {
+      centre[k] = img[k] == 0 ? sc.c[k] : sc.c[k] + img[k] * box_[k];
+      d[k] = a.r[k] - centre[k];
+    }
+    // Face crossings (wraps): only a face within the shell can be crossed before the shell is
+    // left (the shell event comes first otherwise, and the next shell looks again).
+    const double near = shell_ + 1e-9;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double v = a.v[axis];
+      if (v > 0.0 && face_[axis] - centre[axis] <= near)
+        consider(best, Event{a.t + (face_[axis] - a.r[axis]) / v, EventKind::cell, i, 2 * axis + 1, 0});
+      else if (v < 0.0 && centre[axis] <= near)
+        consider(best, Event{a.t + (0.0 - a.r[axis]) / v, EventKind::cell, i, 2 * axis, 0});
+    }
+    // |r + v s - centre| = shell_: the later root (cancellation-free form for b > 0).
     const double a2 = a.v.squaredNorm();
     if (a2 > 0.0) {
       const double b = d.dot(a.v), c = d.squaredNorm() - shell_ * shell_;
