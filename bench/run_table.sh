@@ -35,8 +35,8 @@ PERIODIC="cell.geometry=periodic particles.d_min=1 particles.d_max=1 particles.e
 WIDE="particles.n=5000 cell.r_inner=5 cell.r_outer=15"
 # name | N | phi | warm-up (s simulated) | timed (s simulated, ~1e6 collisions) | overrides
 SCENES=(
-  "periodic|2048|0.40|0.2|5.0|$PERIODIC particles.n=2048 cell.nu=0.40"
-  "periodic|2048|0.50|0.1|2.4|$PERIODIC particles.n=2048 cell.nu=0.50"
+  "periodic|2048|0.40|2.0|5.0|$PERIODIC particles.n=2048 cell.nu=0.40"
+  "periodic|2048|0.50|1.0|2.4|$PERIODIC particles.n=2048 cell.nu=0.50"
   "periodic|32000|0.40|0.2|0.31|$PERIODIC particles.n=32000 cell.nu=0.40"
   "periodic|1000000|0.40|0.0005|0.08|$PERIODIC particles.n=1000000 cell.nu=0.40"
   "couette-bare|2000|0.40|1.0|5.5|output.log_walls=none output.series_dt=0.5 output.profile_dt=0.5"
