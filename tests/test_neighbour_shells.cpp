@@ -6,9 +6,11 @@
 // collision, over many shell rebuilds and wraps.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <string>
 #include <vector>
 
+#include "engine/core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
 
@@ -109,6 +111,23 @@ TEST(NeighbourShells, ReleasingAndRebuildingTheShellsChangesNothing) {
     ASSERT_EQ(a.particles[i].r, b.particles[i].r) << i;
     ASSERT_EQ(a.particles[i].v, b.particles[i].v) << i;
     ASSERT_EQ(a.particles[i].t, b.particles[i].t) << i;
+  }
+}
+
+// A state with a particle far outside the box (a damaged checkpoint with a valid checksum) is
+// refused with one line naming the particle, without undefined behaviour on the way.
+TEST(NeighbourShells, AParticleFarOutsideTheBoxIsRefused) {
+  const Config config = parse_config_text("", with(kElastic, {"particles.n=200", "cell.nu=0.3", "run.seed=2"}));
+  for (const double x : {1e300, -1e300, std::numeric_limits<double>::infinity(), 1e6}) {
+    EngineState state = Simulation(config).state();
+    state.particles[17].r.x() = x;
+    try {
+      Simulation sim(config, std::move(state));
+      sim.run_events(10);
+      ADD_FAILURE() << "x = " << x << " accepted";
+    } catch (const SimulationError& e) {
+      EXPECT_NE(std::string(e.what()).find("particle 17 is outside the periodic box"), std::string::npos) << e.what();
+    }
   }
 }
 

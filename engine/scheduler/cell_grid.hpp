@@ -55,8 +55,9 @@ class CellGrid {
   std::int32_t cell_of(const Vec3& r) const {
     std::array<int, 3> c{};
     for (int a = 0; a < 3; ++a) {
-      int i = static_cast<int>(std::floor((r[a] - lo_[a]) / size_[a]));
-      c[a] = i < 0 ? 0 : (i >= dims_[a] ? dims_[a] - 1 : i);
+      // Clamped before the cast: a position far outside (or not finite) stays defined.
+      const double q = std::floor((r[a] - lo_[a]) / size_[a]);
+      c[a] = q >= 0.0 ? (q < dims_[a] ? static_cast<int>(q) : dims_[a] - 1) : 0;
     }
     return index(c[0], c[1], c[2]);
   }

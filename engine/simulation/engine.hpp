@@ -572,7 +572,10 @@ class Engine final : public EngineBase {
     int q[3];
     ShellCentre& sc = shell_centre_[ui];
     for (int a = 0; a < 3; ++a) {
-      int k = static_cast<int>(std::floor(c[a] / grid_.size(a)));
+      // A centre more than a box outside (a damaged state; never in a run) must not reach the
+      // cast below.
+      const double kd = std::floor(c[a] / grid_.size(a));
+      int k = kd >= -grid_.dim(a) && kd < 2.0 * grid_.dim(a) ? static_cast<int>(kd) : -grid_.dim(a) - 1;
       int img = 0;
       if (k < 0) {
         k += grid_.dim(a);
