@@ -559,7 +559,10 @@ class Engine final : public EngineBase {
 
   static double shell_width(const Scene& scene) {
     const double w = neighbour_shell_width(scene);
-    if (!(w > 0.0)) throw InputError("cell.box: too small a periodic box for the neighbour shells");
+    if (!(w > 0.0))
+      throw InputError("cell.box = " + std::to_string(scene.box[0]) + "," + std::to_string(scene.box[1]) + "," +
+                       std::to_string(scene.box[2]) + ": too small for neighbour shells (each side must exceed 3.006 " +
+                       "particles.d_max = " + std::to_string(3.006 * scene.d_max) + " <d>; the cell lists serve smaller boxes)");
     return w;
   }
 
