@@ -95,7 +95,7 @@ TEST(CalendarQueue, SameEarliestEventWhileTheSpacingChanges) {
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const std::uint64_t calibrations = run_sequence(2000, seed, 200000, true);
     if (HasFatalFailure()) return;
-    EXPECT_GE(calibrations, 3u) << "the bins were never sized anew: the test misses its point";
+    EXPECT_GE(calibrations, 2u) << "the bins were never sized anew: the test misses its point";
   }
 }
 

@@ -163,7 +163,7 @@ class CalendarQueue {
     head = -1;
   }
 
-  // Bins sized from the events themselves: the window of `bins` bins spans twice the mean look-
+  // Bins sized from the events themselves: the window of `bins` bins spans six times the mean look-
   // ahead of the finite events, starting at the earliest one. Returns false if none is finite.
   bool recalibrate() {
     double t_min = std::numeric_limits<double>::infinity(), sum = 0.0;
@@ -179,7 +179,7 @@ class CalendarQueue {
     if (finite == 0) return false;
     const double ahead = sum / static_cast<double>(finite) - t_min;
     const double bins = static_cast<double>(mask_ + 1);
-    double width = 2.0 * ahead / bins;
+    double width = 6.0 * ahead / bins;
     if (!(width > 0.0) || !std::isfinite(width)) width = 1.0;
     // Widths far below the times' own resolution would make empty bins of a single time.
     width = std::max(width, 1e-12 * std::max(1.0, std::abs(t_min)));
