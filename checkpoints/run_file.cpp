@@ -76,13 +76,13 @@ struct WallField {
   bool compress;  // deflate + shuffle
 };
 
-// The contact point and impulse columns are stored without deflate: their bits are nearly
-// random, deflate saved ~10 % of them at ~1 us per logged collision, a sixth of the engine's
-// time per collision (docs/performance.md §8.3); the other columns compress several-fold.
+// The contact point, impulse and diameter columns are stored without deflate: their bits are
+// nearly random, deflate saved ~10 % of them at ~1 us per logged collision, a sixth of the
+// engine's time per collision (docs/performance.md §8.3); the other columns compress several-fold.
 const WallField wall_fields[] = {
     {"t", "s", &WallColumns::t, true},           {"wall", "enum", &WallColumns::wall, true},
     {"glued", "1", &WallColumns::glued, true},   {"pid", "id", &WallColumns::pid, true},
-    {"d", kLength, &WallColumns::d, true},       {"x", kLength, &WallColumns::x, false},
+    {"d", kLength, &WallColumns::d, false},      {"x", kLength, &WallColumns::x, false},
     {"y", kLength, &WallColumns::y, false},      {"z", kLength, &WallColumns::z, false},
     {"jx", kImpulse, &WallColumns::jx, false},   {"jy", kImpulse, &WallColumns::jy, false},
     {"jz", kImpulse, &WallColumns::jz, false},   {"vb", kVelocity, &WallColumns::vb, true},
