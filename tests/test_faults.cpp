@@ -57,18 +57,9 @@ const std::string kSettings =
     " --set run.seed=5 --set run.duration=0.32 --set run.checkpoint_every=0.04 --set run.checkpoint_wall=0"
     " --set output.profile_window=0.08 --set output.profile_dt=0.01 --set output.snapshot_dt=0.08";
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("shearcell-faults-" + std::to_string(::getpid())) / name;
-  fs::remove_all(p);
-  fs::create_directories(p.parent_path());
-  return p;
-}
+fs::path scratch(const std::string& name) { return testing::scratch_path("faults", name); }
 
-std::string empty_config() {
-  const fs::path p = scratch("empty.ini");
-  std::ofstream(p) << "";
-  return p.string();
-}
+std::string empty_config() { return testing::empty_config_file("faults"); }
 
 std::string read_text(const fs::path& p) {
   std::ifstream in(p);

@@ -36,18 +36,9 @@ const std::string kSettings =
     " --set run.seed=5 --set run.duration=0.4 --set run.checkpoint_every=0.05 --set run.checkpoint_wall=0"
     " --set output.profile_window=0.1 --set output.profile_dt=0.01 --set output.snapshot_dt=0.1";
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("shearcell-restart-" + std::to_string(::getpid())) / name;
-  fs::remove_all(p);
-  fs::create_directories(p.parent_path());
-  return p;
-}
+fs::path scratch(const std::string& name) { return testing::scratch_path("restart", name); }
 
-std::string empty_config() {
-  const fs::path p = fs::temp_directory_path() / ("shearcell-empty-" + std::to_string(::getpid()) + ".ini");
-  std::ofstream(p) << "";
-  return p.string();
-}
+std::string empty_config() { return testing::empty_config_file("restart"); }
 
 using testing::expect_same_log;
 

@@ -1,9 +1,12 @@
 #pragma once
 // Running the project's programs from tests.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 namespace shearcell::testing {
@@ -23,6 +26,22 @@ inline CommandResult run_command(const std::string& cmd) {
   const int st = ::pclose(p);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+// A fresh path TMP/shearcell-<suite>-<pid>/<name> (removed if it exists; its parent made).
+inline std::filesystem::path scratch_path(const std::string& suite, const std::string& name) {
+  const std::filesystem::path p =
+      std::filesystem::temp_directory_path() / ("shearcell-" + suite + "-" + std::to_string(::getpid())) / name;
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p.parent_path());
+  return p;
+}
+
+// An empty configuration file (all defaults) at scratch_path(suite, "empty.ini").
+inline std::string empty_config_file(const std::string& suite) {
+  const std::filesystem::path p = scratch_path(suite, "empty.ini");
+  std::ofstream(p) << "";
+  return p.string();
 }
 
 inline std::string shearcell_bin() { return std::string(SHEARCELL_BIN_DIR) + "/shearcell"; }
