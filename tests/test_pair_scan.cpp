@@ -3,7 +3,11 @@
 // computation with flight::pair_contact, and whole runs with either kernel against each other.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
+#include <filesystem>
+#include <string>
+#include <utility>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -13,6 +17,7 @@
 #include "engine/dynamics/pair_scan.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
+#include "tests/support/programs.hpp"
 
 namespace shearcell {
 namespace {
@@ -206,6 +211,24 @@ TEST(PairScan, WholeRunsAreTheSameWithEitherKernel) {
   expect_same_run(parse_config_text("", {"run.seed=9", "top.glued=100", "bottom.mode=oscillating",
                                          "bottom.amplitude=0.5"}),
                   60000);
+}
+
+// The comparison switches are inputs too: an unknown value is one line and exit status 2, not a
+// silent fallback to another kernel or scheme.
+TEST(PairScan, UnknownSwitchValuesAreRefused) {
+  const std::string out = testing::scratch_path("pair-scan", "run").string();
+  const std::string config = testing::empty_config_file("pair-scan");
+  const std::string run = testing::shearcell_bin() + " run " + config + " --set cell.geometry=periodic" +
+                          " --set run.duration=0.01 --out " + out;
+  for (const auto& [env, message] :
+       {std::pair<std::string, std::string>{"SHEARCELL_PAIR_KERNEL=avx3", "SHEARCELL_PAIR_KERNEL = 'avx3': must be"},
+        {"SHEARCELL_NEIGHBOURS=shell", "SHEARCELL_NEIGHBOURS = 'shell': must be cells or shells"}}) {
+    const testing::CommandResult r = testing::run_command(env + " " + run);
+    EXPECT_EQ(r.status, 2) << env << ": " << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(out) / "run.h5")) << env;
+  }
 }
 
 }  // namespace

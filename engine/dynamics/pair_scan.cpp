@@ -24,10 +24,19 @@ inline bool better(double t, std::int32_t j, const PairHit& best) {
   return t < best.t || (t == best.t && j < best.partner);
 }
 
+// The widest the CPU has, or the one SHEARCELL_PAIR_KERNEL names (an unknown name, or one the
+// CPU lacks, is an InputError rather than a silent fallback: the switch is for comparisons).
 PairKernel initial_kernel() {
   const char* env = std::getenv("SHEARCELL_PAIR_KERNEL");
-  if (env && std::strcmp(env, "scalar") == 0) return PairKernel::scalar;
-  if (env && std::strcmp(env, "avx2") == 0 && cpu_has_avx2()) return PairKernel::avx2;
+  if (env && *env) {
+    PairKernel k;
+    if (std::strcmp(env, "scalar") == 0) k = PairKernel::scalar;
+    else if (std::strcmp(env, "avx2") == 0) k = PairKernel::avx2;
+    else if (std::strcmp(env, "avx512") == 0) k = PairKernel::avx512;
+    else throw InputError(std::string("SHEARCELL_PAIR_KERNEL = '") + env + "': must be scalar, avx2 or avx512");
+    if (!cpu_has(k)) throw InputError(std::string("SHEARCELL_PAIR_KERNEL = ") + env + ": this CPU lacks its instructions");
+    return k;
+  }
   if (cpu_has_avx512()) return PairKernel::avx512;
   return cpu_has_avx2() ? PairKernel::avx2 : PairKernel::scalar;
 }

@@ -45,7 +45,8 @@ struct PairHit {
 enum class PairKernel { scalar, avx2, avx512 };
 
 // The kernel in use: the widest the CPU has (AVX-512 F+VL, else AVX2, else scalar), unless the
-// environment variable SHEARCELL_PAIR_KERNEL=scalar|avx2 asks for a narrower one (comparisons).
+// environment variable SHEARCELL_PAIR_KERNEL=scalar|avx2|avx512 names another (comparisons; an
+// unknown name or one the CPU lacks throws InputError).
 PairKernel pair_kernel();
 // Choose the kernel for the rest of the process (tests compare whole runs with each). Asking
 // for one the CPU lacks throws InputError.

@@ -58,9 +58,10 @@ std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) 
 namespace {
 PeriodicNeighbours initial_neighbours() {
   const char* env = std::getenv("SHEARCELL_NEIGHBOURS");
-  if (env && std::string_view(env) == "cells") return PeriodicNeighbours::cells;
-  if (env && std::string_view(env) == "shells") return PeriodicNeighbours::shells;
-  return PeriodicNeighbours::automatic;
+  if (!env || !*env) return PeriodicNeighbours::automatic;
+  if (std::string_view(env) == "cells") return PeriodicNeighbours::cells;
+  if (std::string_view(env) == "shells") return PeriodicNeighbours::shells;
+  throw InputError(std::string("SHEARCELL_NEIGHBOURS = '") + env + "': must be cells or shells");
 }
 PeriodicNeighbours& neighbours_override() {
   static PeriodicNeighbours choice = initial_neighbours();
