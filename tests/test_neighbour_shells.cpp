@@ -84,6 +84,12 @@ TEST(NeighbourShells, SameTrajectoryRoughInelastic) {
                          0.5, 8000);
 }
 
+// More than 8192 particles: the engine prefetches (the particle array exceeds 1 MiB), a path the
+// smaller boxes do not take.
+TEST(NeighbourShells, SameTrajectoryInALargeBox) {
+  expect_same_trajectory(with(kElastic, {"particles.n=10000", "cell.nu=0.4", "run.seed=9"}), 0.15, 100000);
+}
+
 TEST(NeighbourShells, SameTrajectoryInABoxOfBarelyThreeCells) {
   // Side 3.5 <d> for d_max = 1.1: shells of 0.033 <d>, every pair through the images.
   expect_same_trajectory(with(kElastic, {"cell.box=3.5,3.5,3.5", "particles.n=12", "run.seed=6", "particles.d_min=0.9",

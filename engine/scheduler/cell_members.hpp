@@ -29,6 +29,12 @@ class CellMembers {
     return slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(capacity_);
   }
 
+  // Prefetch hint: a cell's count and row.
+  void prefetch(std::int32_t cell) const {
+    __builtin_prefetch(count_.data() + cell);
+    __builtin_prefetch(row(cell));
+  }
+
   void insert(std::int32_t id, std::int32_t cell) {
     const std::size_t c = static_cast<std::size_t>(cell);
     if (count_[c] == static_cast<std::uint32_t>(capacity_)) grow();

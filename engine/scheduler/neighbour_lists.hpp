@@ -33,6 +33,11 @@ class NeighbourLists {
     const std::int32_t s = spill_of_[static_cast<std::size_t>(i)];
     return s < 0 ? inline_.data() + offset(i) : spills_[static_cast<std::size_t>(s)].data();
   }
+  // Prefetch hint: where i's list and count live when not spilled.
+  void prefetch(std::int32_t i) const {
+    __builtin_prefetch(inline_.data() + offset(i));
+    __builtin_prefetch(count_.data() + i);
+  }
   // Particles whose lists are spilled now (diagnostics, benchmarks).
   std::size_t spilled() const { return spills_.size() - free_spills_.size(); }
 

@@ -339,6 +339,13 @@ class Engine final : public EngineBase {
 
   void process(const Event& ev) {
     const Event e = ev;  // the queue slot is overwritten below
+    if constexpr (Shells) {
+      // A large box: what the predictions after this event read first, requested together.
+      if (gather_) {
+        prefetch_shell(e.owner);
+        if (e.kind == EventKind::pair) prefetch_shell(e.partner);
+      }
+    }
     // A stale prediction is a queue artefact (a resumed run has none of the old ones), so it is
     // not counted among the events: the count is part of the reproducible trajectory.
     if (e.kind == EventKind::pair && particles[e.partner].counter != e.partner_counter) {
@@ -619,6 +626,20 @@ class Engine final : public EngineBase {
     const double reach0 = ci.radius + 2.0 * shell_ + 1e-9;  // a margin of 1e-9 <d> for round-off
     const std::size_t need = static_cast<std::size_t>(27 * members_.capacity());
     if (found_.size() < need) found_.resize(need);
+    if (gather_) {
+      // A large box: the rows and then the candidates' centres are requested all at once.
+      for (int kz = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky)
+          for (int kx = 0; kx < nx; ++kx) members_.prefetch(grid_.index(qx[kx], qy[ky], qz[kz]));
+      for (int kz = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky)
+          for (int kx = 0; kx < nx; ++kx) {
+            const std::int32_t cell = grid_.index(qx[kx], qy[ky], qz[kz]);
+            const std::int32_t* row = members_.row(cell);
+            for (int k = 0, count = members_.count(cell); k < count; ++k)
+              __builtin_prefetch(shell_centre_.data() + row[k]);
+          }
+    }
     int n = 0;
     for (int kz = 0; kz < nz; ++kz)
       for (int ky = 0; ky < ny; ++ky)
@@ -638,6 +659,12 @@ class Engine final : public EngineBase {
             n += in;
           }
         }
+    if (gather_)
+      for (int k = 0; k < n; ++k) {
+        const std::int32_t j = static_cast<std::int32_t>(found_[static_cast<std::size_t>(k)] >> kImageBits);
+        __builtin_prefetch(centre_image_.data() + j);
+        lists_.prefetch(j);
+      }
     for (int k = 0; k < n; ++k) {
       const std::uint32_t e = found_[static_cast<std::size_t>(k)];
       const std::int32_t j = static_cast<std::int32_t>(e >> kImageBits);
@@ -670,6 +697,8 @@ class Engine final : public EngineBase {
   void rebuild_shell(std::int32_t i, double t) {
     const std::size_t ui = static_cast<std::size_t>(i);
     const std::uint32_t* old = lists_.row(i);
+    if (gather_)
+      for (int k = 0, n = lists_.count(i); k < n; ++k) lists_.prefetch(static_cast<std::int32_t>(old[k] >> kImageBits));
     for (int k = 0, n = lists_.count(i); k < n; ++k) {
       const std::int32_t j = static_cast<std::int32_t>(old[k] >> kImageBits);
       lists_.remove_at(j, lists_.position(j, i));
@@ -704,6 +733,13 @@ class Engine final : public EngineBase {
     }
     ++totals.cell_crossings;
     predict(i);
+  }
+
+  // Prefetch hints for what a prediction of i reads first (a large box).
+  void prefetch_shell(std::int32_t i) const {
+    __builtin_prefetch(shell_centre_.data() + i);
+    __builtin_prefetch(centre_image_.data() + i);
+    lists_.prefetch(i);
   }
 
   // Face crossings (wraps), the shell exit, and the pairs of the neighbour list.
