@@ -188,6 +188,32 @@ void BM_CalendarQueue(benchmark::State& state) { run_queue<CalendarQueue>(state)
 BENCHMARK(BM_EventQueue)->Arg(2000)->Arg(30000)->Arg(1000000);
 BENCHMARK(BM_CalendarQueue)->Arg(2000)->Arg(30000)->Arg(1000000);
 
+// ---- the machine's memory latency ---------------------------------------------------------
+
+// One dependent load after another through a random cycle over `range(0)` KiB of 64-byte lines:
+// the latency of the level of the memory hierarchy that holds that much (L2, L3, main memory).
+// The N = 10^6 run is bound by this: its data (380 MB) are in main memory, and each collision
+// waits for several such loads in sequence (docs/performance.md §9).
+void BM_MemoryLatency(benchmark::State& state) {
+  const std::size_t lines = static_cast<std::size_t>(state.range(0)) * 1024 / 64;
+  struct alignas(64) Line {
+    std::size_t next;
+  };
+  std::vector<Line> memory(lines);
+  std::vector<std::size_t> order(lines);
+  for (std::size_t k = 0; k < lines; ++k) order[k] = k;
+  shearcell::Rng rng(7);
+  for (std::size_t k = lines - 1; k > 0; --k) std::swap(order[k], order[rng.next() % (k + 1)]);
+  for (std::size_t k = 0; k < lines; ++k) memory[order[k]].next = order[(k + 1) % lines];
+  std::size_t at = order[0];
+  for (auto _ : state) {
+    for (int k = 0; k < 256; ++k) at = memory[at].next;
+    benchmark::DoNotOptimize(at);
+  }
+  state.SetItemsProcessed(256 * state.iterations());
+}
+BENCHMARK(BM_MemoryLatency)->Arg(256)->Arg(4096)->Arg(32768)->Arg(262144)->Unit(benchmark::kNanosecond);
+
 // ---- whole runs ---------------------------------------------------------------------------
 
 std::vector<std::string> periodic_keys(int n, double nu) {
