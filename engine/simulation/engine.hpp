@@ -359,7 +359,8 @@ class Engine final : public EngineBase {
     if constexpr (Shells) {
       if (e.kind == EventKind::shell) {
         time = std::max(time, e.t);
-        rebuild_shell(e.owner, e.t);
+        if (gather_) rebuild_shell<true>(e.owner, e.t);
+        else rebuild_shell<false>(e.owner, e.t);
         predict(e.owner);
         return;
       }
@@ -614,6 +615,8 @@ class Engine final : public EngineBase {
   // appended to i's list as (j, s) and to j's as (i, -s). `only_above`: only j > i (building all
   // lists at once). The distance test is branch-free (a found partner is written, then kept or
   // overwritten): about one candidate in four is in.
+  // Gather: prefetch (a large box; a separate instance keeps the small boxes' code as it was).
+  template <bool Gather>
   void collect_neighbours(std::int32_t i, bool only_above) {
     const std::size_t ui = static_cast<std::size_t>(i);
     const ShellCentre ci = shell_centre_[ui];
@@ -626,8 +629,8 @@ class Engine final : public EngineBase {
     const double reach0 = ci.radius + 2.0 * shell_ + 1e-9;  // a margin of 1e-9 <d> for round-off
     const std::size_t need = static_cast<std::size_t>(27 * members_.capacity());
     if (found_.size() < need) found_.resize(need);
-    if (gather_) {
-      // A large box: the rows and then the candidates' centres are requested all at once.
+    if constexpr (Gather) {
+      // The rows and then the candidates' centres are requested all at once.
       for (int kz = 0; kz < nz; ++kz)
         for (int ky = 0; ky < ny; ++ky)
           for (int kx = 0; kx < nx; ++kx) members_.prefetch(grid_.index(qx[kx], qy[ky], qz[kz]));
@@ -659,7 +662,7 @@ class Engine final : public EngineBase {
             n += in;
           }
         }
-    if (gather_)
+    if constexpr (Gather)
       for (int k = 0; k < n; ++k) {
         const std::int32_t j = static_cast<std::int32_t>(found_[static_cast<std::size_t>(k)] >> kImageBits);
         __builtin_prefetch(centre_image_.data() + j);
@@ -690,14 +693,15 @@ class Engine final : public EngineBase {
       place_shell(static_cast<std::int32_t>(i), particles[i].position_at(time));
       members_.insert(static_cast<std::int32_t>(i), centre_cell_[i]);
     }
-    for (std::size_t i = 0; i < n; ++i) collect_neighbours(static_cast<std::int32_t>(i), true);
+    for (std::size_t i = 0; i < n; ++i) collect_neighbours<false>(static_cast<std::int32_t>(i), true);
   }
 
   // A new shell about the particle's position at t, and its new neighbour list.
+  template <bool Gather>
   void rebuild_shell(std::int32_t i, double t) {
     const std::size_t ui = static_cast<std::size_t>(i);
     const std::uint32_t* old = lists_.row(i);
-    if (gather_)
+    if constexpr (Gather)
       for (int k = 0, n = lists_.count(i); k < n; ++k) lists_.prefetch(static_cast<std::int32_t>(old[k] >> kImageBits));
     for (int k = 0, n = lists_.count(i); k < n; ++k) {
       const std::int32_t j = static_cast<std::int32_t>(old[k] >> kImageBits);
@@ -707,7 +711,7 @@ class Engine final : public EngineBase {
     members_.remove(i, centre_cell_[ui]);
     place_shell(i, particles[ui].position_at(t));
     members_.insert(i, centre_cell_[ui]);
-    collect_neighbours(i, false);
+    collect_neighbours<Gather>(i, false);
   }
 
   // The stored position crosses a face of the box: wrap it (a change of the stored state, so
