@@ -13,6 +13,13 @@
 #include <immintrin.h>
 #endif
 
+// GCC 12's AVX-512 intrinsics pass _mm512_undefined_pd() as the unused merge operand, which its
+// own -Wmaybe-uninitialized then reports at every inlined use (GCC bug 105593, fixed in 13).
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
+
 namespace shearcell {
 
 namespace {
@@ -74,6 +81,12 @@ __attribute__((target("avx2"))) inline Lanes load_lanes(const Particle* p0, cons
   s.vy = _mm256_permute2f128_pd(b1, b3, 0x20);
   s.radius = _mm256_permute2f128_pd(b1, b3, 0x31);
   return s;
+}
+
+// The least of four lanes, in every lane.
+__attribute__((target("avx2"))) inline __m256d min_of_lanes4(__m256d x) {
+  const __m256d halves = _mm256_min_pd(x, _mm256_permute2f128_pd(x, x, 1));
+  return _mm256_min_pd(halves, _mm256_permute_pd(halves, 5));
 }
 
 template <bool Periodic>
@@ -152,14 +165,25 @@ __attribute__((target("avx2"))) PairHit scan_avx2(const Particle* ps, const Part
     best_t = _mm256_blendv_pd(best_t, t, earlier);
     best_j = _mm256_blendv_pd(best_j, jv, earlier);
   }
-  alignas(32) double ts[4], js[4];
+  // The lanes' earliest (time, then id), without a branch per lane: the least time, the least id
+  // among the lanes at that time (== counts -0 and +0 alike, as better() does), the first such
+  // lane. best_t never holds a NaN (a lane takes only times below its current one).
+  const __m256d t_min = min_of_lanes4(best_t);
+  const double t = _mm256_cvtsd_f64(t_min);
+  if (!(t < kNever)) return PairHit{kNever, -1};
+  const __m256d at_t = _mm256_cmp_pd(best_t, t_min, _CMP_EQ_OQ);
+  const __m256d j_min = min_of_lanes4(_mm256_blendv_pd(_mm256_set1_pd(kNever), best_j, at_t));
+  const int first = __builtin_ctz(static_cast<unsigned>(
+      _mm256_movemask_pd(_mm256_and_pd(at_t, _mm256_cmp_pd(best_j, j_min, _CMP_EQ_OQ)))));
+  alignas(32) double ts[4];
   _mm256_store_pd(ts, best_t);
-  _mm256_store_pd(js, best_j);
-  PairHit hit{kNever, -1};
-  for (int l = 0; l < 4; ++l)
-    if (ts[l] < kNever && better(ts[l], static_cast<std::int32_t>(js[l]), hit))
-      hit = PairHit{ts[l], static_cast<std::int32_t>(js[l])};
-  return hit;
+  return PairHit{ts[first], static_cast<std::int32_t>(_mm256_cvtsd_f64(j_min))};
+}
+
+// The least of eight lanes.
+__attribute__((target("avx512f,avx512vl"))) inline double min_of_lanes8(__m512d x) {
+  const __m256d halves = _mm256_min_pd(_mm512_castpd512_pd256(x), _mm512_extractf64x4_pd(x, 1));
+  return _mm256_cvtsd_f64(min_of_lanes4(halves));
 }
 
 // Eight candidates' first cache lines, one 64-byte load each, transposed to one register per
@@ -257,14 +281,15 @@ __attribute__((target("avx512f,avx512vl"))) PairHit scan_avx512(const Particle* 
     best_t = _mm512_mask_blend_pd(earlier, best_t, t);
     best_j = _mm512_mask_blend_pd(earlier, best_j, jv);
   }
-  alignas(64) double ts[8], js[8];
+  // The lanes' earliest, as in scan_avx2.
+  const double t = min_of_lanes8(best_t);
+  if (!(t < kNever)) return PairHit{kNever, -1};
+  const __mmask8 at_t = _mm512_cmp_pd_mask(best_t, _mm512_set1_pd(t), _CMP_EQ_OQ);
+  const double j = min_of_lanes8(_mm512_mask_blend_pd(at_t, _mm512_set1_pd(kNever), best_j));
+  const int first = __builtin_ctz(static_cast<unsigned>(at_t & _mm512_cmp_pd_mask(best_j, _mm512_set1_pd(j), _CMP_EQ_OQ)));
+  alignas(64) double ts[8];
   _mm512_store_pd(ts, best_t);
-  _mm512_store_pd(js, best_j);
-  PairHit hit{kNever, -1};
-  for (int l = 0; l < 8; ++l)
-    if (ts[l] < kNever && better(ts[l], static_cast<std::int32_t>(js[l]), hit))
-      hit = PairHit{ts[l], static_cast<std::int32_t>(js[l])};
-  return hit;
+  return PairHit{ts[first], static_cast<std::int32_t>(j)};
 }
 #endif
 
