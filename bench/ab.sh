@@ -14,7 +14,7 @@
 # UNTIL: the simulated time each resume runs to. Rates are collisions per CPU second of each
 # resume (startup included: make UNTIL long enough for it not to matter).
 set -euo pipefail
-[[ $# == 4 ]] || { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+[[ $# == 4 ]] || { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 A=$1 B=$2 DIR=$3 UNTIL=$4
 for b in "$A" "$B"; do [[ -x $b ]] || { echo "ab.sh: $b is not an executable" >&2; exit 2; }; done
 [[ -d $DIR ]] || { echo "ab.sh: $DIR is not a run directory" >&2; exit 2; }
