@@ -1,6 +1,7 @@
 // The pair kernels (engine/dynamics/pair_scan.hpp): the AVX2 kernel against the scalar reference
 // bit for bit on random and edge-case candidate lists, both against an independent per-pair
-// computation with flight::pair_contact, and whole runs with either kernel against each other.
+// computation with flight::pair_contact, and whole runs with either kernel against each other;
+// the shell rebuild's neighbour search (find_shells) AVX-512 against scalar and long double.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -174,6 +175,75 @@ TEST(PairScan, EqualTimesGoToTheSmallerId) {
       EXPECT_EQ(h.t, 1.0);
     }
   }
+}
+
+// The shell rebuild's neighbour search (find_shells): the AVX-512 kernel returns the scalar
+// reference's entries in the same order, also written over its own input; both agree with the
+// distances computed in long double wherever the two differ from the reach by more than
+// round-off; the particle itself is never found, and with only_above no smaller id.
+TEST(PairScan, ShellSearchKernelsAgreeAndMatchTheDistances) {
+  KernelScope scope;
+  std::mt19937_64 rng(20261214);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double box[3] = {6.0, 7.0, 8.0};
+  std::vector<ShellCentre> centres(64);
+  int found = 0, out_of_reach = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    for (ShellCentre& c : centres) c = ShellCentre{{box[0] * u(rng), box[1] * u(rng), box[2] * u(rng)}, 0.4 + 0.2 * u(rng)};
+    const std::int32_t self = static_cast<std::int32_t>(rng() % centres.size());
+    const int count = trial % 41;
+    std::vector<std::uint32_t> entries;
+    for (int k = 0; k < count; ++k) {
+      const std::uint32_t j = static_cast<std::uint32_t>(rng() % centres.size());
+      int img[3];
+      for (int& x : img) x = rng() % 2 == 0 ? 0 : static_cast<int>(rng() % 3) - 1;
+      entries.push_back(j << kImageBits | image_code(img[0], img[1], img[2]));
+      // Most candidates about the searching centre (through their image), so that both
+      // outcomes are common and many lie near the reach.
+      if (static_cast<std::int32_t>(j) != self && rng() % 4 != 0)
+        for (int a = 0; a < 3; ++a) centres[j].c[a] = centres[self].c[a] - img[a] * box[a] + 3.0 * (u(rng) - 0.5);
+    }
+    const ShellCentre& me = centres[self];
+    const ShellCandidates c{entries.data(), count, {me.c[0], me.c[1], me.c[2]}, {box[0], box[1], box[2]},
+                            me.radius + 0.5 + 1e-9, self, trial % 3 == 0};
+    std::vector<std::uint32_t> reference(entries.size() + 1);
+    set_pair_kernel(PairKernel::scalar);
+    const int n = find_shells(centres.data(), c, reference.data());
+    reference.resize(static_cast<std::size_t>(n));
+    if (cpu_has_avx512()) {
+      set_pair_kernel(PairKernel::avx512);
+      std::vector<std::uint32_t> in_place = entries;
+      ShellCandidates same = c;
+      same.entry = in_place.data();
+      const int m = find_shells(centres.data(), same, in_place.data());
+      ASSERT_EQ(m, n) << "trial " << trial;
+      in_place.resize(static_cast<std::size_t>(m));
+      ASSERT_EQ(in_place, reference) << "trial " << trial;
+    }
+    // The reference against long-double distances, entry by entry, in order.
+    std::size_t next = 0;
+    for (const std::uint32_t e : entries) {
+      const std::int32_t j = static_cast<std::int32_t>(e >> kImageBits);
+      long double d2 = 0.0L;
+      for (int a = 0; a < 3; ++a) {
+        const long double s = static_cast<long double>(static_cast<int>(e >> (2 * a) & 3u) - 1);
+        const long double d = static_cast<long double>(me.c[a]) - s * box[a] - centres[j].c[a];
+        d2 += d * d;
+      }
+      const long double reach = static_cast<long double>(c.reach0) + centres[j].radius;
+      const bool other = c.only_above ? j > self : j != self;
+      const bool taken = next < reference.size() && reference[next] == e;
+      if (taken) ++next;
+      if (std::abs(static_cast<double>(d2 - reach * reach)) < 1e-12) continue;  // round-off decides
+      EXPECT_EQ(taken, other && d2 < reach * reach) << "trial " << trial << ", candidate " << j;
+      found += taken;
+      out_of_reach += other && !taken;
+    }
+    EXPECT_EQ(next, reference.size()) << "trial " << trial << ": an entry found that is not a candidate";
+  }
+  // Both outcomes must be common, or the comparison says little.
+  EXPECT_GT(found, 5000);
+  EXPECT_GT(out_of_reach, 5000);
 }
 
 // Whole runs with either kernel: the same trajectory, bit for bit (periodic polydisperse; the

@@ -291,6 +291,52 @@ __attribute__((target("avx512f,avx512vl"))) PairHit scan_avx512(const Particle* 
   _mm512_store_pd(ts, best_t);
   return PairHit{ts[first], static_cast<std::int32_t>(j)};
 }
+
+// find_shells, eight candidates at a time: two centres per 512-bit register (32-byte loads),
+// transposed to one register per field; the passing entries compress-stored in order.
+__attribute__((target("avx512f,avx512vl"))) int find_shells_avx512(const ShellCentre* centres,
+                                                                   const ShellCandidates& c, std::uint32_t* out) {
+  const __m512d cx = _mm512_set1_pd(c.centre[0]), cy = _mm512_set1_pd(c.centre[1]), cz = _mm512_set1_pd(c.centre[2]);
+  const __m512d box_x = _mm512_set1_pd(c.box[0]), box_y = _mm512_set1_pd(c.box[1]), box_z = _mm512_set1_pd(c.box[2]);
+  const __m512d reach0 = _mm512_set1_pd(c.reach0);
+  const __m256i self = _mm256_set1_epi32(c.self);
+  const __m256i three = _mm256_set1_epi32(3), one = _mm256_set1_epi32(1);
+  int n = 0;
+  for (int k = 0; k < c.count; k += 8) {
+    const int left = std::min(8, c.count - k);
+    const __mmask8 valid = static_cast<__mmask8>((1u << left) - 1u);
+    const __m256i e = _mm256_maskz_loadu_epi32(valid, c.entry + k);
+    alignas(32) std::uint32_t ids[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ids), _mm256_srli_epi32(e, kImageBits));
+    const double* q[8];
+    for (int l = 0; l < 8; ++l) q[l] = centres[l < left ? ids[l] : ids[0]].c;
+    // Lanes in order 0..7 after the transpose: [q0 | q2], [q1 | q3], [q4 | q6], [q5 | q7].
+    const __m512d z0 = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(q[0])), _mm256_load_pd(q[2]), 1);
+    const __m512d z1 = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(q[1])), _mm256_load_pd(q[3]), 1);
+    const __m512d z2 = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(q[4])), _mm256_load_pd(q[6]), 1);
+    const __m512d z3 = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(q[5])), _mm256_load_pd(q[7]), 1);
+    const __m512d t0 = _mm512_unpacklo_pd(z0, z1), t1 = _mm512_unpackhi_pd(z0, z1);
+    const __m512d t2 = _mm512_unpacklo_pd(z2, z3), t3 = _mm512_unpackhi_pd(z2, z3);
+    const __m512d jx = _mm512_shuffle_f64x2(t0, t2, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m512d jz = _mm512_shuffle_f64x2(t0, t2, _MM_SHUFFLE(3, 1, 3, 1));
+    const __m512d jy = _mm512_shuffle_f64x2(t1, t3, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m512d jr = _mm512_shuffle_f64x2(t1, t3, _MM_SHUFFLE(3, 1, 3, 1));
+    const __m256i sx = _mm256_sub_epi32(_mm256_and_si256(e, three), one);
+    const __m256i sy = _mm256_sub_epi32(_mm256_and_si256(_mm256_srli_epi32(e, 2), three), one);
+    const __m256i sz = _mm256_sub_epi32(_mm256_and_si256(_mm256_srli_epi32(e, 4), three), one);
+    const __m512d dx = _mm512_sub_pd(_mm512_sub_pd(cx, _mm512_mul_pd(_mm512_cvtepi32_pd(sx), box_x)), jx);
+    const __m512d dy = _mm512_sub_pd(_mm512_sub_pd(cy, _mm512_mul_pd(_mm512_cvtepi32_pd(sy), box_y)), jy);
+    const __m512d dz = _mm512_sub_pd(_mm512_sub_pd(cz, _mm512_mul_pd(_mm512_cvtepi32_pd(sz), box_z)), jz);
+    const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d reach = _mm512_add_pd(reach0, jr);
+    const __m256i j = _mm256_srli_epi32(e, kImageBits);
+    const __mmask8 other = c.only_above ? _mm256_cmpgt_epi32_mask(j, self) : _mm256_cmpneq_epi32_mask(j, self);
+    const __mmask8 in = _mm512_cmp_pd_mask(d2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ) & other & valid;
+    _mm256_mask_compressstoreu_epi32(out + n, in, e);
+    n += __builtin_popcount(static_cast<unsigned>(in));
+  }
+  return n;
+}
 #endif
 
 }  // namespace
@@ -378,6 +424,30 @@ PairHit scan_pairs(const Particle* ps, const Particle& a, const PairCandidates& 
   }
 #endif
   return scan_pairs_scalar<Periodic>(ps, a, c);
+}
+
+int find_shells_scalar(const ShellCentre* centres, const ShellCandidates& c, std::uint32_t* out) {
+  int n = 0;
+  for (int k = 0; k < c.count; ++k) {
+    const std::uint32_t e = c.entry[k];
+    const std::int32_t j = static_cast<std::int32_t>(e >> kImageBits);
+    const ShellCentre& cj = centres[j];
+    const double dx = (c.centre[0] - (static_cast<int>(e & 3u) - 1) * c.box[0]) - cj.c[0];
+    const double dy = (c.centre[1] - (static_cast<int>(e >> 2 & 3u) - 1) * c.box[1]) - cj.c[1];
+    const double dz = (c.centre[2] - (static_cast<int>(e >> 4 & 3u) - 1) * c.box[2]) - cj.c[2];
+    const double reach = c.reach0 + cj.radius;
+    const bool in = (dx * dx + dy * dy) + dz * dz < reach * reach && (c.only_above ? j > c.self : j != c.self);
+    out[n] = e;  // kept or overwritten: no branch
+    n += in;
+  }
+  return n;
+}
+
+int find_shells(const ShellCentre* centres, const ShellCandidates& c, std::uint32_t* out) {
+#if defined(__x86_64__)
+  if (kernel_in_use() == PairKernel::avx512) return find_shells_avx512(centres, c, out);
+#endif
+  return find_shells_scalar(centres, c, out);
 }
 
 template PairHit scan_pairs<true>(const Particle*, const Particle&, const PairCandidates&);

@@ -58,6 +58,32 @@ bool cpu_has_avx512();
 template <bool Periodic>
 PairHit scan_pairs(const Particle* particles, const Particle& a, const PairCandidates& c);
 
+// The neighbour search of a shell rebuild (the periodic engine's neighbour shells): a shell's
+// centre, folded into the box, and its particle's radius.
+struct alignas(32) ShellCentre {
+  double c[3];
+  double radius;
+};
+// Candidates for a rebuild: entries j << 6 | image code (of the grid cell j was found in, about
+// the searching shell's centre) and the searching shell: j's shell overlaps it when
+// |centre - s * box - c_j|^2 < (reach0 + radius_j)^2, computed as ((dx^2 + dy^2) + dz^2) with
+// dx = (centre_x - s_x box_x) - c_jx, and j != self (or j > self with only_above).
+struct ShellCandidates {
+  const std::uint32_t* entry;
+  int count;
+  double centre[3];
+  double box[3];
+  double reach0;
+  std::int32_t self;
+  bool only_above;
+};
+// The entries that pass, in their order, written to out[0, n) (out may be c.entry itself: entry
+// k is read before out[n <= k] is written); returns n. Scalar, or AVX-512 eight at a time (the
+// same IEEE operations, so the same entries), as pair_kernel() says (AVX2 takes the scalar path).
+int find_shells(const ShellCentre* centres, const ShellCandidates& c, std::uint32_t* out);
+// The reference, whatever pair_kernel() says.
+int find_shells_scalar(const ShellCentre* centres, const ShellCandidates& c, std::uint32_t* out);
+
 // The reference kernel, whatever pair_kernel() says.
 template <bool Periodic>
 PairHit scan_pairs_scalar(const Particle* particles, const Particle& a, const PairCandidates& c);

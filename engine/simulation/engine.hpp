@@ -613,8 +613,8 @@ class Engine final : public EngineBase {
   // The particles whose shells overlap i's, from the 27 cells about its centre's cell, each with
   // the image s (box lengths) that brings it next to i in the particles' own coordinates:
   // appended to i's list as (j, s) and to j's as (i, -s). `only_above`: only j > i (building all
-  // lists at once). The distance test is branch-free (a found partner is written, then kept or
-  // overwritten): about one candidate in four is in.
+  // lists at once). The candidates are gathered from the cells first and tested by
+  // find_shells (pair_scan.hpp: scalar, or eight at a time): about one in four is in.
   // Gather: prefetch (a large box; a separate instance keeps the small boxes' code as it was).
   template <bool Gather>
   void collect_neighbours(std::int32_t i, bool only_above) {
@@ -627,41 +627,33 @@ class Engine final : public EngineBase {
     const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
     const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
     const double reach0 = ci.radius + 2.0 * shell_ + 1e-9;  // a margin of 1e-9 <d> for round-off
-    const std::size_t need = static_cast<std::size_t>(27 * members_.capacity());
+    // Four slots more: rows are copied four at a time even where the last cell holds fewer.
+    const std::size_t need = static_cast<std::size_t>(27 * members_.capacity() + 4);
     if (found_.size() < need) found_.resize(need);
-    if constexpr (Gather) {
-      // The rows and then the candidates' centres are requested all at once.
+    if constexpr (Gather)
       for (int kz = 0; kz < nz; ++kz)
         for (int ky = 0; ky < ny; ++ky)
           for (int kx = 0; kx < nx; ++kx) members_.prefetch(grid_.index(qx[kx], qy[ky], qz[kz]));
-      for (int kz = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky)
-          for (int kx = 0; kx < nx; ++kx) {
-            const std::int32_t cell = grid_.index(qx[kx], qy[ky], qz[kz]);
-            const std::int32_t* row = members_.row(cell);
-            for (int k = 0, count = members_.count(cell); k < count; ++k)
-              __builtin_prefetch(shell_centre_.data() + row[k]);
-          }
-    }
-    int n = 0;
+    // The candidates: the 27 cells' members, each entry with its cell's image code. Every row has
+    // at least four readable slots, so four are copied whatever the count (the next row's entries
+    // overwrite the surplus): no loop exit to mispredict per cell, which holds ~2.6 particles.
+    std::uint32_t* cand = found_.data();
+    int m = 0;
     for (int kz = 0; kz < nz; ++kz)
       for (int ky = 0; ky < ny; ++ky)
         for (int kx = 0; kx < nx; ++kx) {
           const std::int32_t cell = grid_.index(qx[kx], qy[ky], qz[kz]);
           const std::int32_t* row = members_.row(cell);
           const int count = members_.count(cell);
-          const double ox = ci.c[0] - sx[kx] * box_[0], oy = ci.c[1] - sy[ky] * box_[1], oz = ci.c[2] - sz[kz] * box_[2];
           const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
-          for (int k = 0; k < count; ++k) {
-            const std::int32_t j = row[k];
-            const ShellCentre& cj = shell_centre_[static_cast<std::size_t>(j)];
-            const double dx = ox - cj.c[0], dy = oy - cj.c[1], dz = oz - cj.c[2];
-            const double reach = reach0 + cj.radius;
-            const bool in = dx * dx + dy * dy + dz * dz < reach * reach && (only_above ? j > i : j != i);
-            found_[static_cast<std::size_t>(n)] = static_cast<std::uint32_t>(j) << kImageBits | code;
-            n += in;
-          }
+          for (int k = 0; k < 4; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
+          for (int k = 4; k < count; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
+          if constexpr (Gather)
+            for (int k = 0; k < count; ++k) __builtin_prefetch(shell_centre_.data() + row[k]);
+          m += count;
         }
+    const ShellCandidates sc{cand, m, {ci.c[0], ci.c[1], ci.c[2]}, {box_[0], box_[1], box_[2]}, reach0, i, only_above};
+    const int n = find_shells(shell_centre_.data(), sc, cand);
     if constexpr (Gather)
       for (int k = 0; k < n; ++k) {
         const std::int32_t j = static_cast<std::int32_t>(found_[static_cast<std::size_t>(k)] >> kImageBits);
@@ -933,10 +925,6 @@ class Engine final : public EngineBase {
   // Neighbour shells (periodic box).
   double shell_ = 0.0;
   double face_[3] = {0.0, 0.0, 0.0};
-  struct alignas(32) ShellCentre {
-    double c[3];
-    double radius;
-  };
   std::vector<ShellCentre> shell_centre_;
   std::vector<std::uint32_t> found_;
   std::vector<std::int32_t> centre_cell_;
