@@ -1,5 +1,5 @@
-// The pair kernels (engine/dynamics/pair_scan.hpp): the AVX2 kernel against the scalar reference
-// bit for bit on random and edge-case candidate lists, both against an independent per-pair
+// The pair kernels (engine/dynamics/pair_scan.hpp): the AVX2 and AVX-512 kernels against the scalar
+// reference bit for bit on random and edge-case candidate lists, both against an independent per-pair
 // computation with flight::pair_contact, and whole runs with either kernel against each other;
 // the shell rebuild's neighbour search (find_shells) AVX-512 against scalar and long double.
 #include <gtest/gtest.h>

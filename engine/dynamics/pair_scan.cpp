@@ -387,9 +387,9 @@ PairHit scan_pairs_scalar(const Particle* ps, const Particle& a, const PairCandi
     double dy = (a.r[1] + a.v[1] * sa) - (b.r[1] + b.v[1] * sb);
     double dz = (a.r[2] + a.v[2] * sa) - (b.r[2] + b.v[2] * sb);
     if constexpr (Periodic) {
-      dx -= (static_cast<int>(e & 3u) - 1) * c.box[0];
-      dy -= (static_cast<int>(e >> 2 & 3u) - 1) * c.box[1];
-      dz -= (static_cast<int>(e >> 4 & 3u) - 1) * c.box[2];
+      dx -= image_shift(e, 0) * c.box[0];
+      dy -= image_shift(e, 1) * c.box[1];
+      dz -= image_shift(e, 2) * c.box[2];
     }
     const double dvx = a.v[0] - b.v[0], dvy = a.v[1] - b.v[1], dvz = a.v[2] - b.v[2];
     const double bd = (dx * dvx + dy * dvy) + dz * dvz;
@@ -432,9 +432,9 @@ int find_shells_scalar(const ShellCentre* centres, const ShellCandidates& c, std
     const std::uint32_t e = c.entry[k];
     const std::int32_t j = static_cast<std::int32_t>(e >> kImageBits);
     const ShellCentre& cj = centres[j];
-    const double dx = (c.centre[0] - (static_cast<int>(e & 3u) - 1) * c.box[0]) - cj.c[0];
-    const double dy = (c.centre[1] - (static_cast<int>(e >> 2 & 3u) - 1) * c.box[1]) - cj.c[1];
-    const double dz = (c.centre[2] - (static_cast<int>(e >> 4 & 3u) - 1) * c.box[2]) - cj.c[2];
+    const double dx = (c.centre[0] - image_shift(e, 0) * c.box[0]) - cj.c[0];
+    const double dy = (c.centre[1] - image_shift(e, 1) * c.box[1]) - cj.c[1];
+    const double dz = (c.centre[2] - image_shift(e, 2) * c.box[2]) - cj.c[2];
     const double reach = c.reach0 + cj.radius;
     const bool in = (dx * dx + dy * dy) + dz * dz < reach * reach && (c.only_above ? j > c.self : j != c.self);
     out[n] = e;  // kept or overwritten: no branch

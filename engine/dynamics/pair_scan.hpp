@@ -36,6 +36,9 @@ inline constexpr std::uint32_t image_code(int sx, int sy, int sz) {
   return static_cast<std::uint32_t>((sx + 1) | (sy + 1) << 2 | (sz + 1) << 4);
 }
 
+// The image s_a (-1, 0, +1) an entry holds for axis a.
+inline constexpr int image_shift(std::uint32_t entry, int axis) { return static_cast<int>(entry >> (2 * axis) & 3u) - 1; }
+
 // The earliest contact found: partner id (-1 for none) and its time (+inf for none).
 struct PairHit {
   double t;

@@ -665,7 +665,7 @@ class Engine final : public EngineBase {
       const std::int32_t j = static_cast<std::int32_t>(e >> kImageBits);
       const auto ij = centre_image_[static_cast<std::size_t>(j)];
       int s[3];
-      for (int a = 0; a < 3; ++a) s[a] = static_cast<int>(e >> (2 * a) & 3u) - 1 + ii[a] - ij[a];
+      for (int a = 0; a < 3; ++a) s[a] = image_shift(e, a) + ii[a] - ij[a];
       if (std::abs(s[0]) > 1 || std::abs(s[1]) > 1 || std::abs(s[2]) > 1)
         throw SimulationError("neighbour shells: particles " + std::to_string(i) + " and " + std::to_string(j) +
                               " overlap through an image beyond the next box");
