@@ -107,6 +107,10 @@ if(SHEARCELL_BUILD_BENCH)
   endif()
 endif()
 
+# --- the event loop's rate on a saved state (docs/performance.md §9.1)
+add_executable(loop_rate bench/loop_rate.cpp)
+target_link_libraries(loop_rate PRIVATE shearcell_engine)
+
 # --- long-run soak driver (reliability; not a test: scripts/soak.sh runs it)
 add_executable(soak bench/soak.cpp)
 target_link_libraries(soak PRIVATE shearcell_engine)

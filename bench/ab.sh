@@ -22,6 +22,10 @@ command -v jq >/dev/null || { echo "ab.sh: needs jq" >&2; exit 2; }
 command -v taskset >/dev/null || { echo "ab.sh: needs taskset (Debian package util-linux)" >&2; exit 2; }
 [[ -x /usr/bin/time ]] || { echo "ab.sh: needs /usr/bin/time (Debian package time)" >&2; exit 2; }
 export SHEARCELL_NO_FSYNC=1
+info_out=$("$A" info "$DIR" --json 2>&1) || { echo "ab.sh: $info_out" >&2; exit 2; }
+t_dir=$(jq .time <<<"$info_out")
+awk -v u="$UNTIL" -v t="$t_dir" 'BEGIN {exit !(u + 0 == u && u > t)}' ||
+  { echo "ab.sh: UNTIL = $UNTIL must be a time after the run's $t_dir s" >&2; exit 2; }
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/shearcell-ab.XXXXXX")
 trap 'rm -rf "$WORK"' EXIT
 
@@ -33,12 +37,16 @@ rate() {
   taskset -c "$core" /usr/bin/time -f "%U %S" -o "$WORK/$tag.time" "$bin" resume "$WORK/$tag" --until "$UNTIL" \
     >"$WORK/$tag.log" 2>&1 || { echo "ab.sh: $bin failed:" >&2; tail -3 "$WORK/$tag.log" >&2; return 1; }
   c1=$("$bin" info "$WORK/$tag" --json | jq .collisions)
+  if ((c1 <= c0)); then echo "ab.sh: $DIR is already at or past UNTIL = $UNTIL (no collisions to time)" >&2; return 1; fi
   awk -v c=$((c1 - c0)) '{print c / ($1 + $2)}' "$WORK/$tag.time"
 }
 pair() {  # pair BIN0 BIN1 TAG: concurrently, BIN0 on core 0 and BIN1 on core 1
   rate "$1" 0 "$3-0" >"$WORK/$3-0.rate" & local p0=$!
   rate "$2" 1 "$3-1" >"$WORK/$3-1.rate" & local p1=$!
-  wait $p0 && wait $p1
+  local ok=0
+  wait $p0 || ok=1
+  wait $p1 || ok=1
+  return $ok
 }
 pair "$A" "$B" first
 pair "$B" "$A" second
