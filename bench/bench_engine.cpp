@@ -222,12 +222,6 @@ std::vector<std::string> periodic_keys(int n, double nu) {
           "particles.mu=0"};
 }
 
-std::uint64_t collisions(const Totals& t) {
-  std::uint64_t c = t.pair_collisions + t.glued_collisions;
-  for (auto w : t.wall_collisions) c += w;
-  return c;
-}
-
 // An equilibrated simulation per configuration, built once per process (the 32000-particle one
 // takes seconds to pack and equilibrate), shared by the benchmarks of that configuration. The
 // observers a benchmark adds stay registered, so each configuration has one benchmark only.
@@ -236,8 +230,8 @@ Simulation& equilibrated(const std::vector<std::string>& keys) {
   auto& sim = cache[keys];
   if (!sim) {
     sim = std::make_unique<Simulation>(parse_config_text("", keys));
-    const std::uint64_t target = collisions(sim->totals()) + 20 * sim->particles().size();
-    while (collisions(sim->totals()) < target) sim->run_events(10000);
+    const std::uint64_t target = sim->totals().collisions() + 20 * sim->particles().size();
+    while (sim->totals().collisions() < target) sim->run_events(10000);
   }
   return *sim;
 }
@@ -249,7 +243,7 @@ void run_chunks(benchmark::State& state, Simulation& sim, std::uint64_t chunk) {
   const Totals before = sim.totals();
   for (auto _ : state) sim.run_events(chunk);
   const Totals& after = sim.totals();
-  const auto c = static_cast<double>(collisions(after) - collisions(before));
+  const auto c = static_cast<double>(after.collisions() - before.collisions());
   const auto e = static_cast<double>(after.events - before.events);
   state.counters["collisions/s"] = benchmark::Counter(c, benchmark::Counter::kIsRate);
   state.counters["events/s"] = benchmark::Counter(e, benchmark::Counter::kIsRate);

@@ -35,12 +35,6 @@ double thread_cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-std::uint64_t collisions(const Totals& t) {
-  std::uint64_t c = t.pair_collisions + t.glued_collisions;
-  for (auto w : t.wall_collisions) c += w;
-  return c;
-}
-
 long positive(const char* text, const char* what) {
   char* end = nullptr;
   const long v = std::strtol(text, &end, 10);
@@ -62,11 +56,11 @@ int run(int argc, char** argv) {
               sim.particles().size(), sim.time(), thread_cpu_seconds() - c0);
   std::vector<double> rates;
   for (int k = 0; k < chunks; ++k) {
-    const std::uint64_t before = collisions(sim.totals());
+    const std::uint64_t before = sim.totals().collisions();
     const double t0 = thread_cpu_seconds();
     sim.run_events(events);
     const double cpu = thread_cpu_seconds() - t0;
-    const std::uint64_t done = collisions(sim.totals()) - before;
+    const std::uint64_t done = sim.totals().collisions() - before;
     rates.push_back(static_cast<double>(done) / cpu);
     std::printf("chunk %d: %llu collisions in %.3f CPU s: %.4g collisions/s\n", k,
                 static_cast<unsigned long long>(done), cpu, rates.back());

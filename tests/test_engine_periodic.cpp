@@ -33,11 +33,7 @@ void check_next_collision_against_brute_force(const Config& config, int trials) 
     ASSERT_TRUE(std::isfinite(ref.t)) << "seed " << config.run.seed;
     const double window = 1e-9;
     Simulation a(config, sim.state());
-    const auto collisions = [](const Totals& t) {
-      std::uint64_t c = t.pair_collisions + t.glued_collisions;
-      for (auto w : t.wall_collisions) c += w;
-      return c;
-    };
+    const auto collisions = [](const Totals& t) { return t.collisions(); };
     const std::uint64_t before = collisions(a.totals());
     a.run_until(ref.t - window);
     ASSERT_EQ(collisions(a.totals()), before) << "a collision before the brute-force earliest one at t = "

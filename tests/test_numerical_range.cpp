@@ -107,9 +107,7 @@ class BottomImpulse : public Observer {
 };
 
 std::uint64_t collisions(const Totals& t) {
-  std::uint64_t c = 2 * t.pair_collisions + t.glued_collisions;  // particle participations
-  for (auto w : t.wall_collisions) c += w;
-  return c;
+  return 2 * t.pair_collisions + t.surface_collisions();  // particle participations
 }
 
 struct Sample {

@@ -78,11 +78,9 @@ int command_info(const std::string& path, bool json, std::ostream& out) {
         .add("cell", static_cast<unsigned long long>(t.cell_crossings))
         .add("stale", static_cast<unsigned long long>(t.stale_events))
         .add("total", static_cast<unsigned long long>(t.events));
-    unsigned long long walls = t.glued_collisions;
-    for (auto w : t.wall_collisions) walls += w;
     o.add("checkpoint_time", s.time)
         .add("events", events)
-        .add("collisions", static_cast<unsigned long long>(t.pair_collisions) + walls);
+        .add("collisions", static_cast<unsigned long long>(t.collisions()));
     if (h.geometry == "periodic" && t.ke_integral > 0.0) {
       const double volume = h.box[0] * h.box[1] * h.box[2];
       const double elapsed = s.time - t.measure_from;

@@ -39,9 +39,7 @@ void SeriesObserver::sample(double t, const SampleView& ps) {
   row.torque_glued = totals_.torque_glued;
   row.events = static_cast<std::int64_t>(totals_.events);
   row.collisions_pp = static_cast<std::int64_t>(totals_.pair_collisions);
-  std::uint64_t walls = totals_.glued_collisions;
-  for (auto w : totals_.wall_collisions) walls += w;
-  row.collisions_wall = static_cast<std::int64_t>(walls);
+  row.collisions_wall = static_cast<std::int64_t>(totals_.surface_collisions());
   row.yb = bottom_(t);
   out_.append_series(row);
 }

@@ -14,6 +14,14 @@ struct Totals {
   std::uint64_t cell_crossings = 0;
   std::uint64_t stale_events = 0;       // popped events found invalid and re-predicted
 
+  // Collisions with the walls and the glued particles; every collision (pairs too).
+  std::uint64_t surface_collisions() const {
+    std::uint64_t c = glued_collisions;
+    for (const std::uint64_t w : wall_collisions) c += w;
+    return c;
+  }
+  std::uint64_t collisions() const { return pair_collisions + surface_collisions(); }
+
   // Net energy given to the particles by each wall (kinetic energy change in its collisions),
   // and the energy dissipated in those collisions; work + dissipated = J . u (the wall's work).
   std::array<double, 4> work{};
