@@ -43,7 +43,9 @@ void check_next_collision_against_brute_force(const Config& config, int trials) 
                                                   << " at t = " << ref.t << " (trial " << trial << ")";
     const std::vector<Particle> after = a.streamed_particles();
     EXPECT_NE(after[ref.i].v, now[ref.i].v) << "particle " << ref.i << " did not collide (trial " << trial << ")";
-    if (ref.j >= 0) EXPECT_NE(after[ref.j].v, now[ref.j].v) << "particle " << ref.j << " did not collide";
+    if (ref.j >= 0) {
+      EXPECT_NE(after[ref.j].v, now[ref.j].v) << "particle " << ref.j << " did not collide";
+    }
   }
 }
 

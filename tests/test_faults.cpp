@@ -402,7 +402,7 @@ TEST(FlushKills, AKillBeforeWritesOfAFlushLeavesAResumableFile) {
   int points = 0;
   // Three flushes of `before` wall records each, then one of `batch` more: within one wall chunk
   // (65536 records), and across a chunk boundary.
-  for (const auto [before, batch] : {std::pair<std::uint64_t, std::uint64_t>{3000, 3000}, {21000, 3000}}) {
+  for (const auto& [before, batch] : {std::pair<std::uint64_t, std::uint64_t>{3000, 3000}, {21000, 3000}}) {
     RunLengths base{};
     {
       RunFileWriter w = RunFileWriter::create(pristine, h, layout);
