@@ -2,7 +2,8 @@
 // (event_queue.hpp) on random update sequences shaped like an event loop's: after every update
 // both must return the same earliest event under the total order of event.hpp, including equal
 // times, events in the past, far-future events beyond the calendar's window, events at +inf,
-// and long quiet stretches (sudden jumps of time).
+// and long quiet stretches (sudden jumps of time); and with a look-ahead (set_lead: more bins in
+// the heap, bin links deferred), which must change nothing but the cost.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -35,13 +36,15 @@ void expect_same_top(EventQueue& heap, CalendarQueue& calendar, int step, std::u
 
 // cooling: the events' spacing grows 10^4-fold over the sequence (a cooling granular gas),
 // which makes the calendar size its bins anew.
-std::uint64_t run_sequence(std::size_t n, std::uint64_t seed, int steps, bool cooling = false) {
+// lead: the look-ahead (0: none); its prefetch hints are taken every step, as the engine does.
+std::uint64_t run_sequence(std::size_t n, std::uint64_t seed, int steps, bool cooling = false, std::size_t lead = 0) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   EventQueue heap;
   CalendarQueue calendar;
   heap.reset(n);
   calendar.reset(n);
+  calendar.set_lead(lead);
   double now = 0.0, scale = 1.0;
   const auto draw = [&](double now, std::int32_t owner) {
     Event e;
@@ -67,10 +70,23 @@ std::uint64_t run_sequence(std::size_t n, std::uint64_t seed, int steps, bool co
     expect_same_top(heap, calendar, step, seed);
     if (::testing::Test::HasFatalFailure()) return calendar.calibrations();
     if (cooling) scale = std::pow(1e4, static_cast<double>(step) / steps);
+    calendar.prefetch_bins(2);
+    std::size_t entered = 0;
+    calendar.take_entered([&](std::int32_t i) {
+      ++entered;
+      ASSERT_TRUE(i >= 0 && static_cast<std::size_t>(i) < n) << "step " << step << ": entered id " << i;
+    });
+    if (::testing::Test::HasFatalFailure()) return calendar.calibrations();
+    if (lead == 0 && entered != 0) {
+      ADD_FAILURE() << "step " << step << ": " << entered << " ids handed out without a look-ahead";
+      return calendar.calibrations();
+    }
     const Event top = heap.top();
     if (top.t < kInf) now = std::max(now, top.t);
-    // The top event's owner gets a new event, and now and then a few others too.
-    const int updates = 1 + (rng() % 4 == 0 ? static_cast<int>(rng() % 3) : 0);
+    // The top event's owner gets a new event, now and then a few others too, and every 1000
+    // steps a hundred (more than the deferred links the look-ahead holds).
+    int updates = 1 + (rng() % 4 == 0 ? static_cast<int>(rng() % 3) : 0);
+    if (step % 1000 == 999) updates = 100;
     for (int k = 0; k < updates; ++k) {
       const std::int32_t i = k == 0 ? top.owner : static_cast<std::int32_t>(rng() % n);
       Event e = draw(now, i);
@@ -97,6 +113,18 @@ TEST(CalendarQueue, SameEarliestEventWhileTheSpacingChanges) {
     if (HasFatalFailure()) return;
     EXPECT_GE(calibrations, 2u) << "the bins were never sized anew: the test misses its point";
   }
+}
+
+TEST(CalendarQueue, SameEarliestEventWithALookAhead) {
+  for (const std::size_t lead : {std::size_t{1}, std::size_t{24}, std::size_t{200}})
+    for (const std::size_t n : {std::size_t{3}, std::size_t{1000}, std::size_t{5000}}) {
+      SCOPED_TRACE("lead = " + std::to_string(lead) + ", n = " + std::to_string(n));
+      run_sequence(n, 7, 40000, false, lead);
+      if (HasFatalFailure()) return;
+    }
+  const std::uint64_t calibrations = run_sequence(2000, 8, 200000, true, 24);
+  if (HasFatalFailure()) return;
+  EXPECT_GE(calibrations, 2u) << "the bins were never sized anew: the test misses its point";
 }
 
 TEST(CalendarQueue, AllEventsAtInfinity) {

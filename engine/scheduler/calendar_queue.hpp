@@ -8,6 +8,7 @@
 // different bins have different times, so the queue returns exactly the event the heap returns:
 // the bin width only changes the cost, never the order (tests/test_calendar_queue.cpp compares
 // them on random sequences).
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -27,6 +28,8 @@ class CalendarQueue {
     prev_.assign(n, -1);
     hpos_.assign(n, -1);
     heap_.clear();
+    entered_.clear();
+    n_pending_ = 0;
     std::size_t bins = 16;
     while (bins < n) bins *= 2;
     head_.assign(bins, -1);
@@ -44,7 +47,9 @@ class CalendarQueue {
   const Event& of(std::int32_t i) const { return events_[static_cast<std::size_t>(i)]; }
 
   const Event& top() {
-    while (heap_.empty()) {
+    // With a look-ahead, bins move into the heap until it holds `lead` events (or no bin holds
+    // any); otherwise only when it is empty.
+    while (heap_.empty() || (heap_.size() < lead_ && in_bins_ > 0)) {
       if (in_bins_ == 0) {
         if (!recalibrate()) return earliest_of_all();  // no finite event at all
         continue;
@@ -52,6 +57,59 @@ class CalendarQueue {
       advance();
     }
     return events_[static_cast<std::size_t>(heap_.front().id)];
+  }
+
+  // Look-ahead for a caller that prefetches what the next events will read (the periodic engine
+  // in a large box): top() keeps about `lead` events in the heap, the next ones in time, and
+  // take_entered() hands out the particles whose events moved from the bins into the heap since
+  // its last call. Only the cost changes: the heap holds exactly the events of the bins up to the
+  // current one, whichever that is, so the order of the events is the same.
+  void set_lead(std::size_t lead) {
+    link_pending();
+    lead_ = lead;
+    entered_.clear();
+  }
+  template <class F>
+  void take_entered(F&& f) {
+    for (const std::int32_t i : entered_) f(i);
+    entered_.clear();
+  }
+  // Prefetch hint along the bins ahead of the current one (a look-ahead queue): each call takes
+  // `steps` steps through their lists, each reading the link the step before requested, and
+  // requests the next link and its event, which advance() reads when the bin becomes current.
+  // Lists that change meanwhile only misdirect a hint.
+  void prefetch_bins(int steps) {
+    for (int s = 0; s < steps; ++s) {
+      if (walk_bin_ <= current_) {
+        walk_bin_ = current_ + 1;
+        walk_at_ = -1;
+      }
+      if (walk_bin_ - current_ > kWalkBins) return;
+      const std::int32_t next = walk_at_ < 0 ? head_[static_cast<std::size_t>(walk_bin_ & mask_)]
+                                             : next_[static_cast<std::size_t>(walk_at_)];
+      walk_at_ = next;
+      if (next < 0) {
+        ++walk_bin_;
+        continue;
+      }
+      __builtin_prefetch(next_.data() + next);
+      __builtin_prefetch(events_.data() + next);
+      __builtin_prefetch(where_.data() + next);
+      __builtin_prefetch(hpos_.data() + next);
+    }
+  }
+  // Prefetch hints: what removing i's event reads first (its place), then (once that has
+  // arrived) the links of its neighbours in its list.
+  void prefetch(std::int32_t i) const {
+    __builtin_prefetch(where_.data() + i);
+    __builtin_prefetch(next_.data() + i);
+    __builtin_prefetch(prev_.data() + i);
+  }
+  void prefetch_links(std::int32_t i) const {
+    const std::size_t u = static_cast<std::size_t>(i);
+    if (where_[u] == kHeap) return;
+    if (prev_[u] >= 0) __builtin_prefetch(next_.data() + prev_[u]);
+    if (next_[u] >= 0) __builtin_prefetch(prev_.data() + next_[u]);
   }
 
   void set(std::int32_t i, const Event& e) {
@@ -65,6 +123,7 @@ class CalendarQueue {
  private:
   static constexpr std::int32_t kOverflow = -2;
   static constexpr std::int32_t kHeap = -1;
+  static constexpr std::int32_t kPending = -3;
   struct Node {
     double t;
     std::int32_t id;
@@ -107,9 +166,17 @@ class CalendarQueue {
       heap_push(i);
     } else if (b - current_ <= mask_) {
       const std::int32_t slot = static_cast<std::int32_t>(b & mask_);
+      ++in_bins_;
+      if (lead_ > 0) {
+        // Linked in later (link_pending), when the bin's head, requested now, has arrived.
+        if (n_pending_ == pending_.size()) link_pending();
+        where_[u] = kPending;
+        pending_[n_pending_++] = Pending{slot, i};
+        __builtin_prefetch(head_.data() + slot);
+        return;
+      }
       where_[u] = slot;
       push_list(head_[static_cast<std::size_t>(slot)], i);
-      ++in_bins_;
     } else {
       where_[u] = kOverflow;
       push_list(overflow_, i);
@@ -122,6 +189,11 @@ class CalendarQueue {
     const std::int32_t w = where_[u];
     if (w == kHeap) {
       heap_erase(i);
+    } else if (w == kPending) {
+      std::size_t k = 0;
+      while (pending_[k].id != i) ++k;
+      pending_[k] = pending_[--n_pending_];
+      --in_bins_;
     } else if (w == kOverflow) {
       unlink(overflow_, i);
       --overflow_size_;
@@ -135,7 +207,17 @@ class CalendarQueue {
   // bins (a year) the overflow events that now fall inside the window move into the bins; and
   // if the year's bins held on average fewer than 1/16 or more than 8 events each (the events'
   // spacing has changed, as in a cooling granular gas), the bins are sized anew.
+  // The events waiting to be linked into their bins (a look-ahead queue), linked now.
+  void link_pending() {
+    for (std::size_t k = 0; k < n_pending_; ++k) {
+      where_[static_cast<std::size_t>(pending_[k].id)] = pending_[k].slot;
+      push_list(head_[static_cast<std::size_t>(pending_[k].slot)], pending_[k].id);
+    }
+    n_pending_ = 0;
+  }
+
   void advance() {
+    link_pending();
     ++current_;
     if (current_ >= year_end_) {
       const std::uint64_t bins = static_cast<std::uint64_t>(mask_ + 1);
@@ -157,6 +239,7 @@ class CalendarQueue {
       const std::int32_t next = next_[static_cast<std::size_t>(i)];
       where_[static_cast<std::size_t>(i)] = kHeap;
       heap_push(i);
+      if (lead_ > 0) entered_.push_back(i);
       --in_bins_;
       i = next;
     }
@@ -166,6 +249,7 @@ class CalendarQueue {
   // Bins sized from the events themselves: the window of `bins` bins spans six times the mean look-
   // ahead of the finite events, starting at the earliest one. Returns false if none is finite.
   bool recalibrate() {
+    link_pending();
     double t_min = std::numeric_limits<double>::infinity(), sum = 0.0;
     std::size_t finite = 0;
     for (std::size_t u = 0; u < events_.size(); ++u) {
@@ -201,6 +285,7 @@ class CalendarQueue {
     }
     in_bins_ = 0;
     current_ = 0;
+    walk_bin_ = 0;
     year_end_ = mask_ + 1;
     pushes_ = 0;
     for (std::int32_t i : all) insert(i);
@@ -267,6 +352,16 @@ class CalendarQueue {
   std::vector<std::int32_t> where_, next_, prev_, hpos_;
   std::vector<std::int32_t> head_;
   std::vector<Node> heap_;
+  std::size_t lead_ = 0;
+  std::vector<std::int32_t> entered_;
+  struct Pending {
+    std::int32_t slot, id;
+  };
+  std::array<Pending, 32> pending_{};  // the events not yet linked into their bins
+  std::size_t n_pending_ = 0;
+  static constexpr std::int64_t kWalkBins = 8;  // prefetch_bins' reach
+  std::int64_t walk_bin_ = 0;
+  std::int32_t walk_at_ = -1;
   std::int32_t overflow_ = -1;
   std::size_t overflow_size_ = 0;
   std::size_t in_bins_ = 0;

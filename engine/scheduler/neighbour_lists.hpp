@@ -19,51 +19,51 @@ class NeighbourLists {
 
   void reset(std::size_t particles) {
     inline_.assign(particles * static_cast<std::size_t>(kInline), 0);
-    count_.assign(particles, 0);
-    spill_of_.assign(particles, -1);
+    meta_.assign(particles, Meta{});
     spills_.clear();
     free_spills_.clear();
   }
-  int count(std::int32_t i) const { return static_cast<int>(count_[static_cast<std::size_t>(i)]); }
+  int count(std::int32_t i) const { return static_cast<int>(meta_[static_cast<std::size_t>(i)].count); }
   const std::uint32_t* row(std::int32_t i) const {
-    const std::int32_t s = spill_of_[static_cast<std::size_t>(i)];
+    const std::int32_t s = meta_[static_cast<std::size_t>(i)].spill;
     return s < 0 ? inline_.data() + offset(i) : spills_[static_cast<std::size_t>(s)].data();
   }
   std::uint32_t* row(std::int32_t i) {
-    const std::int32_t s = spill_of_[static_cast<std::size_t>(i)];
+    const std::int32_t s = meta_[static_cast<std::size_t>(i)].spill;
     return s < 0 ? inline_.data() + offset(i) : spills_[static_cast<std::size_t>(s)].data();
   }
-  // Prefetch hint: where i's list and count live when not spilled.
+  // Prefetch hint: i's count and spill, and where its list lives when not spilled.
   void prefetch(std::int32_t i) const {
     __builtin_prefetch(inline_.data() + offset(i));
-    __builtin_prefetch(count_.data() + i);
+    __builtin_prefetch(meta_.data() + i);
   }
   // Particles whose lists are spilled now (diagnostics, benchmarks).
   std::size_t spilled() const { return spills_.size() - free_spills_.size(); }
 
   void clear(std::int32_t i) {
     const std::size_t ui = static_cast<std::size_t>(i);
-    count_[ui] = 0;
-    if (spill_of_[ui] >= 0) {
-      free_spills_.push_back(spill_of_[ui]);
-      spill_of_[ui] = -1;
+    Meta& m = meta_[ui];
+    m.count = 0;
+    if (m.spill >= 0) {
+      free_spills_.push_back(m.spill);
+      m.spill = -1;
     }
   }
   void append(std::int32_t i, std::uint32_t entry) {
-    const std::size_t ui = static_cast<std::size_t>(i);
-    const std::uint32_t n = count_[ui];
-    if (spill_of_[ui] < 0) {
+    Meta& m = meta_[static_cast<std::size_t>(i)];
+    const std::uint32_t n = m.count;
+    if (m.spill < 0) {
       if (n < static_cast<std::uint32_t>(kInline)) {
         inline_[offset(i) + n] = entry;
-        count_[ui] = n + 1;
+        m.count = n + 1;
         return;
       }
       spill(i);
     }
-    std::vector<std::uint32_t>& v = spills_[static_cast<std::size_t>(spill_of_[ui])];
+    std::vector<std::uint32_t>& v = spills_[static_cast<std::size_t>(m.spill)];
     if (v.size() <= n) v.resize(2 * static_cast<std::size_t>(n));
     v[n] = entry;
-    count_[ui] = n + 1;
+    m.count = n + 1;
   }
   // The position of partner j in i's list, which holds it exactly once (the lists are
   // symmetric): a sum over the list, which compiles to vector compares without a branch.
@@ -77,7 +77,7 @@ class NeighbourLists {
   }
   void remove_at(std::int32_t i, int k) {
     std::uint32_t* r = row(i);
-    r[k] = r[--count_[static_cast<std::size_t>(i)]];
+    r[k] = r[--meta_[static_cast<std::size_t>(i)].count];
   }
 
  private:
@@ -94,12 +94,17 @@ class NeighbourLists {
     std::vector<std::uint32_t>& v = spills_[static_cast<std::size_t>(s)];
     if (v.size() < 2 * static_cast<std::size_t>(kInline)) v.resize(2 * static_cast<std::size_t>(kInline));
     std::copy_n(inline_.data() + offset(i), kInline, v.data());
-    spill_of_[static_cast<std::size_t>(i)] = s;
+    meta_[static_cast<std::size_t>(i)].spill = s;
   }
 
   std::vector<std::uint32_t> inline_;
-  std::vector<std::uint32_t> count_;
-  std::vector<std::int32_t> spill_of_;
+  // A list's length and, when it is spilled, its vector in spills_ (together: one cache line to
+  // wait for, not two).
+  struct Meta {
+    std::uint32_t count = 0;
+    std::int32_t spill = -1;
+  };
+  std::vector<Meta> meta_;
   std::vector<std::vector<std::uint32_t>> spills_;
   std::vector<std::int32_t> free_spills_;
 };

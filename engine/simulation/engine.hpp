@@ -133,6 +133,8 @@ class Engine final : public EngineBase {
     rate_events_ = totals.events;
     gather_ = particles.size() * sizeof(Particle) > (std::size_t{1} << 20);
     queue_.reset(particles.size());
+    if constexpr (Shells)
+      if (gather_) queue_.set_lead(kLead);
     for (std::size_t i = 0; i < particles.size(); ++i) predict(static_cast<std::int32_t>(i));
     if (std::isnan(state.kinetic[1])) {
       ke_now_ = ke_trans();
@@ -342,6 +344,7 @@ class Engine final : public EngineBase {
     if constexpr (Shells) {
       // A large box: what the predictions after this event read first, requested together.
       if (gather_) {
+        look_ahead();
         prefetch_shell(e.owner);
         if (e.kind == EventKind::pair) prefetch_shell(e.partner);
       }
@@ -737,6 +740,57 @@ class Engine final : public EngineBase {
     __builtin_prefetch(centre_image_.data() + i);
     lists_.prefetch(i);
   }
+  void prefetch_particle(std::int32_t i) const {
+    const char* p = reinterpret_cast<const char*>(particles.data() + i);
+    __builtin_prefetch(p);
+    __builtin_prefetch(p + 64);
+  }
+  // Look-ahead (a large box; docs/performance.md §10). The queue keeps about kLead events in its
+  // heap; when an event enters it, its particle, shell, list and queue place are requested; kStage
+  // events later (they have arrived) its partner's, or for a shell exit the rows of the cells
+  // about its centre; kStage events later still the partner's neighbours in the queue's lists.
+  // The candidates of a prediction are requested only when it starts: requested events ahead,
+  // they arrived but their pages' translations did not survive (docs/performance.md §10). Only
+  // hints: what is processed, and in which order, is unchanged.
+  static constexpr std::size_t kLead = 24, kStage = 8;
+  struct IdRing {
+    std::array<std::int32_t, 16> id{};
+    std::uint32_t head = 0, tail = 0;
+    std::size_t size() const { return tail - head; }
+    void push(std::int32_t i) { id[tail++ & 15u] = i; }
+    std::int32_t pop() { return id[head++ & 15u]; }
+  };
+  void look_ahead() {
+    queue_.prefetch_bins(2);
+    queue_.take_entered([this](std::int32_t i) {
+      prefetch_particle(i);
+      prefetch_shell(i);
+      __builtin_prefetch(centre_cell_.data() + i);
+      queue_.prefetch(i);
+      ahead_[0].push(i);
+      while (ahead_[0].size() > kStage) look_ahead_partner(ahead_[0].pop());
+    });
+  }
+  void look_ahead_partner(std::int32_t i) {
+    const Event& e = queue_.of(i);
+    if (e.kind == EventKind::pair) {
+      const std::int32_t j = e.partner;
+      prefetch_particle(j);
+      prefetch_shell(j);
+      queue_.prefetch(j);
+      ahead_[1].push(j);
+      while (ahead_[1].size() > kStage) queue_.prefetch_links(ahead_[1].pop());
+    } else if (e.kind == EventKind::shell) {
+      const auto c = grid_.coords(centre_cell_[static_cast<std::size_t>(i)]);
+      int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
+      const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
+      const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
+      const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
+      for (int kz = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky)
+          for (int kx = 0; kx < nx; ++kx) members_.prefetch(grid_.index(qx[kx], qy[ky], qz[kz]));
+    }
+  }
 
   // Face crossings (wraps), the shell exit, and the pairs of the neighbour list.
   void predict_in_shell(std::int32_t i) {
@@ -773,8 +827,10 @@ class Engine final : public EngineBase {
     const std::uint32_t* list = lists_.row(i);
     const int n = lists_.count(i);
     const Particle* const ps = particles.data();
+    // A large box: both lines of every candidate (the kernel reads the first, the winner's
+    // counter is in the second).
     if (gather_)
-      for (int k = 0; k < n; ++k) __builtin_prefetch(ps + (list[k] >> kImageBits));
+      for (int k = 0; k < n; ++k) prefetch_particle(static_cast<std::int32_t>(list[k] >> kImageBits));
     const PairHit hit = scan_pairs<true>(ps, a, PairCandidates{list, n, {box_[0], box_[1], box_[2]}});
     if (hit.partner >= 0) consider(best, Event{hit.t, EventKind::pair, i, hit.partner, ps[hit.partner].counter});
     queue_.set(i, best);
@@ -930,6 +986,7 @@ class Engine final : public EngineBase {
   std::vector<std::int32_t> centre_cell_;
   std::vector<std::array<std::int8_t, 3>> centre_image_;
   NeighbourLists lists_;
+  std::array<IdRing, 2> ahead_;
   bool released_ = false;
   CalendarQueue queue_;
   TopWall top_;
