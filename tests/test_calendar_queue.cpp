@@ -70,7 +70,7 @@ std::uint64_t run_sequence(std::size_t n, std::uint64_t seed, int steps, bool co
     expect_same_top(heap, calendar, step, seed);
     if (::testing::Test::HasFatalFailure()) return calendar.calibrations();
     if (cooling) scale = std::pow(1e4, static_cast<double>(step) / steps);
-    calendar.prefetch_bins(2);
+    calendar.prefetch_bins();
     std::size_t entered = 0;
     calendar.take_entered([&](std::int32_t i) {
       ++entered;

@@ -23,10 +23,7 @@ class CalendarQueue {
   void reset(std::size_t n) {
     events_.assign(n, Event{});
     for (std::size_t i = 0; i < n; ++i) events_[i].owner = static_cast<std::int32_t>(i);
-    where_.assign(n, kOverflow);
-    next_.assign(n, -1);
-    prev_.assign(n, -1);
-    hpos_.assign(n, -1);
+    link_.assign(n, Link{});
     heap_.clear();
     entered_.clear();
     n_pending_ = 0;
@@ -74,42 +71,41 @@ class CalendarQueue {
     for (const std::int32_t i : entered_) f(i);
     entered_.clear();
   }
-  // Prefetch hint along the bins ahead of the current one (a look-ahead queue): each call takes
-  // `steps` steps through their lists, each reading the link the step before requested, and
-  // requests the next link and its event, which advance() reads when the bin becomes current.
-  // Lists that change meanwhile only misdirect a hint.
-  void prefetch_bins(int steps) {
-    for (int s = 0; s < steps; ++s) {
-      if (walk_bin_ <= current_) {
-        walk_bin_ = current_ + 1;
-        walk_at_ = -1;
+  // Prefetch hint along the bins ahead of the current one (a look-ahead queue): two walkers, one
+  // on the even bins and one on the odd, each take one link per call (the link it requested the
+  // call before, so no call waits for its own request) and request the next link and its event,
+  // which advance() reads when the bin becomes current. Lists that change meanwhile only
+  // misdirect a hint.
+  void prefetch_bins() {
+    for (int w = 0; w < 2; ++w) {
+      std::int64_t& bin = walk_bin_[w];
+      std::int32_t& at = walk_at_[w];
+      if (bin <= current_) {  // the first bin after the current one of the walker's parity
+        bin = current_ + 1 + ((current_ + 1 + w) & 1);
+        at = -1;
       }
-      if (walk_bin_ - current_ > kWalkBins) return;
-      const std::int32_t next = walk_at_ < 0 ? head_[static_cast<std::size_t>(walk_bin_ & mask_)]
-                                             : next_[static_cast<std::size_t>(walk_at_)];
-      walk_at_ = next;
-      if (next < 0) {
-        ++walk_bin_;
-        continue;
+      std::int32_t next = at < 0 ? -1 : link_[static_cast<std::size_t>(at)].next;
+      if (next < 0 && at >= 0) bin += 2;
+      while (next < 0 && bin - current_ <= kWalkBins) {
+        next = head_[static_cast<std::size_t>(bin & mask_)];
+        if (next < 0) bin += 2;
       }
-      __builtin_prefetch(next_.data() + next);
+      at = next;
+      if (next < 0) continue;
+      __builtin_prefetch(link_.data() + next);
       __builtin_prefetch(events_.data() + next);
-      __builtin_prefetch(where_.data() + next);
-      __builtin_prefetch(hpos_.data() + next);
     }
   }
   // Prefetch hints: what removing i's event reads first (its place), then (once that has
   // arrived) the links of its neighbours in its list.
   void prefetch(std::int32_t i) const {
-    __builtin_prefetch(where_.data() + i);
-    __builtin_prefetch(next_.data() + i);
-    __builtin_prefetch(prev_.data() + i);
+    __builtin_prefetch(link_.data() + i);
   }
   void prefetch_links(std::int32_t i) const {
     const std::size_t u = static_cast<std::size_t>(i);
-    if (where_[u] == kHeap) return;
-    if (prev_[u] >= 0) __builtin_prefetch(next_.data() + prev_[u]);
-    if (next_[u] >= 0) __builtin_prefetch(prev_.data() + next_[u]);
+    if (link_[u].where == kHeap) return;
+    if (link_[u].prev >= 0) __builtin_prefetch(link_.data() + link_[u].prev);
+    if (link_[u].next >= 0) __builtin_prefetch(link_.data() + link_[u].next);
   }
 
   void set(std::int32_t i, const Event& e) {
@@ -139,30 +135,30 @@ class CalendarQueue {
     return static_cast<std::int64_t>(b);
   }
   void push_list(std::int32_t& head, std::int32_t i) {
-    prev_[static_cast<std::size_t>(i)] = -1;
-    next_[static_cast<std::size_t>(i)] = head;
-    if (head >= 0) prev_[static_cast<std::size_t>(head)] = i;
+    link_[static_cast<std::size_t>(i)].prev = -1;
+    link_[static_cast<std::size_t>(i)].next = head;
+    if (head >= 0) link_[static_cast<std::size_t>(head)].prev = i;
     head = i;
   }
   void unlink(std::int32_t& head, std::int32_t i) {
     const std::size_t u = static_cast<std::size_t>(i);
-    if (prev_[u] >= 0) next_[static_cast<std::size_t>(prev_[u])] = next_[u];
-    else head = next_[u];
-    if (next_[u] >= 0) prev_[static_cast<std::size_t>(next_[u])] = prev_[u];
+    if (link_[u].prev >= 0) link_[static_cast<std::size_t>(link_[u].prev)].next = link_[u].next;
+    else head = link_[u].next;
+    if (link_[u].next >= 0) link_[static_cast<std::size_t>(link_[u].next)].prev = link_[u].prev;
   }
 
   void insert(std::int32_t i) {
     const std::size_t u = static_cast<std::size_t>(i);
     const double t = events_[u].t;
     if (!calibrated_ || !(t < std::numeric_limits<double>::infinity())) {
-      where_[u] = kOverflow;
+      link_[u].where = kOverflow;
       push_list(overflow_, i);
       ++overflow_size_;
       return;
     }
     const std::int64_t b = bin_of(t);
     if (b <= current_) {
-      where_[u] = kHeap;
+      link_[u].where = kHeap;
       heap_push(i);
     } else if (b - current_ <= mask_) {
       const std::int32_t slot = static_cast<std::int32_t>(b & mask_);
@@ -170,15 +166,15 @@ class CalendarQueue {
       if (lead_ > 0) {
         // Linked in later (link_pending), when the bin's head, requested now, has arrived.
         if (n_pending_ == pending_.size()) link_pending();
-        where_[u] = kPending;
+        link_[u].where = kPending;
         pending_[n_pending_++] = Pending{slot, i};
         __builtin_prefetch(head_.data() + slot);
         return;
       }
-      where_[u] = slot;
+      link_[u].where = slot;
       push_list(head_[static_cast<std::size_t>(slot)], i);
     } else {
-      where_[u] = kOverflow;
+      link_[u].where = kOverflow;
       push_list(overflow_, i);
       ++overflow_size_;
     }
@@ -186,7 +182,7 @@ class CalendarQueue {
 
   void remove(std::int32_t i) {
     const std::size_t u = static_cast<std::size_t>(i);
-    const std::int32_t w = where_[u];
+    const std::int32_t w = link_[u].where;
     if (w == kHeap) {
       heap_erase(i);
     } else if (w == kPending) {
@@ -210,7 +206,7 @@ class CalendarQueue {
   // The events waiting to be linked into their bins (a look-ahead queue), linked now.
   void link_pending() {
     for (std::size_t k = 0; k < n_pending_; ++k) {
-      where_[static_cast<std::size_t>(pending_[k].id)] = pending_[k].slot;
+      link_[static_cast<std::size_t>(pending_[k].id)].where = pending_[k].slot;
       push_list(head_[static_cast<std::size_t>(pending_[k].slot)], pending_[k].id);
     }
     n_pending_ = 0;
@@ -229,15 +225,15 @@ class CalendarQueue {
       overflow_ = -1;
       overflow_size_ = 0;
       while (i >= 0) {
-        const std::int32_t next = next_[static_cast<std::size_t>(i)];
+        const std::int32_t next = link_[static_cast<std::size_t>(i)].next;
         insert(i);
         i = next;
       }
     }
     std::int32_t& head = head_[static_cast<std::size_t>(current_ & mask_)];
     for (std::int32_t i = head; i >= 0;) {
-      const std::int32_t next = next_[static_cast<std::size_t>(i)];
-      where_[static_cast<std::size_t>(i)] = kHeap;
+      const std::int32_t next = link_[static_cast<std::size_t>(i)].next;
+      link_[static_cast<std::size_t>(i)].where = kHeap;
       heap_push(i);
       if (lead_ > 0) entered_.push_back(i);
       --in_bins_;
@@ -276,16 +272,16 @@ class CalendarQueue {
     all.reserve(events_.size());
     for (const Node& n : heap_) all.push_back(n.id);
     heap_.clear();
-    for (std::int32_t i = overflow_; i >= 0; i = next_[static_cast<std::size_t>(i)]) all.push_back(i);
+    for (std::int32_t i = overflow_; i >= 0; i = link_[static_cast<std::size_t>(i)].next) all.push_back(i);
     overflow_ = -1;
     overflow_size_ = 0;
     for (std::size_t s = 0; s < head_.size(); ++s) {
-      for (std::int32_t i = head_[s]; i >= 0; i = next_[static_cast<std::size_t>(i)]) all.push_back(i);
+      for (std::int32_t i = head_[s]; i >= 0; i = link_[static_cast<std::size_t>(i)].next) all.push_back(i);
       head_[s] = -1;
     }
     in_bins_ = 0;
     current_ = 0;
-    walk_bin_ = 0;
+    walk_bin_[0] = walk_bin_[1] = 0;
     year_end_ = mask_ + 1;
     pushes_ = 0;
     for (std::int32_t i : all) insert(i);
@@ -307,7 +303,7 @@ class CalendarQueue {
   }
   void place(std::size_t slot, const Node& node) {
     heap_[slot] = node;
-    hpos_[static_cast<std::size_t>(node.id)] = static_cast<std::int32_t>(slot);
+    link_[static_cast<std::size_t>(node.id)].hpos = static_cast<std::int32_t>(slot);
   }
   void heap_push(std::int32_t i) {
     ++pushes_;
@@ -315,14 +311,14 @@ class CalendarQueue {
     sift_up(heap_.size() - 1);
   }
   void heap_erase(std::int32_t i) {
-    const std::size_t slot = static_cast<std::size_t>(hpos_[static_cast<std::size_t>(i)]);
+    const std::size_t slot = static_cast<std::size_t>(link_[static_cast<std::size_t>(i)].hpos);
     const Node last = heap_.back();
     heap_.pop_back();
-    hpos_[static_cast<std::size_t>(i)] = -1;
+    link_[static_cast<std::size_t>(i)].hpos = -1;
     if (slot == heap_.size()) return;
     place(slot, last);
     sift_up(slot);
-    sift_down(static_cast<std::size_t>(hpos_[static_cast<std::size_t>(last.id)]));
+    sift_down(static_cast<std::size_t>(link_[static_cast<std::size_t>(last.id)].hpos));
   }
   void sift_up(std::size_t slot) {
     const Node node = heap_[slot];
@@ -349,7 +345,12 @@ class CalendarQueue {
   }
 
   std::vector<Event> events_;
-  std::vector<std::int32_t> where_, next_, prev_, hpos_;
+  // Per event: its place (a bin, the heap, the overflow, or deferred), its neighbours in its
+  // bin's list, its slot in the heap; together, so one cache line (and page) serves them all.
+  struct Link {
+    std::int32_t where = kOverflow, next = -1, prev = -1, hpos = -1;
+  };
+  std::vector<Link> link_;
   std::vector<std::int32_t> head_;
   std::vector<Node> heap_;
   std::size_t lead_ = 0;
@@ -360,8 +361,8 @@ class CalendarQueue {
   std::array<Pending, 32> pending_{};  // the events not yet linked into their bins
   std::size_t n_pending_ = 0;
   static constexpr std::int64_t kWalkBins = 8;  // prefetch_bins' reach
-  std::int64_t walk_bin_ = 0;
-  std::int32_t walk_at_ = -1;
+  std::int64_t walk_bin_[2] = {0, 0};
+  std::int32_t walk_at_[2] = {-1, -1};
   std::int32_t overflow_ = -1;
   std::size_t overflow_size_ = 0;
   std::size_t in_bins_ = 0;

@@ -761,7 +761,7 @@ class Engine final : public EngineBase {
     std::int32_t pop() { return id[head++ & 15u]; }
   };
   void look_ahead() {
-    queue_.prefetch_bins(2);
+    queue_.prefetch_bins();
     queue_.take_entered([this](std::int32_t i) {
       prefetch_particle(i);
       prefetch_shell(i);
