@@ -214,6 +214,47 @@ void BM_MemoryLatency(benchmark::State& state) {
 }
 BENCHMARK(BM_MemoryLatency)->Arg(256)->Arg(4096)->Arg(32768)->Arg(262144)->Unit(benchmark::kNanosecond);
 
+// Loads in a fixed random order over 256 MiB, each one's address depending on the value the one
+// before returned (as an event's on its predecessor's), the line range(0) steps ahead requested
+// by a prefetch (0: none); range(1) = 1 visits the 64 lines of one 4-KiB page (in random order)
+// before moving to another random page. On the VM of docs/performance.md §10 a prefetch saves
+// the wait only while fewer than ~1000 other pages were touched in between: with random pages a
+// load costs 12 ns 16-256 loads after its prefetch, 23 ns 1024 after, 54 ns 2048 after; with
+// page-grouped lines 7-9 ns up to 2048; without a prefetch, 4-KiB locality alone takes it from
+// ~210 to ~55 ns (the rest is the page walk).
+void BM_PrefetchDistance(benchmark::State& state) {
+  const std::size_t ahead = static_cast<std::size_t>(state.range(0));
+  const bool paged = state.range(1) != 0;
+  const std::size_t lines = (std::size_t{256} << 20) / 64, steps = std::size_t{1} << 20;
+  struct alignas(64) Line {
+    std::uint64_t value;
+  };
+  std::vector<Line> memory(lines, Line{0});
+  std::vector<std::uint32_t> order(steps + ahead);
+  shearcell::Rng rng(11);
+  for (std::size_t k = 0; k < order.size(); k += 64) {
+    const std::uint32_t page = static_cast<std::uint32_t>(rng.next() % (lines / 64));
+    std::uint32_t slot[64];
+    for (std::uint32_t q = 0; q < 64; ++q) slot[q] = q;
+    for (std::uint32_t q = 63; q > 0; --q) std::swap(slot[q], slot[rng.next() % (q + 1)]);
+    for (std::size_t q = 0; q < 64 && k + q < order.size(); ++q)
+      order[k + q] = paged ? page * 64 + slot[q] : static_cast<std::uint32_t>(rng.next() % lines);
+  }
+  for (auto _ : state) {
+    std::uint64_t v = 0;
+    for (std::size_t k = 0; k < steps; ++k) {
+      if (ahead > 0) __builtin_prefetch(memory.data() + order[k + ahead]);
+      v = memory[order[k] + (v >> 63)].value;  // the address waits for the previous value
+    }
+    benchmark::DoNotOptimize(v);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(steps) * state.iterations());
+}
+BENCHMARK(BM_PrefetchDistance)
+    ->ArgsProduct({{0, 16, 256, 1024, 2048, 16384}, {0, 1}})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
+
 // ---- whole runs ---------------------------------------------------------------------------
 
 std::vector<std::string> periodic_keys(int n, double nu) {
