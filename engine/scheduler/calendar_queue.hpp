@@ -21,9 +21,8 @@ namespace shearcell {
 class CalendarQueue {
  public:
   void reset(std::size_t n) {
-    events_.assign(n, Event{});
-    for (std::size_t i = 0; i < n; ++i) events_[i].owner = static_cast<std::int32_t>(i);
-    link_.assign(n, Link{});
+    rec_.assign(n, Record{});
+    for (std::size_t i = 0; i < n; ++i) rec_[i].event.owner = static_cast<std::int32_t>(i);
     heap_.clear();
     entered_.clear();
     n_pending_ = 0;
@@ -38,10 +37,10 @@ class CalendarQueue {
     overflow_size_ = n;
     calibrated_ = false;
   }
-  std::size_t size() const { return events_.size(); }
+  std::size_t size() const { return rec_.size(); }
   // How often the bins were sized (diagnostics and tests).
   std::uint64_t calibrations() const { return calibrations_; }
-  const Event& of(std::int32_t i) const { return events_[static_cast<std::size_t>(i)]; }
+  const Event& of(std::int32_t i) const { return rec_[static_cast<std::size_t>(i)].event; }
 
   const Event& top() {
     // With a look-ahead, bins move into the heap until it holds `lead` events (or no bin holds
@@ -53,7 +52,7 @@ class CalendarQueue {
       }
       advance();
     }
-    return events_[static_cast<std::size_t>(heap_.front().id)];
+    return rec_[static_cast<std::size_t>(heap_.front().id)].event;
   }
 
   // Look-ahead for a caller that prefetches what the next events will read (the periodic engine
@@ -84,7 +83,7 @@ class CalendarQueue {
         bin = current_ + 1 + ((current_ + 1 + w) & 1);
         at = -1;
       }
-      std::int32_t next = at < 0 ? -1 : link_[static_cast<std::size_t>(at)].next;
+      std::int32_t next = at < 0 ? -1 : rec_[static_cast<std::size_t>(at)].link.next;
       if (next < 0 && at >= 0) bin += 2;
       while (next < 0 && bin - current_ <= kWalkBins) {
         next = head_[static_cast<std::size_t>(bin & mask_)];
@@ -92,25 +91,24 @@ class CalendarQueue {
       }
       at = next;
       if (next < 0) continue;
-      __builtin_prefetch(link_.data() + next);
-      __builtin_prefetch(events_.data() + next);
+      prefetch_record(next);
     }
   }
   // Prefetch hints: what removing i's event reads first (its place), then (once that has
   // arrived) the links of its neighbours in its list.
   void prefetch(std::int32_t i) const {
-    __builtin_prefetch(link_.data() + i);
+    prefetch_record(i);
   }
   void prefetch_links(std::int32_t i) const {
     const std::size_t u = static_cast<std::size_t>(i);
-    if (link_[u].where == kHeap) return;
-    if (link_[u].prev >= 0) __builtin_prefetch(link_.data() + link_[u].prev);
-    if (link_[u].next >= 0) __builtin_prefetch(link_.data() + link_[u].next);
+    if (rec_[u].link.where == kHeap) return;
+    if (rec_[u].link.prev >= 0) prefetch_record(rec_[u].link.prev);
+    if (rec_[u].link.next >= 0) prefetch_record(rec_[u].link.next);
   }
 
   void set(std::int32_t i, const Event& e) {
     remove(i);
-    Event& slot = events_[static_cast<std::size_t>(i)];
+    Event& slot = rec_[static_cast<std::size_t>(i)].event;
     slot = e;
     slot.owner = i;
     insert(i);
@@ -135,30 +133,30 @@ class CalendarQueue {
     return static_cast<std::int64_t>(b);
   }
   void push_list(std::int32_t& head, std::int32_t i) {
-    link_[static_cast<std::size_t>(i)].prev = -1;
-    link_[static_cast<std::size_t>(i)].next = head;
-    if (head >= 0) link_[static_cast<std::size_t>(head)].prev = i;
+    rec_[static_cast<std::size_t>(i)].link.prev = -1;
+    rec_[static_cast<std::size_t>(i)].link.next = head;
+    if (head >= 0) rec_[static_cast<std::size_t>(head)].link.prev = i;
     head = i;
   }
   void unlink(std::int32_t& head, std::int32_t i) {
     const std::size_t u = static_cast<std::size_t>(i);
-    if (link_[u].prev >= 0) link_[static_cast<std::size_t>(link_[u].prev)].next = link_[u].next;
-    else head = link_[u].next;
-    if (link_[u].next >= 0) link_[static_cast<std::size_t>(link_[u].next)].prev = link_[u].prev;
+    if (rec_[u].link.prev >= 0) rec_[static_cast<std::size_t>(rec_[u].link.prev)].link.next = rec_[u].link.next;
+    else head = rec_[u].link.next;
+    if (rec_[u].link.next >= 0) rec_[static_cast<std::size_t>(rec_[u].link.next)].link.prev = rec_[u].link.prev;
   }
 
   void insert(std::int32_t i) {
     const std::size_t u = static_cast<std::size_t>(i);
-    const double t = events_[u].t;
+    const double t = rec_[u].event.t;
     if (!calibrated_ || !(t < std::numeric_limits<double>::infinity())) {
-      link_[u].where = kOverflow;
+      rec_[u].link.where = kOverflow;
       push_list(overflow_, i);
       ++overflow_size_;
       return;
     }
     const std::int64_t b = bin_of(t);
     if (b <= current_) {
-      link_[u].where = kHeap;
+      rec_[u].link.where = kHeap;
       heap_push(i);
     } else if (b - current_ <= mask_) {
       const std::int32_t slot = static_cast<std::int32_t>(b & mask_);
@@ -166,15 +164,15 @@ class CalendarQueue {
       if (lead_ > 0) {
         // Linked in later (link_pending), when the bin's head, requested now, has arrived.
         if (n_pending_ == pending_.size()) link_pending();
-        link_[u].where = kPending;
+        rec_[u].link.where = kPending;
         pending_[n_pending_++] = Pending{slot, i};
         __builtin_prefetch(head_.data() + slot);
         return;
       }
-      link_[u].where = slot;
+      rec_[u].link.where = slot;
       push_list(head_[static_cast<std::size_t>(slot)], i);
     } else {
-      link_[u].where = kOverflow;
+      rec_[u].link.where = kOverflow;
       push_list(overflow_, i);
       ++overflow_size_;
     }
@@ -182,7 +180,7 @@ class CalendarQueue {
 
   void remove(std::int32_t i) {
     const std::size_t u = static_cast<std::size_t>(i);
-    const std::int32_t w = link_[u].where;
+    const std::int32_t w = rec_[u].link.where;
     if (w == kHeap) {
       heap_erase(i);
     } else if (w == kPending) {
@@ -206,7 +204,7 @@ class CalendarQueue {
   // The events waiting to be linked into their bins (a look-ahead queue), linked now.
   void link_pending() {
     for (std::size_t k = 0; k < n_pending_; ++k) {
-      link_[static_cast<std::size_t>(pending_[k].id)].where = pending_[k].slot;
+      rec_[static_cast<std::size_t>(pending_[k].id)].link.where = pending_[k].slot;
       push_list(head_[static_cast<std::size_t>(pending_[k].slot)], pending_[k].id);
     }
     n_pending_ = 0;
@@ -225,15 +223,15 @@ class CalendarQueue {
       overflow_ = -1;
       overflow_size_ = 0;
       while (i >= 0) {
-        const std::int32_t next = link_[static_cast<std::size_t>(i)].next;
+        const std::int32_t next = rec_[static_cast<std::size_t>(i)].link.next;
         insert(i);
         i = next;
       }
     }
     std::int32_t& head = head_[static_cast<std::size_t>(current_ & mask_)];
     for (std::int32_t i = head; i >= 0;) {
-      const std::int32_t next = link_[static_cast<std::size_t>(i)].next;
-      link_[static_cast<std::size_t>(i)].where = kHeap;
+      const std::int32_t next = rec_[static_cast<std::size_t>(i)].link.next;
+      rec_[static_cast<std::size_t>(i)].link.where = kHeap;
       heap_push(i);
       if (lead_ > 0) entered_.push_back(i);
       --in_bins_;
@@ -248,8 +246,8 @@ class CalendarQueue {
     link_pending();
     double t_min = std::numeric_limits<double>::infinity(), sum = 0.0;
     std::size_t finite = 0;
-    for (std::size_t u = 0; u < events_.size(); ++u) {
-      const double t = events_[u].t;
+    for (std::size_t u = 0; u < rec_.size(); ++u) {
+      const double t = rec_[u].event.t;
       if (t < std::numeric_limits<double>::infinity()) {
         t_min = std::min(t_min, t);
         sum += t;
@@ -269,14 +267,14 @@ class CalendarQueue {
     ++calibrations_;
     // Everything back in: the heap (the bin of t_min and any earlier), bins, overflow.
     std::vector<std::int32_t> all;
-    all.reserve(events_.size());
+    all.reserve(rec_.size());
     for (const Node& n : heap_) all.push_back(n.id);
     heap_.clear();
-    for (std::int32_t i = overflow_; i >= 0; i = link_[static_cast<std::size_t>(i)].next) all.push_back(i);
+    for (std::int32_t i = overflow_; i >= 0; i = rec_[static_cast<std::size_t>(i)].link.next) all.push_back(i);
     overflow_ = -1;
     overflow_size_ = 0;
     for (std::size_t s = 0; s < head_.size(); ++s) {
-      for (std::int32_t i = head_[s]; i >= 0; i = link_[static_cast<std::size_t>(i)].next) all.push_back(i);
+      for (std::int32_t i = head_[s]; i >= 0; i = rec_[static_cast<std::size_t>(i)].link.next) all.push_back(i);
       head_[s] = -1;
     }
     in_bins_ = 0;
@@ -291,34 +289,34 @@ class CalendarQueue {
   // Only events at t = +inf are left (all in the overflow): the earliest under the total order.
   const Event& earliest_of_all() const {
     std::size_t best = 0;
-    for (std::size_t u = 1; u < events_.size(); ++u)
-      if (earlier(events_[u], events_[best])) best = u;
-    return events_[best];
+    for (std::size_t u = 1; u < rec_.size(); ++u)
+      if (earlier(rec_[u].event, rec_[best].event)) best = u;
+    return rec_[best].event;
   }
 
   // ---- the current bin's binary heap ----
   bool less(const Node& a, const Node& b) const {
     return a.t < b.t ||
-           (a.t == b.t && earlier(events_[static_cast<std::size_t>(a.id)], events_[static_cast<std::size_t>(b.id)]));
+           (a.t == b.t && earlier(rec_[static_cast<std::size_t>(a.id)].event, rec_[static_cast<std::size_t>(b.id)].event));
   }
   void place(std::size_t slot, const Node& node) {
     heap_[slot] = node;
-    link_[static_cast<std::size_t>(node.id)].hpos = static_cast<std::int32_t>(slot);
+    rec_[static_cast<std::size_t>(node.id)].link.hpos = static_cast<std::int32_t>(slot);
   }
   void heap_push(std::int32_t i) {
     ++pushes_;
-    heap_.push_back(Node{events_[static_cast<std::size_t>(i)].t, i});
+    heap_.push_back(Node{rec_[static_cast<std::size_t>(i)].event.t, i});
     sift_up(heap_.size() - 1);
   }
   void heap_erase(std::int32_t i) {
-    const std::size_t slot = static_cast<std::size_t>(link_[static_cast<std::size_t>(i)].hpos);
+    const std::size_t slot = static_cast<std::size_t>(rec_[static_cast<std::size_t>(i)].link.hpos);
     const Node last = heap_.back();
     heap_.pop_back();
-    link_[static_cast<std::size_t>(i)].hpos = -1;
+    rec_[static_cast<std::size_t>(i)].link.hpos = -1;
     if (slot == heap_.size()) return;
     place(slot, last);
     sift_up(slot);
-    sift_down(static_cast<std::size_t>(link_[static_cast<std::size_t>(last.id)].hpos));
+    sift_down(static_cast<std::size_t>(rec_[static_cast<std::size_t>(last.id)].link.hpos));
   }
   void sift_up(std::size_t slot) {
     const Node node = heap_[slot];
@@ -344,13 +342,24 @@ class CalendarQueue {
     place(slot, node);
   }
 
-  std::vector<Event> events_;
-  // Per event: its place (a bin, the heap, the overflow, or deferred), its neighbours in its
-  // bin's list, its slot in the heap; together, so one cache line (and page) serves them all.
+
+  // Per particle: its event; the event's place (a bin, the heap, the overflow, or deferred), its
+  // neighbours in its bin's list and its slot in the heap. Together (48 bytes): in a large box
+  // every access to a particle's part of the queue costs one page walk, not two.
   struct Link {
     std::int32_t where = kOverflow, next = -1, prev = -1, hpos = -1;
   };
-  std::vector<Link> link_;
+  struct Record {
+    Event event;
+    Link link;
+  };
+  std::vector<Record> rec_;
+  // A record's two cache lines at most (48 bytes at a multiple of 16).
+  void prefetch_record(std::int32_t i) const {
+    const char* p = reinterpret_cast<const char*>(rec_.data() + i);
+    __builtin_prefetch(p);
+    __builtin_prefetch(p + sizeof(Record) - 1);
+  }
   std::vector<std::int32_t> head_;
   std::vector<Node> heap_;
   std::size_t lead_ = 0;
