@@ -11,7 +11,6 @@
 //
 // Exit status 2 for a bad command line, 3 for a simulation error, 4 for a run directory without
 // a readable checkpoint.
-#include <time.h>
 
 #include <cstdint>
 #include <cstdio>
@@ -19,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/cpu_clock.hpp"
 #include "checkpoints/checkpoint_file.hpp"
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
@@ -28,12 +28,6 @@
 using namespace shearcell;
 
 namespace {
-
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 long positive(const char* text, const char* what) {
   char* end = nullptr;
@@ -50,16 +44,16 @@ int run(int argc, char** argv) {
   const std::uint64_t events = argc > 3 ? static_cast<std::uint64_t>(positive(argv[3], "EVENTS_PER_CHUNK")) : 300000;
   const CheckpointStore store(argv[1], 3);
   const LoadedCheckpoint loaded = store.load_newest_valid();
-  const double c0 = thread_cpu_seconds();
+  const double c0 = cpu_seconds(CLOCK_THREAD_CPUTIME_ID);
   Simulation sim(parse_config_text(loaded.data.config, {}), load_engine_state(loaded.data));
   std::printf("loaded %s, N = %zu, t = %.9g s, setup %.2f CPU s\n", loaded.entry.path.string().c_str(),
-              sim.particles().size(), sim.time(), thread_cpu_seconds() - c0);
+              sim.particles().size(), sim.time(), cpu_seconds(CLOCK_THREAD_CPUTIME_ID) - c0);
   std::vector<double> rates;
   for (int k = 0; k < chunks; ++k) {
     const std::uint64_t before = sim.totals().collisions();
-    const double t0 = thread_cpu_seconds();
+    const double t0 = cpu_seconds(CLOCK_THREAD_CPUTIME_ID);
     sim.run_events(events);
-    const double cpu = thread_cpu_seconds() - t0;
+    const double cpu = cpu_seconds(CLOCK_THREAD_CPUTIME_ID) - t0;
     const std::uint64_t done = sim.totals().collisions() - before;
     rates.push_back(static_cast<double>(done) / cpu);
     std::printf("chunk %d: %llu collisions in %.3f CPU s: %.4g collisions/s\n", k,

@@ -21,7 +21,6 @@
 //
 //   soak [--config FILE] [--events N] [--chunk N] [--checkpoint-at N] [--verify-chunks K]
 //        [--dir DIR] [--tolerance X] [--no-contact-check] [section.key=value ...]
-#include <time.h>
 
 #include <algorithm>
 #include <bit>
@@ -36,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/cpu_clock.hpp"
 #include "checkpoints/checkpoint_file.hpp"
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
@@ -48,12 +48,6 @@ namespace fs = std::filesystem;
 using namespace shearcell;
 
 namespace {
-
-double cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 // VmRSS or VmHWM (peak) of this process in MiB, from /proc/self/status.
 double memory_mib(const char* field) {
@@ -226,7 +220,7 @@ int soak(const Options& o) {
               o.verify_chunks);
   for (const std::string& s : o.overrides) std::printf("soak:   %s\n", s.c_str());
 
-  const double cpu_start = cpu_seconds();
+  const double cpu_start = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID);
   auto first = std::make_unique<Simulation>(config);
   const std::vector<GluedParticle> glued = first->state().glued;
   Leg leg(std::move(first), glued, o.contact_check);
@@ -238,7 +232,7 @@ int soak(const Options& o) {
   const double E0 = total_energy(leg.sim->particles());
   std::printf("soak: N = %zu, %zu glued, <d> = %.6f, H = %.4f <d>, t0 = %.17g s, L0 = %.6g, E0 = %.6g; setup %.2f s CPU\n",
               leg.sim->particles().size(), glued.size(), d_mean, leg.sim->scene().height, leg.sim->time(), L0, E0,
-              cpu_seconds() - cpu_start);
+              cpu_seconds(CLOCK_PROCESS_CPUTIME_ID) - cpu_start);
   std::printf("%6s %11s %10s %10s %10s %10s %10s %9s %9s %9s %8s %7s\n", "chunk", "events", "t/s", "pair", "wall",
               "glued", "contact", "rel_L", "rel_E", "ev/s_cpu", "RSS_MiB", "stale%");
 
@@ -259,7 +253,7 @@ int soak(const Options& o) {
   while (leg.sim->totals().events < o.events) {
     if (!resumed && leg.sim->totals().events >= *o.checkpoint_at) {
       // Checkpoint through the program's path, destroy, load back.
-      const double c0 = cpu_seconds();
+      const double c0 = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID);
       CheckpointStore store(dir, 3);
       CheckpointData data;
       data.t = leg.sim->time();
@@ -267,11 +261,11 @@ int soak(const Options& o) {
       store_engine_state(*leg.sim, data);
       const CheckpointEntry entry = store.save(data);
       ckpt_bytes = fs::file_size(entry.path);
-      const double c_write = cpu_seconds() - c0;
+      const double c_write = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID) - c0;
       const double worst_contact_before = leg.worst_contact();
       if (o.verify_chunks > 0) original = std::make_unique<Leg>(std::move(leg));
       else leg = Leg(nullptr, glued, false);  // destroyed
-      const double c1 = cpu_seconds();
+      const double c1 = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID);
       const LoadedCheckpoint loaded = store.load_newest_valid();
       const Config stored = parse_config_text(loaded.data.config, {});
       if (!(stored == config)) {
@@ -287,7 +281,7 @@ int soak(const Options& o) {
                     "load %.3f s CPU; loaded state %s",
                     entry.path.filename().c_str(), static_cast<unsigned long long>(leg.sim->totals().events), data.t,
                     ckpt_bytes, static_cast<double>(ckpt_bytes) / leg.sim->particles().size(), c_write,
-                    cpu_seconds() - c1, original ? (diff.empty() ? "bit-identical" : ("DIFFERS: " + diff).c_str()) : "(not compared)");
+                    cpu_seconds(CLOCK_PROCESS_CPUTIME_ID) - c1, original ? (diff.empty() ? "bit-identical" : ("DIFFERS: " + diff).c_str()) : "(not compared)");
       resume_report = buf;
       std::printf("soak: %s\n", buf);
       if (!diff.empty()) {
@@ -299,7 +293,7 @@ int soak(const Options& o) {
     const std::uint64_t e_before = leg.sim->totals().events, stale_before = leg.sim->totals().stale_events;
     const double t_before = leg.sim->time();
     const double t_target = t_before + chunk_duration;  // verify chunks only
-    const double c0 = cpu_seconds();
+    const double c0 = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID);
     const bool original_was = original != nullptr;
     if (original) {
       // Both runs to the same simulated time: run_events counts stale predictions too, and the
@@ -314,7 +308,7 @@ int soak(const Options& o) {
         if (leg.sim->totals().events + leg.sim->totals().stale_events == seen) break;  // the queue ran dry
       }
     }
-    const double dc = cpu_seconds() - c0;
+    const double dc = cpu_seconds(CLOCK_PROCESS_CPUTIME_ID) - c0;
     loop_cpu += dc;
     loop_events += leg.sim->totals().events - e_before;
     chunk_duration = leg.sim->time() - t_before;
@@ -385,7 +379,7 @@ int soak(const Options& o) {
               static_cast<unsigned long long>(t.glued_collisions), static_cast<unsigned long long>(t.cell_crossings),
               static_cast<unsigned long long>(t.stale_events), leg.sim->time());
   std::printf("  speed %.4g events/s CPU in the event loop (%.1f s CPU; total process CPU %.1f s incl. checks)\n",
-              loop_events / std::max(loop_cpu, 1e-9), loop_cpu, cpu_seconds() - cpu_start);
+              loop_events / std::max(loop_cpu, 1e-9), loop_cpu, cpu_seconds(CLOCK_PROCESS_CPUTIME_ID) - cpu_start);
   std::printf("  memory: RSS %.1f MiB now, peak %.1f MiB\n", memory_mib("VmRSS"), memory_mib("VmHWM"));
   std::printf("  worst pair overlap %.3g <d>, wall penetration %.3g <d>, glued overlap %.3g <d>, contact off wall %.3g <d>"
               " (tolerance %.3g)\n",
