@@ -118,6 +118,16 @@ class CalendarQueue {
   static constexpr std::int32_t kOverflow = -2;
   static constexpr std::int32_t kHeap = -1;
   static constexpr std::int32_t kPending = -3;
+  // Per particle: its event; the event's place (a bin, the heap, the overflow, or deferred), its
+  // neighbours in its bin's list and its slot in the heap. Together (48 bytes): in a large box
+  // every access to a particle's part of the queue costs one page walk, not two.
+  struct Link {
+    std::int32_t where = kOverflow, next = -1, prev = -1, hpos = -1;
+  };
+  struct Record {
+    Event event;
+    Link link;
+  };
   struct Node {
     double t;
     std::int32_t id;
@@ -132,17 +142,18 @@ class CalendarQueue {
     if (b < -4e18) return std::numeric_limits<std::int64_t>::min() / 2;
     return static_cast<std::int64_t>(b);
   }
+  Link& link_of(std::int32_t i) { return rec_[static_cast<std::size_t>(i)].link; }
   void push_list(std::int32_t& head, std::int32_t i) {
-    rec_[static_cast<std::size_t>(i)].link.prev = -1;
-    rec_[static_cast<std::size_t>(i)].link.next = head;
-    if (head >= 0) rec_[static_cast<std::size_t>(head)].link.prev = i;
+    link_of(i).prev = -1;
+    link_of(i).next = head;
+    if (head >= 0) link_of(head).prev = i;
     head = i;
   }
   void unlink(std::int32_t& head, std::int32_t i) {
-    const std::size_t u = static_cast<std::size_t>(i);
-    if (rec_[u].link.prev >= 0) rec_[static_cast<std::size_t>(rec_[u].link.prev)].link.next = rec_[u].link.next;
-    else head = rec_[u].link.next;
-    if (rec_[u].link.next >= 0) rec_[static_cast<std::size_t>(rec_[u].link.next)].link.prev = rec_[u].link.prev;
+    const Link& l = link_of(i);
+    if (l.prev >= 0) link_of(l.prev).next = l.next;
+    else head = l.next;
+    if (l.next >= 0) link_of(l.next).prev = l.prev;
   }
 
   void insert(std::int32_t i) {
@@ -343,16 +354,6 @@ class CalendarQueue {
   }
 
 
-  // Per particle: its event; the event's place (a bin, the heap, the overflow, or deferred), its
-  // neighbours in its bin's list and its slot in the heap. Together (48 bytes): in a large box
-  // every access to a particle's part of the queue costs one page walk, not two.
-  struct Link {
-    std::int32_t where = kOverflow, next = -1, prev = -1, hpos = -1;
-  };
-  struct Record {
-    Event event;
-    Link link;
-  };
   std::vector<Record> rec_;
   // A record's two cache lines at most (48 bytes at a multiple of 16).
   void prefetch_record(std::int32_t i) const {
