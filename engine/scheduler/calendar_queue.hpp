@@ -7,7 +7,8 @@
 // heap. The minimum is taken under the strict total order of event.hpp, and two events in
 // different bins have different times, so the queue returns exactly the event the heap returns:
 // the bin width only changes the cost, never the order (tests/test_calendar_queue.cpp compares
-// them on random sequences).
+// them on random sequences). A look-ahead (set_lead, for a caller that prefetches) keeps more bins
+// in the heap and links new events into their bins one step late; it too changes only the cost.
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -91,19 +92,22 @@ class CalendarQueue {
       }
       at = next;
       if (next < 0) continue;
-      prefetch_record(next);
+      prefetch(next);
     }
   }
-  // Prefetch hints: what removing i's event reads first (its place), then (once that has
-  // arrived) the links of its neighbours in its list.
+  // Prefetch hints: i's record (its event and place: what removing the event reads first; 48
+  // bytes at a multiple of 16, so two cache lines at most), then (once that has arrived) the
+  // records of its neighbours in its list.
   void prefetch(std::int32_t i) const {
-    prefetch_record(i);
+    const char* p = reinterpret_cast<const char*>(rec_.data() + i);
+    __builtin_prefetch(p);
+    __builtin_prefetch(p + sizeof(Record) - 1);
   }
   void prefetch_links(std::int32_t i) const {
     const std::size_t u = static_cast<std::size_t>(i);
     if (rec_[u].link.where == kHeap) return;
-    if (rec_[u].link.prev >= 0) prefetch_record(rec_[u].link.prev);
-    if (rec_[u].link.next >= 0) prefetch_record(rec_[u].link.next);
+    if (rec_[u].link.prev >= 0) prefetch(rec_[u].link.prev);
+    if (rec_[u].link.next >= 0) prefetch(rec_[u].link.next);
   }
 
   void set(std::int32_t i, const Event& e) {
@@ -355,12 +359,6 @@ class CalendarQueue {
 
 
   std::vector<Record> rec_;
-  // A record's two cache lines at most (48 bytes at a multiple of 16).
-  void prefetch_record(std::int32_t i) const {
-    const char* p = reinterpret_cast<const char*>(rec_.data() + i);
-    __builtin_prefetch(p);
-    __builtin_prefetch(p + sizeof(Record) - 1);
-  }
   std::vector<std::int32_t> head_;
   std::vector<Node> heap_;
   std::size_t lead_ = 0;

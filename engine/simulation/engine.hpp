@@ -3,7 +3,7 @@
 // periodic cuboid without walls (minimum-image pairs) or the Couette cell with its walls;
 // Smooth selects the lean elastic smooth-sphere pair rule; Bottom is the bottom wall's motion
 // (FixedBottomWall, OscillatingBottomWall, StressBottomWall); Glued adds the top wall's glued
-// particles. One event per particle in an indexed heap; predictions are canonical functions of
+// particles. One event per particle in a calendar queue (calendar_queue.hpp); predictions are canonical functions of
 // the stored states (SPEC §7): a pair is predicted from both particles streamed to the later of
 // their local times, lower id first. The stress-controlled wall adds one global event, the
 // controller step at t0 + k dtau, executed before any particle event at the same time.
@@ -633,10 +633,7 @@ class Engine final : public EngineBase {
     // Four slots more: rows are copied four at a time even where the last cell holds fewer.
     const std::size_t need = static_cast<std::size_t>(27 * members_.capacity() + 4);
     if (found_.size() < need) found_.resize(need);
-    if constexpr (Gather)
-      for (int kz = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky)
-          for (int kx = 0; kx < nx; ++kx) members_.prefetch(grid_.index(qx[kx], qy[ky], qz[kz]));
+    if constexpr (Gather) prefetch_cells_about(centre_cell_[ui]);
     // The candidates: the 27 cells' members, each entry with its cell's image code. Every row has
     // at least four readable slots, so four are copied whatever the count (the next row's entries
     // overwrite the surplus): no loop exit to mispredict per cell, which holds ~2.6 particles.
@@ -753,6 +750,7 @@ class Engine final : public EngineBase {
   // they arrived but their pages' translations did not survive (docs/performance.md §10). Only
   // hints: what is processed, and in which order, is unchanged.
   static constexpr std::size_t kLead = 24, kStage = 8;
+  // Holds at most kStage + 1 ids (each push is followed by pops down to kStage).
   struct IdRing {
     std::array<std::int32_t, 16> id{};
     std::uint32_t head = 0, tail = 0;
@@ -760,6 +758,7 @@ class Engine final : public EngineBase {
     void push(std::int32_t i) { id[tail++ & 15u] = i; }
     std::int32_t pop() { return id[head++ & 15u]; }
   };
+  static_assert(kStage + 1 <= 16, "IdRing holds 16 ids");
   void look_ahead() {
     queue_.prefetch_bins();
     queue_.take_entered([this](std::int32_t i) {
@@ -781,15 +780,19 @@ class Engine final : public EngineBase {
       ahead_[1].push(j);
       while (ahead_[1].size() > kStage) queue_.prefetch_links(ahead_[1].pop());
     } else if (e.kind == EventKind::shell) {
-      const auto c = grid_.coords(centre_cell_[static_cast<std::size_t>(i)]);
-      int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
-      const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
-      const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
-      const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
-      for (int kz = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky)
-          for (int kx = 0; kx < nx; ++kx) members_.prefetch(grid_.index(qx[kx], qy[ky], qz[kz]));
+      prefetch_cells_about(centre_cell_[static_cast<std::size_t>(i)]);
     }
+  }
+  // The rows of the 27 grid cells about `cell` (what a shell rebuild there reads first).
+  void prefetch_cells_about(std::int32_t cell) const {
+    const auto c = grid_.coords(cell);
+    int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
+    const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
+    const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
+    const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
+    for (int kz = 0; kz < nz; ++kz)
+      for (int ky = 0; ky < ny; ++ky)
+        for (int kx = 0; kx < nx; ++kx) members_.prefetch(grid_.index(qx[kx], qy[ky], qz[kz]));
   }
 
   // Face crossings (wraps), the shell exit, and the pairs of the neighbour list.
