@@ -85,7 +85,9 @@ TEST(WallContacts, GluedIndexFindsWhatBruteForceFinds) {
       if (fast.index >= 0) {
         ++hits;
         EXPECT_NEAR(fast.t, ref.t, 1e-12 * std::max(1.0, ref.t)) << "trial " << trial;
-        if (fast.index != ref.index) EXPECT_NEAR(fast.t, ref.t, 1e-13) << "trial " << trial;
+        if (fast.index != ref.index) {
+          EXPECT_NEAR(fast.t, ref.t, 1e-13) << "trial " << trial;
+        }
       }
       horizons += std::isfinite(fast.horizon);
     }

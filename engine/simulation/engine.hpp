@@ -744,11 +744,13 @@ class Engine final : public EngineBase {
   }
   // Look-ahead (a large box; docs/performance.md §10). The queue keeps about kLead events in its
   // heap; when an event enters it, its particle, shell, list and queue place are requested; kStage
-  // events later (they have arrived) its partner's, or for a shell exit the rows of the cells
+  // events later (they have arrived) the first line of each candidate in its list and its
+  // partner's particle, shell, list and queue place, or for a shell exit the rows of the cells
   // about its centre; kStage events later still the partner's neighbours in the queue's lists.
-  // The candidates of a prediction are requested only when it starts: requested events ahead,
-  // they arrived but their pages' translations did not survive (docs/performance.md §10). Only
-  // hints: what is processed, and in which order, is unchanged.
+  // A prediction requests both lines of its candidates again when it starts. Requesting the
+  // partner's candidates too (kStage events later) cost more than it saved: an event touches ~40
+  // pages, and a page's translation lasts only ~1000 pages on these machines (docs/performance.md
+  // §10-§11). Only hints: what is processed, and in which order, is unchanged.
   static constexpr std::size_t kLead = 24, kStage = 8;
   // Holds at most kStage + 1 ids (each push is followed by pops down to kStage).
   struct IdRing {
@@ -767,10 +769,13 @@ class Engine final : public EngineBase {
       __builtin_prefetch(centre_cell_.data() + i);
       queue_.prefetch(i);
       ahead_[0].push(i);
-      while (ahead_[0].size() > kStage) look_ahead_partner(ahead_[0].pop());
+      while (ahead_[0].size() > kStage) look_ahead_arrived(ahead_[0].pop());
     });
   }
-  void look_ahead_partner(std::int32_t i) {
+  void look_ahead_arrived(std::int32_t i) {
+    const std::uint32_t* list = lists_.row(i);
+    const int n = lists_.count(i);
+    for (int k = 0; k < n; ++k) __builtin_prefetch(particles.data() + (list[k] >> kImageBits));
     const Event& e = queue_.of(i);
     if (e.kind == EventKind::pair) {
       const std::int32_t j = e.partner;
