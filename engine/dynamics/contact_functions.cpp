@@ -120,10 +120,6 @@ GluedSphereGap::GluedSphereGap(const Vec3& r0, const Vec3& v, const Vec3& c0, do
       glued_radius_(std::hypot(c0.x(), c0.z())) {
   const double vh = std::hypot(v.x(), v.z()) + std::abs(omega) * glued_radius_;
   speed_bound_ = std::sqrt(v.y() * v.y() + vh * vh);
-  reference_radius_ =
-      std::hypot(static_cast<long double>(c0.x()), static_cast<long double>(c0.z()));
-  reference_theta0_ =
-      std::atan2(static_cast<long double>(c0.z()), static_cast<long double>(c0.x()));
 }
 
 GapSample GluedSphereGap::operator()(double s) const {
@@ -140,9 +136,18 @@ double GluedSphereGap::curvature_upper_bound() const {
   return speed_bound_ * speed_bound_ / sigma_ + omega_ * omega_ * glued_radius_;
 }
 
+GluedSphereGap::Polar GluedSphereGap::reference_polar() const {
+  return {std::hypot(static_cast<long double>(c0_.x()), static_cast<long double>(c0_.z())),
+          std::atan2(static_cast<long double>(c0_.z()), static_cast<long double>(c0_.x()))};
+}
+
 long double GluedSphereGap::reference_gap_squared(long double s) const {
-  const long double R = reference_radius_;
-  const long double theta = reference_theta0_ - static_cast<long double>(omega_) * s;
+  return reference_gap_squared(s, reference_polar());
+}
+
+long double GluedSphereGap::reference_gap_squared(long double s, const Polar& c0) const {
+  const long double R = c0.radius;
+  const long double theta = c0.theta0 - static_cast<long double>(omega_) * s;
   const long double dx = r0_.x() + v_.x() * s - R * std::cos(theta);
   const long double dy = r0_.y() + v_.y() * s - static_cast<long double>(c0_.y());
   const long double dz = r0_.z() + v_.z() * s - R * std::sin(theta);
@@ -158,13 +163,14 @@ long double GluedSphereGap::reference_gap(long double s) const {
 GluedSphereGap::Reference GluedSphereGap::reference_earliest_root(long double s_lo,
                                                                   long double s_hi) const {
   const long double V = speed_bound_, W = omega_, R = glued_radius_;
+  const Polar polar = reference_polar();
   const long double D_max =
-      std::sqrt(reference_gap_squared(s_lo) + static_cast<long double>(sigma_) * sigma_) +
+      std::sqrt(reference_gap_squared(s_lo, polar) + static_cast<long double>(sigma_) * sigma_) +
       V * (s_hi - s_lo);
   const long double M = 2.0L * V * V + 2.0L * D_max * W * W * R;
   const long double resolution = 1e-16L;  // in F = |dr|^2 - sigma^2
   const long double w_min = M > 0.0L ? std::sqrt(8.0L * resolution / M) : (s_hi - s_lo);
-  auto F = [&](long double s) { return reference_gap_squared(s); };
+  auto F = [&](long double s) { return reference_gap_squared(s, polar); };
 
   Reference out;
   // Depth-first over [a, b] in time order; F(a) > 0 on entry except possibly at s_lo.

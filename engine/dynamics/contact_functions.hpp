@@ -91,7 +91,14 @@ class GluedSphereGap {
   double omega_, sigma_;
   double glued_radius_;                              // R_g
   double speed_bound_;                               // V
-  long double reference_radius_, reference_theta0_;  // R_g and theta0 = atan2(c0z, c0x)
+  // The reference's polar form of c0: R_g and theta0 = atan2(c0z, c0x) in long double, made
+  // when a reference asks (the engine never does: a prediction constructs one gap per glued
+  // candidate, and the two long-double calls were ~5 % of the typical Couette cell's time).
+  struct Polar {
+    long double radius, theta0;
+  };
+  Polar reference_polar() const;
+  long double reference_gap_squared(long double s, const Polar& c0) const;
 };
 
 // earliest_root with the contact function's own bounds.
