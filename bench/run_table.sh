@@ -17,13 +17,19 @@
 #   SHEARCELL=build-bench/bin/shearcell SCALE=0.2 ONLY='periodic' bench/run_table.sh
 #
 # SHEARCELL: the program; SCALE: factor on every timed duration (1 gives ~1e6 collisions per
-# scene); ONLY: extended regex on the scene names; KEEP=1 keeps the run directories.
+# scene); ONLY: extended regex on the scene names; KEEP=1 keeps the run directories; REPEAT=R
+# times each scene's timed part R times, each from a copy of the same warm-up state, and reports
+# the run with the least CPU time (on a shared VM a neighbour's load only ever slows a run, so
+# the fastest of a few is the steadiest estimate of the program's own rate; the spread of the
+# R CPU times is printed to standard error).
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BIN=${SHEARCELL:-$ROOT/build/bin/shearcell}
 SCALE=${SCALE:-1}
 ONLY=${ONLY:-.}
+REPEAT=${REPEAT:-1}
+[[ $REPEAT =~ ^[1-9][0-9]*$ ]] || { echo "run_table.sh: REPEAT = '$REPEAT': must be a whole number >= 1" >&2; exit 2; }
 export SHEARCELL_NO_FSYNC=1  # the checkpoints' fsync measures the disk, not the engine
 [[ -x $BIN ]] || { echo "run_table.sh: $BIN is not an executable (build first, or set SHEARCELL)" >&2; exit 2; }
 [[ -x /usr/bin/time ]] || { echo "run_table.sh: needs /usr/bin/time (Debian package time)" >&2; exit 2; }
@@ -53,6 +59,27 @@ tv() { sed -n "s/^[[:space:]]*$2: //p" "$1" | head -1; }
 elapsed() { tv "$1" 'Elapsed (wall clock) time (h:mm:ss or m:ss)' | awk -F: '{s = 0; for (i = 1; i <= NF; ++i) s = 60 * s + $i; print s}'; }
 info() { "$BIN" info "$1" --json; }
 
+# The timed part, REPEAT times from copies of the warm-up state; leaves the fastest run (least
+# CPU time) in DIR and its /usr/bin/time report in DIR.time.
+timed_runs() {
+  local dir=$1 t_end=$2 best="" cpus=() r cpu try=$1
+  if ((REPEAT > 1)); then cp -r "$dir" "$dir.warm"; try=$dir.try; fi
+  for ((r = 1; r <= REPEAT; ++r)); do
+    if ((REPEAT > 1)); then rm -rf "$try"; cp -r "$dir.warm" "$try"; fi
+    /usr/bin/time -v -o "$dir.try.time" "$BIN" resume "$try" --until "$t_end" >"$dir.log" 2>&1 || return 1
+    cpu=$(awk -v u="$(tv "$dir.try.time" 'User time (seconds)')" -v s="$(tv "$dir.try.time" 'System time (seconds)')" \
+          'BEGIN {print u + s}')
+    cpus+=("$cpu")
+    if [[ -z $best ]] || awk -v a="$cpu" -v b="$best" 'BEGIN {exit !(a < b)}'; then
+      best=$cpu
+      mv "$dir.try.time" "$dir.time"
+      if ((REPEAT > 1)); then rm -rf "$dir"; mv "$try" "$dir"; fi
+    fi
+  done
+  rm -rf "$dir.try" "$dir.try.time" "$dir.warm"
+  ((REPEAT == 1)) || echo "run_table.sh: $key: CPU s of the $REPEAT timed runs: ${cpus[*]} (the least is reported)" >&2
+}
+
 declare -A RATE RSS BYTES_RUN LOG FAILED CPU
 rows=()
 for spec in "${SCENES[@]}"; do
@@ -69,7 +96,7 @@ for spec in "${SCENES[@]}"; do
          >"$dir.warm.log" 2>&1 ||
      ! i0=$(info "$dir") ||
      ! s0=$(stat -c %s "$dir/run.h5") ||
-     ! /usr/bin/time -v -o "$dir.time" "$BIN" resume "$dir" --until "$t_end" >"$dir.log" 2>&1 ||
+     ! timed_runs "$dir" "$t_end" ||
      ! i1=$(info "$dir"); then
     echo "run_table.sh: $key failed:" >&2
     tail -3 "$dir.log" "$dir.warm.log" 2>/dev/null | sed 's/^/    /' >&2

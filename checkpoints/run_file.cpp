@@ -139,6 +139,11 @@ const BinField bin_fields[] = {
 
 // Rows per chunk: whole-chunk writes when the writer flushes a full buffer.
 constexpr std::size_t kWallChunk = 65536;
+// The wall log's chunks on disk: a buffer of kWallChunk records fills eight whole chunks. A flush
+// (at a checkpoint or the run's end) writes the last, partial chunk of each column whole, and
+// the next write reads it back: 8192 rows (64 KiB of a double column) keep that cost small.
+constexpr std::size_t kWallFileChunk = 8192;
+static_assert(kWallChunk % kWallFileChunk == 0, "a full buffer is whole chunks");
 constexpr std::size_t kRowChunk = 4096;
 constexpr std::size_t kWindowChunk = 256;
 
@@ -452,7 +457,7 @@ RunFileWriter RunFileWriter::create(const std::filesystem::path& path, const Run
     std::visit([&](auto m) {
       using F = Elem<decltype(std::declval<WallColumns&>().*m)>;
       t.walls.columns.push_back(
-          create_column<F>(walls, w.name, w.units, {.row_dims = {}, .chunk_rows = kWallChunk, .compress = w.compress}));
+          create_column<F>(walls, w.name, w.units, {.row_dims = {}, .chunk_rows = kWallFileChunk, .compress = w.compress}));
     }, w.member);
 
   h5::Group series = root.create_group("series");

@@ -401,7 +401,8 @@ TEST(FlushKills, AKillBeforeWritesOfAFlushLeavesAResumableFile) {
   const fs::path pristine = file.parent_path() / "pristine.h5";
   int points = 0;
   // Three flushes of `before` wall records each, then one of `batch` more: within one wall chunk
-  // (65536 records), and across a chunk boundary.
+  // of the file (8192 records: 9000 to 12000), and across a chunk boundary and the writer's
+  // 65536-record buffer (63000 to 66000).
   for (const auto& [before, batch] : {std::pair<std::uint64_t, std::uint64_t>{3000, 3000}, {21000, 3000}}) {
     RunLengths base{};
     {
@@ -412,10 +413,9 @@ TEST(FlushKills, AKillBeforeWritesOfAFlushLeavesAResumableFile) {
       }
       w.close();
     }
-    // Every one of the first 32 writes of the flush, then every 48th of the small flush and every
-    // 64th of the one across a chunk (a flush of the wall log's uncompressed columns makes ~800
-    // writes; each point costs a run-file copy and a fork).
-    const long stride = before < 10000 ? 48 : 64;
+    // Every one of the first 32 writes of the flush, then every 8th (a flush makes ~200 writes;
+    // each point costs a run-file copy and a fork).
+    const long stride = 8;
     const int points_before = points;
     for (long k = 0;; k += k < 32 ? 1 : stride) {
       SCOPED_TRACE("batch " + std::to_string(batch) + ", killed before write " + std::to_string(k));
