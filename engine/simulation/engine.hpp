@@ -744,8 +744,8 @@ class Engine final : public EngineBase {
   }
   // Look-ahead (a large box; docs/performance.md §10). The queue keeps about kLead events in its
   // heap; when an event enters it, its particle, shell, list and queue place are requested; kStage
-  // events later (they have arrived) the first line of each candidate in its list and its
-  // partner's particle, shell, list and queue place, or for a shell exit the rows of the cells
+  // events later (they have arrived) both lines of each candidate in its list and its partner's
+  // particle, shell, list and queue place, or for a shell exit the rows of the cells
   // about its centre; kStage events later still the partner's neighbours in the queue's lists.
   // A prediction requests both lines of its candidates again when it starts. Requesting the
   // partner's candidates too (kStage events later) cost more than it saved: an event touches ~40
@@ -775,7 +775,7 @@ class Engine final : public EngineBase {
   void look_ahead_arrived(std::int32_t i) {
     const std::uint32_t* list = lists_.row(i);
     const int n = lists_.count(i);
-    for (int k = 0; k < n; ++k) __builtin_prefetch(particles.data() + (list[k] >> kImageBits));
+    for (int k = 0; k < n; ++k) prefetch_particle(static_cast<std::int32_t>(list[k] >> kImageBits));
     const Event& e = queue_.of(i);
     if (e.kind == EventKind::pair) {
       const std::int32_t j = e.partner;
