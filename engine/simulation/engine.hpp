@@ -35,14 +35,21 @@ namespace shearcell {
 
 // The neighbour shells' radius in the periodic box: a quarter of the largest diameter (neighbour
 // distance 1.5 d_max, Smallenburg 2022's alpha = 0.5; docs/performance.md §8 measures 0.1 to
-// 0.35), smaller where the box is too small for three grid cells of d_max + 2 w per side; 0 when
-// it would be below 1e-3 d_max (the engine then uses the cell lists).
-inline double neighbour_shell_width(const Scene& scene) {
+// 0.35) in a box whose particles fit the caches, 0.3 d_max in a large one (`large_box`, the
+// particle array beyond 1 MiB), where a shell rebuild's many pages cost more than the longer
+// lists' candidates (docs/performance.md §11: N = 10^6 and 32000 1.06-1.2x, N = 2048 0.99 with
+// 0.3); smaller where the box is too small for three grid cells of d_max + 2 w per side; 0 when
+// it would be below 1e-3 d_max (the engine then uses the cell lists; whether it is 0 does not
+// depend on `large_box`).
+inline double neighbour_shell_width(const Scene& scene, bool large_box = false) {
   const double side = std::min(std::min(scene.box[0], scene.box[1]), scene.box[2]);
   const double room = 0.5 * (side / 3.0 - scene.d_max) * (1.0 - 1e-9);
-  const double w = std::min(0.25 * scene.d_max, room);
+  const double w = std::min((large_box ? 0.3 : 0.25) * scene.d_max, room);
   return w >= 1e-3 * scene.d_max ? w : 0.0;
 }
+// A box whose particle array exceeds what the caches hold (N > 8192): the engine prefetches and
+// looks ahead through the queue there.
+inline bool large_box(std::size_t particles) { return particles * sizeof(Particle) > (std::size_t{1} << 20); }
 
 // Limits of the inelastic-collapse guard (docs/walls.md).
 namespace collapse {
@@ -74,8 +81,9 @@ class Engine final : public EngineBase {
     controller = state.controller;
     box_ = scene.box;
     half_box_ = 0.5 * box_;
+    gather_ = large_box(particles.size());
     if constexpr (Shells) {
-      shell_ = shell_width(scene);
+      shell_ = shell_width(scene, gather_);
       grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max + 2.0 * shell_, {true, true, true}, false);
       // The upper faces where the cell engine's grid has them (dims * (box / dims), not always
       // box itself): the wraps, and with them the trajectory, are the cell engine's bit for bit.
@@ -131,7 +139,6 @@ class Engine final : public EngineBase {
     }
     rate_time_ = time;
     rate_events_ = totals.events;
-    gather_ = particles.size() * sizeof(Particle) > (std::size_t{1} << 20);
     queue_.reset(particles.size());
     if constexpr (Shells)
       if (gather_) queue_.set_lead(kLead);
@@ -568,8 +575,8 @@ class Engine final : public EngineBase {
   // The stored positions wrap when a particle crosses a face of the box (a cell event), as
   // before; the centres move with them, and the image codes of the lists follow.
 
-  static double shell_width(const Scene& scene) {
-    const double w = neighbour_shell_width(scene);
+  static double shell_width(const Scene& scene, bool large) {
+    const double w = neighbour_shell_width(scene, large);
     if (!(w > 0.0))
       throw InputError("cell.box = " + std::to_string(scene.box[0]) + "," + std::to_string(scene.box[1]) + "," +
                        std::to_string(scene.box[2]) + ": too small for neighbour shells (each side must exceed 3.006 " +
