@@ -640,7 +640,7 @@ class Engine final : public EngineBase {
     // Four slots more: rows are copied four at a time even where the last cell holds fewer.
     const std::size_t need = static_cast<std::size_t>(27 * members_.capacity() + 4);
     if (found_.size() < need) found_.resize(need);
-    if constexpr (Gather) prefetch_cells_about(centre_cell_[ui]);
+    if constexpr (Gather) for_cells_about(centre_cell_[ui], [this](std::int32_t cell) { members_.prefetch(cell); });
     // The candidates: the 27 cells' members, each entry with its cell's image code. Every row has
     // at least four readable slots, so four are copied whatever the count (the next row's entries
     // overwrite the surplus): no loop exit to mispredict per cell, which holds ~2.6 particles.
@@ -749,15 +749,17 @@ class Engine final : public EngineBase {
     __builtin_prefetch(p);
     __builtin_prefetch(p + 64);
   }
-  // Look-ahead (a large box; docs/performance.md §10). The queue keeps about kLead events in its
-  // heap; when an event enters it, its particle, shell, list and queue place are requested; kStage
-  // events later (they have arrived) both lines of each candidate in its list and its partner's
-  // particle, shell, list and queue place, or for a shell exit the rows of the cells
-  // about its centre; kStage events later still the partner's neighbours in the queue's lists.
-  // A prediction requests both lines of its candidates again when it starts. Requesting the
-  // partner's candidates too (kStage events later) cost more than it saved: an event touches ~40
-  // pages, and a page's translation lasts only ~1000 pages on these machines (docs/performance.md
-  // §10-§11). Only hints: what is processed, and in which order, is unchanged.
+  // Look-ahead (a large box; docs/performance.md §10-§11). The queue keeps about kLead events in
+  // its heap; when an event enters it, its particle, shell, list and queue place are requested;
+  // kStage events later (they have arrived, look_ahead_arrived) both lines of each candidate in
+  // its list, and for a pair its partner's particle, shell, list and queue place, for a shell
+  // exit its old neighbours' lists and the rows of the 27 cells about the new centre (its
+  // position at the exit); kStage events later still (push_arrived) the partner's neighbours in
+  // the queue's lists, or the shell centres of those cells' particles. A prediction requests both
+  // lines of its candidates again when it starts. Requesting the partner's candidates too (kStage
+  // events later) cost more than it saved at N = 32000: an event touches ~40 pages, and a page's
+  // translation lasts only ~1000 pages on these machines. Only hints: what is processed, and in
+  // which order, is unchanged.
   static constexpr std::size_t kLead = 24, kStage = 8;
   // Holds at most kStage + 1 ids (each push is followed by pops down to kStage).
   struct IdRing {
@@ -789,14 +791,46 @@ class Engine final : public EngineBase {
       prefetch_particle(j);
       prefetch_shell(j);
       queue_.prefetch(j);
-      ahead_[1].push(j);
-      while (ahead_[1].size() > kStage) queue_.prefetch_links(ahead_[1].pop());
+      push_arrived(j);
     } else if (e.kind == EventKind::shell) {
-      prefetch_cells_about(centre_cell_[static_cast<std::size_t>(i)]);
+      for (int k = 0; k < n; ++k) lists_.prefetch(static_cast<std::int32_t>(list[k] >> kImageBits));
+      for_cells_about(hint_cell(i, e.t), [this](std::int32_t cell) { members_.prefetch(cell); });
+      push_arrived(~i);
     }
   }
-  // The rows of the 27 grid cells about `cell` (what a shell rebuild there reads first).
-  void prefetch_cells_about(std::int32_t cell) const {
+  // The third stage: `code` is a partner j (>= 0) or a particle i leaving its shell (~i).
+  void push_arrived(std::int32_t code) {
+    ahead_[1].push(code);
+    while (ahead_[1].size() > kStage) {
+      const std::int32_t m = ahead_[1].pop();
+      if (m >= 0) {
+        queue_.prefetch_links(m);
+        continue;
+      }
+      const std::int32_t i = ~m;
+      for_cells_about(hint_cell(i, queue_.of(i).t), [this](std::int32_t cell) {
+        const std::int32_t* row = members_.row(cell);
+        for (int k = 0, count = members_.count(cell); k < count; ++k) __builtin_prefetch(shell_centre_.data() + row[k]);
+      });
+    }
+  }
+  // The grid cell of i's position at t folded into the box, as place_shell finds it (a hint:
+  // clamped to the grid, never an error).
+  std::int32_t hint_cell(std::int32_t i, double t) const {
+    const Vec3 c = particles[static_cast<std::size_t>(i)].position_at(t);
+    int q[3];
+    for (int a = 0; a < 3; ++a) {
+      const double kd = std::floor(c[a] / grid_.size(a));
+      int k = kd >= -grid_.dim(a) && kd < 2.0 * grid_.dim(a) ? static_cast<int>(kd) : 0;
+      if (k < 0) k += grid_.dim(a);
+      else if (k >= grid_.dim(a)) k -= grid_.dim(a);
+      q[a] = std::clamp(k, 0, grid_.dim(a) - 1);
+    }
+    return grid_.index(q[0], q[1], q[2]);
+  }
+  // f(c) for the 27 grid cells c about `cell` (what a shell rebuild there reads first).
+  template <class F>
+  void for_cells_about(std::int32_t cell, F&& f) const {
     const auto c = grid_.coords(cell);
     int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
     const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
@@ -804,7 +838,7 @@ class Engine final : public EngineBase {
     const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
     for (int kz = 0; kz < nz; ++kz)
       for (int ky = 0; ky < ny; ++ky)
-        for (int kx = 0; kx < nx; ++kx) members_.prefetch(grid_.index(qx[kx], qy[ky], qz[kz]));
+        for (int kx = 0; kx < nx; ++kx) f(grid_.index(qx[kx], qy[ky], qz[kz]));
   }
 
   // Face crossings (wraps), the shell exit, and the pairs of the neighbour list.
