@@ -12,6 +12,8 @@
 
 #include "engine/core/error.hpp"
 #include "engine/scene/config.hpp"
+#include "engine/scene/scene.hpp"
+#include "engine/simulation/engine.hpp"
 #include "engine/simulation/simulation.hpp"
 
 namespace shearcell {
@@ -84,10 +86,36 @@ TEST(NeighbourShells, SameTrajectoryRoughInelastic) {
                          0.5, 8000);
 }
 
-// More than 8192 particles: the engine prefetches (the particle array exceeds 1 MiB), a path the
-// smaller boxes do not take.
+// More than 8192 particles: the engine prefetches and looks ahead through the queue (the particle
+// array exceeds 1 MiB), and its shells are 0.3 d_max instead of 0.25: paths the smaller boxes do
+// not take.
 TEST(NeighbourShells, SameTrajectoryInALargeBox) {
   expect_same_trajectory(with(kElastic, {"particles.n=10000", "cell.nu=0.4", "run.seed=9"}), 0.15, 100000);
+}
+
+// The width rule (engine.hpp): 0.25 d_max, or 0.3 d_max in a large box, capped where the box
+// leaves less room than three grid cells of d_max + 2 w per side; zero (cell lists) exactly when
+// that room is below 1e-3 d_max, whichever the box's size class.
+TEST(NeighbourShells, ShellWidthByBoxSize) {
+  const auto scene_of = [](const std::string& box) {
+    const Config c = parse_config_text("", with(kElastic, {"cell.box=" + box, "particles.n=12", "particles.d_min=0.9",
+                                                           "particles.d_max=1.1"}));
+    return make_scene(c, std::vector<double>(12, 1.0));
+  };
+  const Scene wide = scene_of("40,40,40");
+  EXPECT_DOUBLE_EQ(neighbour_shell_width(wide, false), 0.25 * 1.1);
+  EXPECT_DOUBLE_EQ(neighbour_shell_width(wide, true), 0.3 * 1.1);
+  EXPECT_FALSE(large_box(8192));
+  EXPECT_TRUE(large_box(8193));
+  // Side 4.5: room 0.5 (4.5 / 3 - 1.1) = 0.2 < 0.275: both capped alike.
+  const Scene snug = scene_of("4.5,4.5,4.5");
+  EXPECT_NEAR(neighbour_shell_width(snug, false), 0.2, 1e-9);
+  EXPECT_EQ(neighbour_shell_width(snug, false), neighbour_shell_width(snug, true));
+  // Side 3.3001, just over 3 d_max (the least a configuration allows): room 1.7e-5 <d>, below
+  // 1e-3 d_max.
+  const Scene tight = scene_of("3.3001,3.3001,3.3001");
+  EXPECT_EQ(neighbour_shell_width(tight, false), 0.0);
+  EXPECT_EQ(neighbour_shell_width(tight, true), 0.0);
 }
 
 TEST(NeighbourShells, SameTrajectoryInABoxOfBarelyThreeCells) {
