@@ -588,23 +588,29 @@ class Engine final : public EngineBase {
   // box (ĉ, kept with the radius for the neighbour search) and the image between the two,
   // c = ĉ + image * box per axis (centres follow their particles slightly out of the box until
   // the wrap).
+  // The grid cell along axis a of coordinate x folded into the box, and the image (-1, 0, 1)
+  // folded away; a cell outside [0, dim) for a coordinate more than a box outside (a damaged
+  // state; never in a run), which must not reach the cast.
+  int fold_cell(double x, int a, int& img) const {
+    const double kd = std::floor(x / grid_.size(a));
+    int k = kd >= -grid_.dim(a) && kd < 2.0 * grid_.dim(a) ? static_cast<int>(kd) : -grid_.dim(a) - 1;
+    img = 0;
+    if (k < 0) {
+      k += grid_.dim(a);
+      img = -1;
+    } else if (k >= grid_.dim(a)) {
+      k -= grid_.dim(a);
+      img = 1;
+    }
+    return k;
+  }
   void place_shell(std::int32_t i, const Vec3& c) {
     const std::size_t ui = static_cast<std::size_t>(i);
     int q[3];
     ShellCentre& sc = shell_centre_[ui];
     for (int a = 0; a < 3; ++a) {
-      // A centre more than a box outside (a damaged state; never in a run) must not reach the
-      // cast below.
-      const double kd = std::floor(c[a] / grid_.size(a));
-      int k = kd >= -grid_.dim(a) && kd < 2.0 * grid_.dim(a) ? static_cast<int>(kd) : -grid_.dim(a) - 1;
       int img = 0;
-      if (k < 0) {
-        k += grid_.dim(a);
-        img = -1;
-      } else if (k >= grid_.dim(a)) {
-        k -= grid_.dim(a);
-        img = 1;
-      }
+      const int k = fold_cell(c[a], a, img);
       if (k < 0 || k >= grid_.dim(a)) {
         std::ostringstream msg;
         msg.precision(17);
@@ -814,18 +820,12 @@ class Engine final : public EngineBase {
       });
     }
   }
-  // The grid cell of i's position at t folded into the box, as place_shell finds it (a hint:
-  // clamped to the grid, never an error).
+  // The grid cell of i's position at t, as place_shell finds it (a hint: clamped to the grid,
+  // never an error).
   std::int32_t hint_cell(std::int32_t i, double t) const {
     const Vec3 c = particles[static_cast<std::size_t>(i)].position_at(t);
     int q[3];
-    for (int a = 0; a < 3; ++a) {
-      const double kd = std::floor(c[a] / grid_.size(a));
-      int k = kd >= -grid_.dim(a) && kd < 2.0 * grid_.dim(a) ? static_cast<int>(kd) : 0;
-      if (k < 0) k += grid_.dim(a);
-      else if (k >= grid_.dim(a)) k -= grid_.dim(a);
-      q[a] = std::clamp(k, 0, grid_.dim(a) - 1);
-    }
+    for (int a = 0, img = 0; a < 3; ++a) q[a] = std::clamp(fold_cell(c[a], a, img), 0, grid_.dim(a) - 1);
     return grid_.index(q[0], q[1], q[2]);
   }
   // f(c) for the 27 grid cells c about `cell` (what a shell rebuild there reads first).
