@@ -137,9 +137,10 @@ const BinField bin_fields[] = {
     {"count", "count", &ProfileBins::count},
 };
 
-// Rows per chunk: whole-chunk writes when the writer flushes a full buffer.
+// Rows per buffer and per chunk on disk: the writer flushes a full buffer in whole chunks. The
+// wall log buffers kWallChunk records ...
 constexpr std::size_t kWallChunk = 65536;
-// The wall log's chunks on disk: a buffer of kWallChunk records fills eight whole chunks. A flush
+// ... and stores them in chunks of kWallFileChunk: a full buffer is eight whole chunks. A flush
 // (at a checkpoint or the run's end) writes the last, partial chunk of each column whole, and
 // the next write reads it back: 8192 rows (64 KiB of a double column) keep that cost small.
 constexpr std::size_t kWallFileChunk = 8192;
