@@ -212,10 +212,6 @@ class CalendarQueue {
     }
   }
 
-  // The next bin becomes the current one: its events go into the heap. After every `bins`
-  // bins (a year) the overflow events that now fall inside the window move into the bins; and
-  // if the year's bins held on average fewer than 1/16 or more than 8 events each (the events'
-  // spacing has changed, as in a cooling granular gas), the bins are sized anew.
   // The events waiting to be linked into their bins (a look-ahead queue), linked now.
   void link_pending() {
     for (std::size_t k = 0; k < n_pending_; ++k) {
@@ -225,6 +221,10 @@ class CalendarQueue {
     n_pending_ = 0;
   }
 
+  // The next bin becomes the current one: its events go into the heap. After every `bins`
+  // bins (a year) the overflow events that now fall inside the window move into the bins; and
+  // if the year's bins held on average fewer than 1/16 or more than 8 events each (the events'
+  // spacing has changed, as in a cooling granular gas), the bins are sized anew.
   void advance() {
     link_pending();
     ++current_;

@@ -3,9 +3,9 @@
 // periodic cuboid without walls (minimum-image pairs) or the Couette cell with its walls;
 // Smooth selects the lean elastic smooth-sphere pair rule; Bottom is the bottom wall's motion
 // (FixedBottomWall, OscillatingBottomWall, StressBottomWall); Glued adds the top wall's glued
-// particles. One event per particle in a calendar queue (calendar_queue.hpp); predictions are canonical functions of
-// the stored states (SPEC §7): a pair is predicted from both particles streamed to the later of
-// their local times, lower id first. The stress-controlled wall adds one global event, the
+// particles. One event per particle in a calendar queue (calendar_queue.hpp); predictions are
+// canonical functions of the stored states (SPEC §7): a pair is predicted from both particles
+// streamed to the later of their local times, lower id first. The stress-controlled wall adds one global event, the
 // controller step at t0 + k dtau, executed before any particle event at the same time.
 // docs/walls.md explains the walls, the glued particles and the collapse guard.
 #include <algorithm>
@@ -35,16 +35,16 @@ namespace shearcell {
 
 // The neighbour shells' radius in the periodic box: a quarter of the largest diameter (neighbour
 // distance 1.5 d_max, Smallenburg 2022's alpha = 0.5; docs/performance.md §8 measures 0.1 to
-// 0.35) in a box whose particles fit the caches, 0.3 d_max in a large one (`large_box`, the
-// particle array beyond 1 MiB), where a shell rebuild's many pages cost more than the longer
-// lists' candidates (docs/performance.md §11: N = 10^6 and 32000 1.06-1.2x, N = 2048 0.99 with
-// 0.3); smaller where the box is too small for three grid cells of d_max + 2 w per side; 0 when
-// it would be below 1e-3 d_max (the engine then uses the cell lists; whether it is 0 does not
-// depend on `large_box`).
-inline double neighbour_shell_width(const Scene& scene, bool large_box = false) {
+// 0.35) in a box whose particles fit the caches, 0.3 d_max in a large one (`large`, as
+// large_box() below says), where a shell rebuild's many pages cost more than the longer lists'
+// candidates (docs/performance.md §11: N = 10^6 and 32000 1.06-1.2x, N = 2048 0.99 with 0.3);
+// smaller where the box is too small for three grid cells of d_max + 2 w per side; 0 when it
+// would be below 1e-3 d_max (the engine then uses the cell lists; whether it is 0 does not
+// depend on `large`).
+inline double neighbour_shell_width(const Scene& scene, bool large = false) {
   const double side = std::min(std::min(scene.box[0], scene.box[1]), scene.box[2]);
   const double room = 0.5 * (side / 3.0 - scene.d_max) * (1.0 - 1e-9);
-  const double w = std::min((large_box ? 0.3 : 0.25) * scene.d_max, room);
+  const double w = std::min((large ? 0.3 : 0.25) * scene.d_max, room);
   return w >= 1e-3 * scene.d_max ? w : 0.0;
 }
 // A box whose particle array exceeds what the caches hold (N > 8192): the engine prefetches and
