@@ -11,6 +11,7 @@
 #include <utility>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -219,6 +220,24 @@ TEST(PairScan, ShellSearchKernelsAgreeAndMatchTheDistances) {
       ASSERT_EQ(m, n) << "trial " << trial;
       in_place.resize(static_cast<std::size_t>(m));
       ASSERT_EQ(in_place, reference) << "trial " << trial;
+    }
+    // The centres four ShellCentres apart (as in the engine's 128-byte shell records), the slots
+    // between them NaN, which no comparison passes: the same entries from both kernels.
+    {
+      constexpr int kStride = 4;
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      std::vector<ShellCentre> wide(centres.size() * kStride, ShellCentre{{nan, nan, nan}, nan});
+      for (std::size_t j = 0; j < centres.size(); ++j) wide[j * kStride] = centres[j];
+      ShellCandidates strided = c;
+      strided.stride = kStride;
+      for (const PairKernel k : {PairKernel::scalar, PairKernel::avx512}) {
+        if (!cpu_has(k)) continue;
+        set_pair_kernel(k);
+        std::vector<std::uint32_t> out(entries.size() + 1);
+        const int m = find_shells(wide.data(), strided, out.data());
+        out.resize(static_cast<std::size_t>(m));
+        ASSERT_EQ(out, reference) << "trial " << trial << ", stride " << kStride << ", kernel " << static_cast<int>(k);
+      }
     }
     // The reference against long-double distances, entry by entry, in order.
     std::size_t next = 0;

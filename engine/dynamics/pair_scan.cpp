@@ -309,7 +309,7 @@ __attribute__((target("avx512f,avx512vl"))) int find_shells_avx512(const ShellCe
     alignas(32) std::uint32_t ids[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(ids), _mm256_srli_epi32(e, kImageBits));
     const double* q[8];
-    for (int l = 0; l < 8; ++l) q[l] = centres[l < left ? ids[l] : ids[0]].c;
+    for (int l = 0; l < 8; ++l) q[l] = centres[static_cast<std::size_t>(l < left ? ids[l] : ids[0]) * static_cast<std::size_t>(c.stride)].c;
     // Lanes in order 0..7 after the transpose: [q0 | q2], [q1 | q3], [q4 | q6], [q5 | q7].
     const __m512d z0 = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(q[0])), _mm256_load_pd(q[2]), 1);
     const __m512d z1 = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(q[1])), _mm256_load_pd(q[3]), 1);
@@ -431,7 +431,7 @@ int find_shells_scalar(const ShellCentre* centres, const ShellCandidates& c, std
   for (int k = 0; k < c.count; ++k) {
     const std::uint32_t e = c.entry[k];
     const std::int32_t j = static_cast<std::int32_t>(e >> kImageBits);
-    const ShellCentre& cj = centres[j];
+    const ShellCentre& cj = centres[static_cast<std::size_t>(j) * static_cast<std::size_t>(c.stride)];
     const double dx = (c.centre[0] - image_shift(e, 0) * c.box[0]) - cj.c[0];
     const double dy = (c.centre[1] - image_shift(e, 1) * c.box[1]) - cj.c[1];
     const double dz = (c.centre[2] - image_shift(e, 2) * c.box[2]) - cj.c[2];

@@ -68,7 +68,8 @@ struct alignas(32) ShellCentre {
   double radius;
 };
 // Candidates for a rebuild: entries j << 6 | image code (of the grid cell j was found in, about
-// the searching shell's centre) and the searching shell: j's shell overlaps it when
+// the searching shell's centre; j's centre is centres[j * stride]) and the searching shell: j's
+// shell overlaps it when
 // |centre - s * box - c_j|^2 < (reach0 + radius_j)^2, computed as ((dx^2 + dy^2) + dz^2) with
 // dx = (centre_x - s_x box_x) - c_jx, and j != self (or j > self with only_above).
 struct ShellCandidates {
@@ -79,6 +80,7 @@ struct ShellCandidates {
   double reach0;
   std::int32_t self;
   bool only_above;
+  int stride = 1;
 };
 // The entries that pass, in their order, written to out[0, n) (out may be c.entry itself: entry
 // k is read before out[n <= k] is written); returns n. Scalar, or AVX-512 eight at a time (the

@@ -1,9 +1,13 @@
 #pragma once
-// Neighbour lists of the periodic engine's shells (docs/architecture.md, "neighbour shells"):
+// Neighbour shells and lists of the periodic engine (docs/architecture.md, "neighbour shells"):
 // particle i's list holds an entry (pair_scan.hpp: id << 6 | image code) for every particle whose
 // shell overlaps i's. Lists are symmetric (j in i's list with image s exactly when i is in j's
-// with -s). The order of a list never matters to the dynamics.
+// with -s). The order of a list never matters to the dynamics. Each particle's shell (its centre
+// folded into the box, radius, grid cell and image) and list are one 128-byte record: what a
+// prediction or a shell rebuild reads of a particle's shell is on one page, which in a large box
+// is one page walk instead of four (docs/performance.md §12).
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -13,36 +17,49 @@ namespace shearcell {
 
 class NeighbourLists {
  public:
-  // Entries held in place per particle (64 B); a longer list spills into a vector of its own
-  // until it is short again (memory: 72 B per particle instead of rows as long as the longest).
-  static constexpr int kInline = 16;
+  // Entries held in place per particle (80 B); a longer list spills into a vector of its own
+  // until it is short again. Lists average ~13 entries with 0.3 d_max shells, 8 with 0.25.
+  static constexpr int kInline = 20;
 
   void reset(std::size_t particles) {
-    inline_.assign(particles * static_cast<std::size_t>(kInline), 0);
-    meta_.assign(particles, Meta{});
+    rec_.assign(particles, Record{});
     spills_.clear();
     free_spills_.clear();
   }
-  int count(std::int32_t i) const { return static_cast<int>(meta_[static_cast<std::size_t>(i)].count); }
+  // i's shell: its centre folded into the box and its particle's radius (find_shells reads
+  // these, `stride` ShellCentres apart), its grid cell, and the image between the folded centre
+  // and the centre in the particle's coordinates.
+  ShellCentre& centre(std::int32_t i) { return rec_[static_cast<std::size_t>(i)].centre; }
+  const ShellCentre& centre(std::int32_t i) const { return rec_[static_cast<std::size_t>(i)].centre; }
+  const ShellCentre* centres() const { return &rec_.data()->centre; }
+  static constexpr int stride() { return static_cast<int>(sizeof(Record) / sizeof(ShellCentre)); }
+  std::int32_t& cell(std::int32_t i) { return rec_[static_cast<std::size_t>(i)].cell; }
+  std::int32_t cell(std::int32_t i) const { return rec_[static_cast<std::size_t>(i)].cell; }
+  std::array<std::int8_t, 3>& image(std::int32_t i) { return rec_[static_cast<std::size_t>(i)].image; }
+  const std::array<std::int8_t, 3>& image(std::int32_t i) const { return rec_[static_cast<std::size_t>(i)].image; }
+
+  int count(std::int32_t i) const { return static_cast<int>(rec_[static_cast<std::size_t>(i)].count); }
   const std::uint32_t* row(std::int32_t i) const {
-    const std::int32_t s = meta_[static_cast<std::size_t>(i)].spill;
-    return s < 0 ? inline_.data() + offset(i) : spills_[static_cast<std::size_t>(s)].data();
+    const Record& r = rec_[static_cast<std::size_t>(i)];
+    return r.spill < 0 ? r.entry : spills_[static_cast<std::size_t>(r.spill)].data();
   }
   std::uint32_t* row(std::int32_t i) {
-    const std::int32_t s = meta_[static_cast<std::size_t>(i)].spill;
-    return s < 0 ? inline_.data() + offset(i) : spills_[static_cast<std::size_t>(s)].data();
+    Record& r = rec_[static_cast<std::size_t>(i)];
+    return r.spill < 0 ? r.entry : spills_[static_cast<std::size_t>(r.spill)].data();
   }
-  // Prefetch hint: i's count and spill, and where its list lives when not spilled.
+  // Prefetch hint: i's record (both lines: shell, count, spill, and the list when not spilled).
   void prefetch(std::int32_t i) const {
-    __builtin_prefetch(inline_.data() + offset(i));
-    __builtin_prefetch(meta_.data() + i);
+    const char* p = reinterpret_cast<const char*>(rec_.data() + i);
+    __builtin_prefetch(p);
+    __builtin_prefetch(p + 64);
   }
+  // Prefetch hint: what find_shells reads of i (its shell centre and radius).
+  void prefetch_centre(std::int32_t i) const { __builtin_prefetch(rec_.data() + i); }
   // Particles whose lists are spilled now (diagnostics, benchmarks).
   std::size_t spilled() const { return spills_.size() - free_spills_.size(); }
 
   void clear(std::int32_t i) {
-    const std::size_t ui = static_cast<std::size_t>(i);
-    Meta& m = meta_[ui];
+    Record& m = rec_[static_cast<std::size_t>(i)];
     m.count = 0;
     if (m.spill >= 0) {
       free_spills_.push_back(m.spill);
@@ -50,11 +67,11 @@ class NeighbourLists {
     }
   }
   void append(std::int32_t i, std::uint32_t entry) {
-    Meta& m = meta_[static_cast<std::size_t>(i)];
+    Record& m = rec_[static_cast<std::size_t>(i)];
     const std::uint32_t n = m.count;
     if (m.spill < 0) {
       if (n < static_cast<std::uint32_t>(kInline)) {
-        inline_[offset(i) + n] = entry;
+        m.entry[n] = entry;
         m.count = n + 1;
         return;
       }
@@ -77,11 +94,10 @@ class NeighbourLists {
   }
   void remove_at(std::int32_t i, int k) {
     std::uint32_t* r = row(i);
-    r[k] = r[--meta_[static_cast<std::size_t>(i)].count];
+    r[k] = r[--rec_[static_cast<std::size_t>(i)].count];
   }
 
  private:
-  std::size_t offset(std::int32_t i) const { return static_cast<std::size_t>(i) * static_cast<std::size_t>(kInline); }
   void spill(std::int32_t i) {
     std::int32_t s;
     if (!free_spills_.empty()) {
@@ -93,18 +109,23 @@ class NeighbourLists {
     }
     std::vector<std::uint32_t>& v = spills_[static_cast<std::size_t>(s)];
     if (v.size() < 2 * static_cast<std::size_t>(kInline)) v.resize(2 * static_cast<std::size_t>(kInline));
-    std::copy_n(inline_.data() + offset(i), kInline, v.data());
-    meta_[static_cast<std::size_t>(i)].spill = s;
+    std::copy_n(rec_[static_cast<std::size_t>(i)].entry, kInline, v.data());
+    rec_[static_cast<std::size_t>(i)].spill = s;
   }
 
-  std::vector<std::uint32_t> inline_;
-  // A list's length and, when it is spilled, its vector in spills_ (together: one cache line to
-  // wait for, not two).
-  struct Meta {
+  // The first line holds the shell and the list's length and spill (its vector in spills_ when
+  // spilled), and the first entries; the second line the rest of the entries held in place.
+  struct alignas(128) Record {
+    ShellCentre centre{};
+    std::int32_t cell = -1;
+    std::array<std::int8_t, 3> image{};
     std::uint32_t count = 0;
     std::int32_t spill = -1;
+    std::uint32_t entry[kInline] = {};
   };
-  std::vector<Meta> meta_;
+  static_assert(sizeof(Record) == 128, "NeighbourLists::Record: two cache lines");
+  static_assert(sizeof(Record) % sizeof(ShellCentre) == 0, "records hold whole ShellCentre strides");
+  std::vector<Record> rec_;
   std::vector<std::vector<std::uint32_t>> spills_;
   std::vector<std::int32_t> free_spills_;
 };

@@ -218,9 +218,6 @@ class Engine final : public EngineBase {
     if constexpr (Shells) {
       if (released_) return;
       released_ = true;
-      shell_centre_ = {};
-      centre_cell_ = {};
-      centre_image_ = {};
       lists_ = NeighbourLists{};
       members_ = CellMembers{};
       found_ = {};
@@ -607,7 +604,7 @@ class Engine final : public EngineBase {
   void place_shell(std::int32_t i, const Vec3& c) {
     const std::size_t ui = static_cast<std::size_t>(i);
     int q[3];
-    ShellCentre& sc = shell_centre_[ui];
+    ShellCentre& sc = lists_.centre(i);
     for (int a = 0; a < 3; ++a) {
       int img = 0;
       const int k = fold_cell(c[a], a, img);
@@ -620,10 +617,10 @@ class Engine final : public EngineBase {
       }
       q[a] = k;
       sc.c[a] = img == 0 ? c[a] : c[a] - img * box_[a];
-      centre_image_[ui][a] = static_cast<std::int8_t>(img);
+      lists_.image(i)[a] = static_cast<std::int8_t>(img);
     }
     sc.radius = particles[ui].radius;
-    centre_cell_[ui] = grid_.index(q[0], q[1], q[2]);
+    lists_.cell(i) = grid_.index(q[0], q[1], q[2]);
   }
 
   // The particles whose shells overlap i's, from the 27 cells about its centre's cell, each with
@@ -634,10 +631,9 @@ class Engine final : public EngineBase {
   // Gather: prefetch (a large box; a separate instance keeps the small boxes' code as it was).
   template <bool Gather>
   void collect_neighbours(std::int32_t i, bool only_above) {
-    const std::size_t ui = static_cast<std::size_t>(i);
-    const ShellCentre ci = shell_centre_[ui];
-    const auto ii = centre_image_[ui];
-    const auto c = grid_.coords(centre_cell_[ui]);
+    const ShellCentre ci = lists_.centre(i);
+    const auto ii = lists_.image(i);
+    const auto c = grid_.coords(lists_.cell(i));
     int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
     const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
     const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
@@ -646,7 +642,7 @@ class Engine final : public EngineBase {
     // Four slots more: rows are copied four at a time even where the last cell holds fewer.
     const std::size_t need = static_cast<std::size_t>(27 * members_.capacity() + 4);
     if (found_.size() < need) found_.resize(need);
-    if constexpr (Gather) for_cells_about(centre_cell_[ui], [this](std::int32_t cell) { members_.prefetch(cell); });
+    if constexpr (Gather) for_cells_about(lists_.cell(i), [this](std::int32_t cell) { members_.prefetch(cell); });
     // The candidates: the 27 cells' members, each entry with its cell's image code. Every row has
     // at least four readable slots, so four are copied whatever the count (the next row's entries
     // overwrite the surplus): no loop exit to mispredict per cell, which holds ~2.6 particles.
@@ -662,21 +658,21 @@ class Engine final : public EngineBase {
           for (int k = 0; k < 4; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
           for (int k = 4; k < count; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
           if constexpr (Gather)
-            for (int k = 0; k < count; ++k) __builtin_prefetch(shell_centre_.data() + row[k]);
+            for (int k = 0; k < count; ++k) lists_.prefetch_centre(row[k]);
           m += count;
         }
-    const ShellCandidates sc{cand, m, {ci.c[0], ci.c[1], ci.c[2]}, {box_[0], box_[1], box_[2]}, reach0, i, only_above};
-    const int n = find_shells(shell_centre_.data(), sc, cand);
+    const ShellCandidates sc{cand, m, {ci.c[0], ci.c[1], ci.c[2]}, {box_[0], box_[1], box_[2]}, reach0, i, only_above,
+                             NeighbourLists::stride()};
+    const int n = find_shells(lists_.centres(), sc, cand);
     if constexpr (Gather)
       for (int k = 0; k < n; ++k) {
         const std::int32_t j = static_cast<std::int32_t>(found_[static_cast<std::size_t>(k)] >> kImageBits);
-        __builtin_prefetch(centre_image_.data() + j);
         lists_.prefetch(j);
       }
     for (int k = 0; k < n; ++k) {
       const std::uint32_t e = found_[static_cast<std::size_t>(k)];
       const std::int32_t j = static_cast<std::int32_t>(e >> kImageBits);
-      const auto ij = centre_image_[static_cast<std::size_t>(j)];
+      const auto ij = lists_.image(j);
       int s[3];
       for (int a = 0; a < 3; ++a) s[a] = image_shift(e, a) + ii[a] - ij[a];
       if (std::abs(s[0]) > 1 || std::abs(s[1]) > 1 || std::abs(s[2]) > 1)
@@ -689,14 +685,11 @@ class Engine final : public EngineBase {
 
   void build_shells() {
     const std::size_t n = particles.size();
-    shell_centre_.resize(n);
-    centre_cell_.resize(n);
-    centre_image_.resize(n);
     lists_.reset(n);
     for (std::size_t i = 0; i < n; ++i) {
       particles[i].cell = -1;  // the cell lists are not used here
       place_shell(static_cast<std::int32_t>(i), particles[i].position_at(time));
-      members_.insert(static_cast<std::int32_t>(i), centre_cell_[i]);
+      members_.insert(static_cast<std::int32_t>(i), lists_.cell(static_cast<std::int32_t>(i)));
     }
     for (std::size_t i = 0; i < n; ++i) collect_neighbours<false>(static_cast<std::int32_t>(i), true);
   }
@@ -713,9 +706,9 @@ class Engine final : public EngineBase {
       lists_.remove_at(j, lists_.position(j, i));
     }
     lists_.clear(i);
-    members_.remove(i, centre_cell_[ui]);
+    members_.remove(i, lists_.cell(i));
     place_shell(i, particles[ui].position_at(t));
-    members_.insert(i, centre_cell_[ui]);
+    members_.insert(i, lists_.cell(i));
     collect_neighbours<Gather>(i, false);
   }
 
@@ -731,7 +724,7 @@ class Engine final : public EngineBase {
     const int dir = (code % 2) ? 1 : -1;
     p.r[axis] -= dir * box_[axis];
     ++p.counter;
-    centre_image_[ui][axis] = static_cast<std::int8_t>(centre_image_[ui][axis] - dir);
+    lists_.image(i)[axis] = static_cast<std::int8_t>(lists_.image(i)[axis] - dir);
     const std::uint32_t step = 1u << (2 * axis);
     std::uint32_t* mine = lists_.row(i);
     for (int k = 0, n = lists_.count(i); k < n; ++k) {
@@ -746,8 +739,6 @@ class Engine final : public EngineBase {
 
   // Prefetch hints for what a prediction of i reads first (a large box).
   void prefetch_shell(std::int32_t i) const {
-    __builtin_prefetch(shell_centre_.data() + i);
-    __builtin_prefetch(centre_image_.data() + i);
     lists_.prefetch(i);
   }
   void prefetch_particle(std::int32_t i) const {
@@ -781,7 +772,6 @@ class Engine final : public EngineBase {
     queue_.take_entered([this](std::int32_t i) {
       prefetch_particle(i);
       prefetch_shell(i);
-      __builtin_prefetch(centre_cell_.data() + i);
       queue_.prefetch(i);
       ahead_[0].push(i);
       while (ahead_[0].size() > kStage) look_ahead_arrived(ahead_[0].pop());
@@ -816,7 +806,7 @@ class Engine final : public EngineBase {
       const std::int32_t i = ~m;
       for_cells_about(hint_cell(i, queue_.of(i).t), [this](std::int32_t cell) {
         const std::int32_t* row = members_.row(cell);
-        for (int k = 0, count = members_.count(cell); k < count; ++k) __builtin_prefetch(shell_centre_.data() + row[k]);
+        for (int k = 0, count = members_.count(cell); k < count; ++k) lists_.prefetch_centre(row[k]);
       });
     }
   }
@@ -848,8 +838,8 @@ class Engine final : public EngineBase {
     Event best;
     best.owner = i;
     // The centre in the particle's coordinates.
-    const ShellCentre& sc = shell_centre_[ui];
-    const auto img = centre_image_[ui];
+    const ShellCentre& sc = lists_.centre(i);
+    const auto img = lists_.image(i);
     Vec3 centre, d;
     for (int k = 0; k < 3; ++k) {
       centre[k] = img[k] == 0 ? sc.c[k] : sc.c[k] + img[k] * box_[k];
@@ -1030,10 +1020,7 @@ class Engine final : public EngineBase {
   // Neighbour shells (periodic box).
   double shell_ = 0.0;
   double face_[3] = {0.0, 0.0, 0.0};
-  std::vector<ShellCentre> shell_centre_;
   std::vector<std::uint32_t> found_;
-  std::vector<std::int32_t> centre_cell_;
-  std::vector<std::array<std::int8_t, 3>> centre_image_;
   NeighbourLists lists_;
   std::array<IdRing, 2> ahead_;
   bool released_ = false;
