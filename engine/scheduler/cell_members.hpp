@@ -34,6 +34,11 @@ class CellMembers {
     __builtin_prefetch(count_.data() + cell);
     __builtin_prefetch(row(cell));
   }
+  // Prefetch hint: what removing particle id from its cell reads first.
+  void prefetch_place(std::int32_t id, std::int32_t cell) const {
+    __builtin_prefetch(where_.data() + id);
+    prefetch(cell);
+  }
 
   void insert(std::int32_t id, std::int32_t cell) {
     const std::size_t c = static_cast<std::size_t>(cell);

@@ -746,14 +746,14 @@ class Engine final : public EngineBase {
     __builtin_prefetch(p);
     __builtin_prefetch(p + 64);
   }
-  // Look-ahead (a large box; docs/performance.md §10-§11). The queue keeps about kLead events in
-  // its heap; when an event enters it, its particle, shell, list and queue place are requested;
+  // Look-ahead (a large box; docs/performance.md §10-§12). The queue keeps about kLead events in
+  // its heap; when an event enters it, its particle, shell record and queue place are requested;
   // kStage events later (they have arrived, look_ahead_arrived) both lines of each candidate in
-  // its list, and for a pair its partner's particle, shell, list and queue place, for a shell
-  // exit its old neighbours' lists and the rows of the 27 cells about the new centre (its
-  // position at the exit); kStage events later still (push_arrived) the partner's neighbours in
-  // the queue's lists, or the shell centres of those cells' particles. A prediction requests both
-  // lines of its candidates again when it starts. Requesting the partner's candidates too (kStage
+  // its list, and for a pair its partner's particle, shell record and queue place, for a shell
+  // exit its old neighbours' records, its place in its old grid cell and the rows of the 27
+  // cells about the new centre (its position at the exit); kStage events later still
+  // (push_arrived) the partner's neighbours in the queue's lists, or the shell centres of those
+  // cells' particles. A prediction requests both lines of its candidates again when it starts. Requesting the partner's candidates too (kStage
   // events later) cost more than it saved at N = 32000: an event touches ~40 pages, and a page's
   // translation lasts only ~1000 pages on these machines. Only hints: what is processed, and in
   // which order, is unchanged.
@@ -790,6 +790,7 @@ class Engine final : public EngineBase {
       push_arrived(j);
     } else if (e.kind == EventKind::shell) {
       for (int k = 0; k < n; ++k) lists_.prefetch(static_cast<std::int32_t>(list[k] >> kImageBits));
+      members_.prefetch_place(i, lists_.cell(i));
       for_cells_about(hint_cell(i, e.t), [this](std::int32_t cell) { members_.prefetch(cell); });
       push_arrived(~i);
     }
