@@ -18,7 +18,9 @@ namespace shearcell {
 class NeighbourLists {
  public:
   // Entries held in place per particle (80 B); a longer list spills into a vector of its own
-  // until it is short again. Lists average ~13 entries with 0.3 d_max shells, 8 with 0.25.
+  // until it is short again. A list holds on average the number density times the volume of a
+  // sphere of radius d + 2 w: at φ = 0.40 ~11 entries with w = 0.25 d, ~13 with 0.3; at 0.50
+  // ~13 and ~16.
   static constexpr int kInline = 20;
 
   void reset(std::size_t particles) {
@@ -31,7 +33,7 @@ class NeighbourLists {
   // and the centre in the particle's coordinates.
   ShellCentre& centre(std::int32_t i) { return rec_[static_cast<std::size_t>(i)].centre; }
   const ShellCentre& centre(std::int32_t i) const { return rec_[static_cast<std::size_t>(i)].centre; }
-  const ShellCentre* centres() const { return &rec_.data()->centre; }
+  const ShellCentre* centres() const { return rec_.empty() ? nullptr : &rec_.front().centre; }
   static constexpr int stride() { return static_cast<int>(sizeof(Record) / sizeof(ShellCentre)); }
   std::int32_t& cell(std::int32_t i) { return rec_[static_cast<std::size_t>(i)].cell; }
   std::int32_t cell(std::int32_t i) const { return rec_[static_cast<std::size_t>(i)].cell; }

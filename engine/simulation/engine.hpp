@@ -753,10 +753,10 @@ class Engine final : public EngineBase {
   // exit its old neighbours' records, its place in its old grid cell and the rows of the 27
   // cells about the new centre (its position at the exit); kStage events later still
   // (push_arrived) the partner's neighbours in the queue's lists, or the shell centres of those
-  // cells' particles. A prediction requests both lines of its candidates again when it starts. Requesting the partner's candidates too (kStage
-  // events later) cost more than it saved at N = 32000: an event touches ~40 pages, and a page's
-  // translation lasts only ~1000 pages on these machines. Only hints: what is processed, and in
-  // which order, is unchanged.
+  // cells' particles. A prediction requests both lines of its candidates again when it starts.
+  // Requesting the partner's candidates too (kStage events later) cost more than it saved at
+  // N = 32000: an event touches ~40 pages, and a page's translation lasts only ~1000 pages on
+  // these machines. Only hints: what is processed, and in which order, is unchanged.
   static constexpr std::size_t kLead = 24, kStage = 8;
   // Holds at most kStage + 1 ids (each push is followed by pops down to kStage).
   struct IdRing {
