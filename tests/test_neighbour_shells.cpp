@@ -6,13 +6,18 @@
 // collision, over many shell rebuilds and wraps.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cstdint>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "engine/core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
+#include "engine/scheduler/neighbour_lists.hpp"
 #include "engine/simulation/engine.hpp"
 #include "engine/simulation/simulation.hpp"
 
@@ -163,6 +168,75 @@ TEST(NeighbourShells, AParticleFarOutsideTheBoxIsRefused) {
       EXPECT_NE(std::string(e.what()).find("particle 17 is outside the periodic box"), std::string::npos) << e.what();
     }
   }
+}
+
+// NeighbourLists against a plain model (one std::vector per particle) over random appends,
+// removals and clears that take lists far beyond the entries held in place and back: the same
+// entries in the same order, spilled vectors given back and reused, and the shell fields that
+// share each record (centre, radius, cell, image) never touched by the list operations.
+TEST(NeighbourShells, ListsSpillAndComeBackAsAPlainModelDoes) {
+  constexpr int kParticles = 40;
+  std::mt19937_64 rng(20261213);
+  NeighbourLists lists;
+  lists.reset(kParticles);
+  std::vector<std::vector<std::uint32_t>> model(kParticles);
+  for (std::int32_t i = 0; i < kParticles; ++i) {
+    lists.centre(i) = ShellCentre{{1.0 * i, 2.0 * i, 3.0 * i}, 0.5 + i};
+    lists.cell(i) = 7 * i;
+    lists.image(i) = {static_cast<std::int8_t>(i % 3 - 1), 0, 1};
+  }
+  std::size_t max_spilled = 0;
+  for (int step = 0; step < 200000; ++step) {
+    const auto i = static_cast<std::int32_t>(rng() % kParticles);
+    const std::uint64_t op = rng() % 100;
+    std::vector<std::uint32_t>& m = model[static_cast<std::size_t>(i)];
+    // Lists grow to ~3 times the in-place capacity, then shrink (the drift turns every 20000 steps).
+    const bool growing = (step / 20000) % 2 == 0;
+    if (op < 2) {
+      lists.clear(i);
+      m.clear();
+    } else if (!m.empty() && op < (growing ? 35u : 75u)) {
+      const int k = static_cast<int>(rng() % m.size());
+      lists.remove_at(i, k);
+      m[static_cast<std::size_t>(k)] = m.back();
+      m.pop_back();
+    } else if (m.size() < 3 * NeighbourLists::kInline) {
+      const auto e = static_cast<std::uint32_t>(rng());
+      lists.append(i, e);
+      m.push_back(e);
+    }
+    max_spilled = std::max(max_spilled, lists.spilled());
+    ASSERT_EQ(lists.count(i), static_cast<int>(m.size())) << "step " << step;
+    ASSERT_TRUE(std::equal(m.begin(), m.end(), lists.row(i))) << "step " << step << ", particle " << i;
+    if (!m.empty()) {
+      const auto j = static_cast<std::int32_t>(m[static_cast<std::size_t>(rng() % m.size())] >> kImageBits);
+      const int k = lists.position(i, j);
+      ASSERT_EQ(lists.row(i)[k] >> kImageBits, static_cast<std::uint32_t>(j)) << "step " << step;
+    }
+  }
+  EXPECT_GT(max_spilled, static_cast<std::size_t>(kParticles / 2)) << "the lists never spilled";
+  std::size_t spilled_now = 0;
+  for (std::int32_t i = 0; i < kParticles; ++i) {
+    const std::vector<std::uint32_t>& m = model[static_cast<std::size_t>(i)];
+    ASSERT_EQ(lists.count(i), static_cast<int>(m.size()));
+    ASSERT_TRUE(std::equal(m.begin(), m.end(), lists.row(i))) << "particle " << i;
+    spilled_now += m.size() > static_cast<std::size_t>(NeighbourLists::kInline);
+    const ShellCentre& c = lists.centre(i);
+    EXPECT_EQ(c.c[0], 1.0 * i);
+    EXPECT_EQ(c.c[1], 2.0 * i);
+    EXPECT_EQ(c.c[2], 3.0 * i);
+    EXPECT_EQ(c.radius, 0.5 + i);
+    EXPECT_EQ(lists.cell(i), 7 * i);
+    EXPECT_EQ(lists.image(i), (std::array<std::int8_t, 3>{static_cast<std::int8_t>(i % 3 - 1), 0, 1}));
+    // find_shells reads the centres a stride apart from the first record.
+    EXPECT_EQ(&lists.centres()[static_cast<std::size_t>(i) * NeighbourLists::stride()], &c);
+  }
+  // A list that shrank back below the in-place capacity may keep its vector until it is
+  // cleared; none is spilled without being longer than the capacity at some point, and a
+  // cleared list holds none.
+  EXPECT_GE(lists.spilled(), spilled_now);
+  for (std::int32_t i = 0; i < kParticles; ++i) lists.clear(i);
+  EXPECT_EQ(lists.spilled(), 0u);
 }
 
 }  // namespace
