@@ -15,6 +15,7 @@
 #include <limits>
 #include <vector>
 
+#include "engine/core/prefetch.hpp"
 #include "engine/scheduler/event.hpp"
 
 namespace shearcell {
@@ -98,11 +99,7 @@ class CalendarQueue {
   // Prefetch hints: i's record (its event and place: what removing the event reads first; 48
   // bytes at a multiple of 16, so two cache lines at most), then (once that has arrived) the
   // records of its neighbours in its list.
-  void prefetch(std::int32_t i) const {
-    const char* p = reinterpret_cast<const char*>(rec_.data() + i);
-    __builtin_prefetch(p);
-    __builtin_prefetch(p + sizeof(Record) - 1);
-  }
+  void prefetch(std::int32_t i) const { prefetch_object(rec_.data() + i, sizeof(Record)); }
   void prefetch_links(std::int32_t i) const {
     const std::size_t u = static_cast<std::size_t>(i);
     if (rec_[u].link.where == kHeap) return;

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "engine/core/prefetch.hpp"
 #include "engine/dynamics/pair_scan.hpp"
 
 namespace shearcell {
@@ -50,11 +51,7 @@ class NeighbourLists {
     return r.spill < 0 ? r.entry : spills_[static_cast<std::size_t>(r.spill)].data();
   }
   // Prefetch hint: i's record (both lines: shell, count, spill, and the list when not spilled).
-  void prefetch(std::int32_t i) const {
-    const char* p = reinterpret_cast<const char*>(rec_.data() + i);
-    __builtin_prefetch(p);
-    __builtin_prefetch(p + 64);
-  }
+  void prefetch(std::int32_t i) const { prefetch_object(rec_.data() + i, sizeof(Record)); }
   // Prefetch hint: what find_shells reads of i (its shell centre and radius).
   void prefetch_centre(std::int32_t i) const { __builtin_prefetch(rec_.data() + i); }
   // Particles whose lists are spilled now (diagnostics, benchmarks).

@@ -5,8 +5,9 @@
 // (FixedBottomWall, OscillatingBottomWall, StressBottomWall); Glued adds the top wall's glued
 // particles. One event per particle in a calendar queue (calendar_queue.hpp); predictions are
 // canonical functions of the stored states (SPEC §7): a pair is predicted from both particles
-// streamed to the later of their local times, lower id first. The stress-controlled wall adds one global event, the
-// controller step at t0 + k dtau, executed before any particle event at the same time.
+// streamed to the later of their local times, lower id first. The stress-controlled wall adds
+// one global event, the controller step at t0 + k dtau, executed before any particle event at
+// the same time.
 // docs/walls.md explains the walls, the glued particles and the collapse guard.
 #include <algorithm>
 #include <cmath>
@@ -18,6 +19,7 @@
 
 #include "engine/collision/collision_rule.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/prefetch.hpp"
 #include "engine/dynamics/free_flight.hpp"
 #include "engine/dynamics/pair_scan.hpp"
 #include "engine/scheduler/cell_grid.hpp"
@@ -581,10 +583,6 @@ class Engine final : public EngineBase {
     return w;
   }
 
-  // Places i's shell about the (unwrapped) point c: its grid cell, the centre folded into the
-  // box (ĉ, kept with the radius for the neighbour search) and the image between the two,
-  // c = ĉ + image * box per axis (centres follow their particles slightly out of the box until
-  // the wrap).
   // The grid cell along axis a of coordinate x folded into the box, and the image (-1, 0, 1)
   // folded away; a cell outside [0, dim) for a coordinate more than a box outside (a damaged
   // state; never in a run), which must not reach the cast.
@@ -601,6 +599,10 @@ class Engine final : public EngineBase {
     }
     return k;
   }
+  // Places i's shell about the (unwrapped) point c: its grid cell, the centre folded into the
+  // box (ĉ, kept with the radius for the neighbour search) and the image between the two,
+  // c = ĉ + image * box per axis (centres follow their particles slightly out of the box until
+  // the wrap).
   void place_shell(std::int32_t i, const Vec3& c) {
     const std::size_t ui = static_cast<std::size_t>(i);
     int q[3];
@@ -741,11 +743,7 @@ class Engine final : public EngineBase {
   void prefetch_shell(std::int32_t i) const {
     lists_.prefetch(i);
   }
-  void prefetch_particle(std::int32_t i) const {
-    const char* p = reinterpret_cast<const char*>(particles.data() + i);
-    __builtin_prefetch(p);
-    __builtin_prefetch(p + 64);
-  }
+  void prefetch_particle(std::int32_t i) const { prefetch_object(particles.data() + i, sizeof(Particle)); }
   // Look-ahead (a large box; docs/performance.md §10-§12). The queue keeps about kLead events in
   // its heap; when an event enters it, its particle, shell record and queue place are requested;
   // kStage events later (they have arrived, look_ahead_arrived) both lines of each candidate in
