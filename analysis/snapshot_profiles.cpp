@@ -228,7 +228,7 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 c(s.r[3 * i], s.r[3 * i + 1], s.r[3 * i + 2]);
       const double a = 0.5 * diam[i];
-      const double rho = std::hypot(c.x(), c.z());
+      const double rho = axis_distance(c);
       const double vt = rho > 0.0 ? (s.v[3 * i] * c.z() - s.v[3 * i + 2] * c.x()) / rho : 0.0;
       const double vs = omega == 0.0 ? std::nan("") : rho > 0.0 ? vt / (omega * rho) : 0.0;
       sphere_slab_bin_volumes(c, a, res.y_edges, bins);

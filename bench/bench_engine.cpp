@@ -6,7 +6,8 @@
 //    particle and one random other particle get new events, as after a pair collision);
 //  - whole runs: collisions/s and events/s of the periodic elastic monodisperse hard-sphere scene
 //    (N = 2048 at phi = 0.40 and 0.50, N = 32000 at 0.40) and of the typical Couette cell, with and
-//    without the wall log. Every run is equilibrated first (20 collisions per particle, untimed).
+//    without the wall log. Every run is equilibrated first (20 collisions per particle, untimed);
+//  - observers: one online profile sample of the typical Couette cell, per particle.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -336,6 +337,36 @@ void BM_RunCouetteWallLog(benchmark::State& state) {
   std::filesystem::remove_all(dir);
 }
 BENCHMARK(BM_RunCouetteWallLog)->Iterations(10)->Unit(benchmark::kMillisecond);
+
+
+// ---- observers ----------------------------------------------------------------------------
+
+// One online profile sample (SPEC §6: exact sphere volumes in 10 y bins and 4 radial shells, the
+// default bins) of the equilibrated typical Couette cell, per particle: at the default
+// profile_dt = T_w/10 the program takes ~4 particle-samples per collision. Every sample is at
+// the same instant, inside one window, so nothing is written.
+void BM_ProfileSample(benchmark::State& state) {
+  Simulation& sim = equilibrated({"output.log_walls=none"});
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("shearcell-bench-profile-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  RunHeader header;
+  header.config = to_ini(sim.config());
+  header.n_particles = static_cast<int>(sim.particles().size());
+  {
+    RunFileWriter writer = RunFileWriter::create(dir / "run.h5", header, RunLayout{});
+    const Scene& s = sim.scene();
+    ProfileObserver profiles(writer, s, profile_y_edges(s, sim.config().output.ybins),
+                             profile_r_edges(s, sim.config().output.rbins), sim.config().output.profile_window,
+                             1.0, [](double) { return 0.0; });
+    const SampleView view(sim.time(), sim.particles());
+    for (auto _ : state) profiles.sample(view.time(), view);
+    state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(view.size()));
+    writer.close();
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_ProfileSample)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

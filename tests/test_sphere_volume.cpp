@@ -437,7 +437,7 @@ TEST(SphereVolume, ShellVolumesAgreeWithBinVolumes) {
   EXPECT_EQ(near_axis.tables_in_use(), 0);
 }
 
-TEST(SphereVolume, LastEdgeAtOrBelowIsUpperBoundMinusOne) {
+TEST(SphereVolume, EdgeSearchesAreUpperAndLowerBound) {
   Rng rng(seed + 6);
   for (const std::vector<double>& e :
        {std::vector<double>{0.0, 1.0, 2.0, 3.0}, std::vector<double>{8.0, 8.1, 9.5, 9.6, 12.0},
@@ -445,8 +445,25 @@ TEST(SphereVolume, LastEdgeAtOrBelowIsUpperBoundMinusOne) {
     std::vector<double> probes{-inf, inf, std::nextafter(e.front(), -inf), std::nextafter(e.back(), inf)};
     for (double x : e) probes.insert(probes.end(), {x, std::nextafter(x, -inf), std::nextafter(x, inf)});
     for (int i = 0; i < 200; ++i) probes.push_back(rng.uniform(-2.0, 14.0));
-    for (double v : probes)
-      ASSERT_EQ(last_at_or_below(e, v), static_cast<int>(std::upper_bound(e.begin(), e.end(), v) - e.begin()) - 1)
-          << "v=" << v;
+    probes.push_back(std::nan(""));
+    const BinEdges bins(e);
+    for (double v : probes) {
+      const int upper = static_cast<int>(std::upper_bound(e.begin(), e.end(), v) - e.begin());
+      const int lower = static_cast<int>(std::lower_bound(e.begin(), e.end(), v) - e.begin());
+      ASSERT_EQ(last_at_or_below(e, v), upper - 1) << "v=" << v;
+      ASSERT_EQ(bins.last_at_or_below(v), upper - 1) << "v=" << v;
+      ASSERT_EQ(bins.first_at_or_above(v), lower) << "v=" << v;
+    }
   }
+  EXPECT_EQ(BinEdges({}).last_at_or_below(1.0), -1);
+  EXPECT_EQ(BinEdges({}).first_at_or_above(1.0), 0);
+  // The profiles' grid, whose guess is exact but for rounding: every edge and its neighbours.
+  std::vector<double> grid(11);
+  for (int k = 0; k <= 10; ++k) grid[k] = 10.37 * k / 10;
+  const BinEdges bins(grid);
+  for (double x : grid)
+    for (double v : {std::nextafter(x, -inf), x, std::nextafter(x, inf)}) {
+      ASSERT_EQ(bins.last_at_or_below(v), static_cast<int>(std::upper_bound(grid.begin(), grid.end(), v) - grid.begin()) - 1);
+      ASSERT_EQ(bins.first_at_or_above(v), static_cast<int>(std::lower_bound(grid.begin(), grid.end(), v) - grid.begin()));
+    }
 }

@@ -205,10 +205,19 @@ double cylinder_part(double a, double d, double R, double u0, double u1) {
 
 }  // namespace
 
+BinEdges::BinEdges(std::vector<double> edges) : e_(std::move(edges)) {
+  if (e_.size() < 2) return;
+  const double span = e_.back() - e_.front();
+  if (span > 0.0 && std::isfinite(span)) {
+    origin_ = e_.front();
+    scale_ = static_cast<double>(e_.size() - 1) / span;
+  }
+}
+
 namespace {
 
-// A first guess of the edge index at v from evenly spaced edges (the profiles' grids); the
-// callers correct it by walking, so any ascending edges give the exact answer.
+// The same searches on edges given as a span (the offline profiles, any grid): the guess from
+// the edges' span each time.
 int guess_index(std::span<const double> e, double v) {
   const auto n = static_cast<int>(e.size());
   const double span = e[n - 1] - e[0];
@@ -217,22 +226,14 @@ int guess_index(std::span<const double> e, double v) {
   return g <= 0.0 ? 0 : (g >= n - 1 ? n - 1 : static_cast<int>(g));
 }
 
-// Index of the first edge >= v (e.size() if none), as std::lower_bound.
 int first_at_or_above(std::span<const double> e, double v) {
   if (std::isnan(v)) return static_cast<int>(std::lower_bound(e.begin(), e.end(), v) - e.begin());
-  const auto n = static_cast<int>(e.size());
-  int i = guess_index(e, v);
-  while (i > 0 && e[i - 1] >= v) --i;
-  while (i < n && e[i] < v) ++i;
-  return i;
+  return detail::walk_to_first_at_or_above(e, guess_index(e, v), v);
 }
 
-// Bins [e_i, e_{i+1}] overlapping (lo, hi): first = last edge <= lo, last = first edge >= hi.
 std::pair<int, int> touched(std::span<const double> e, double lo, double hi) {
   const auto n = static_cast<int>(e.size());
-  const int first = last_at_or_below(e, lo);
-  const int last = first_at_or_above(e, hi);
-  return std::pair{std::max(first, 0), std::min(last, n - 1)};  // edge index range
+  return {std::max(last_at_or_below(e, lo), 0), std::min(first_at_or_above(e, hi), n - 1)};
 }
 
 }  // namespace
@@ -240,11 +241,7 @@ std::pair<int, int> touched(std::span<const double> e, double lo, double hi) {
 int last_at_or_below(std::span<const double> e, double v) {
   if (e.empty()) return -1;
   if (std::isnan(v)) return static_cast<int>(std::upper_bound(e.begin(), e.end(), v) - e.begin()) - 1;
-  const auto n = static_cast<int>(e.size());
-  int i = guess_index(e, v);  // then e[i] <= v < e[i + 1], with e[-1] = -inf and e[n] = inf
-  while (i >= 0 && e[i] > v) --i;
-  while (i + 1 < n && e[i + 1] <= v) ++i;
-  return i;
+  return detail::walk_to_last_at_or_below(e, guess_index(e, v), v);
 }
 
 double disk_overlap_area(double s, double R, double d) {
@@ -266,7 +263,7 @@ double sphere_slab_volume(const Vec3& c, double a, double y0, double y1) {
 }
 
 double sphere_cylinder_volume(const Vec3& c, double a, double R, double y0, double y1) {
-  return cylinder_part(a, std::hypot(c.x(), c.z()), R, y0 - c.y(), y1 - c.y());
+  return cylinder_part(a, axis_distance(c), R, y0 - c.y(), y1 - c.y());
 }
 
 double sphere_shell_volume(const Vec3& c, double a, double r0, double r1) {
@@ -277,7 +274,7 @@ double sphere_shell_volume(const Vec3& c, double a, double r0, double r1) {
 double sphere_shell_slab_volume(const Vec3& c, double a, double r0, double r1, double y0,
                                 double y1) {
   if (!(r1 > r0)) return 0.0;
-  const double d = std::hypot(c.x(), c.z());
+  const double d = axis_distance(c);
   const double u0 = y0 - c.y(), u1 = y1 - c.y();
   return std::max(0.0, cylinder_part(a, d, r1, u0, u1) - cylinder_part(a, d, r0, u0, u1));
 }
@@ -286,7 +283,7 @@ void sphere_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges
                         std::span<const double> r_edges, std::vector<BinVolume>& out) {
   out.clear();
   if (y_edges.size() < 2 || r_edges.size() < 2) return;
-  const double d = std::hypot(c.x(), c.z());
+  const double d = axis_distance(c);
   const auto [iy0, iy1] = touched(y_edges, c.y() - a, c.y() + a);
   const auto [ir0, ir1] = touched(r_edges, std::max(0.0, d - a), d + a);
   for (int iy = iy0; iy < iy1; ++iy) {
@@ -314,6 +311,16 @@ void sphere_slab_bin_volumes(const Vec3& c, double a, std::span<const double> y_
   }
 }
 
+void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::vector<BinVolume>& out) {
+  out.clear();
+  if (y_edges.size() < 2) return;
+  const auto [iy0, iy1] = y_edges.touched(y - a, y + a);
+  for (int iy = iy0; iy < iy1; ++iy) {
+    const double v = slab_part(a, y_edges[iy] - y, y_edges[iy + 1] - y);
+    if (v > 0.0) out.push_back({iy, 0, v});
+  }
+}
+
 // --- ShellVolumes ----------------------------------------------------------------------------
 
 // f(x, alpha) = V_R(a, R - a x) / a^3 with a = mid + half alpha, as sum c[i na + j] T_i(x) T_j(alpha).
@@ -323,31 +330,43 @@ struct ShellVolumes::Table {
   std::vector<double> c;
 
   double eval(double x, std::span<const double> ta) const {
-    // The degrees tried in ShellVolumes::inside, with the inner sum unrolled.
-    switch (na) {
-      case 1: return eval_n<1>(x, ta);
-      case 5: return eval_n<5>(x, ta);
-      case 6: return eval_n<6>(x, ta);
-      case 10: return eval_n<10>(x, ta);
-      default: return eval_n<ShellVolumes::kMaxAlphaDegree>(x, ta);
+    // The degree pairs tried in ShellVolumes::table, with the sums unrolled.
+    switch (nx * 100 + na) {
+      case 1201: return eval_n<12, 1>(x, ta);
+      case 1205: return eval_n<12, 5>(x, ta);
+      case 1601: return eval_n<16, 1>(x, ta);
+      case 1606: return eval_n<16, 6>(x, ta);
+      case 2401: return eval_n<24, 1>(x, ta);
+      case 2410: return eval_n<24, 10>(x, ta);
+      case 4001: return eval_n<40, 1>(x, ta);
+      default: return eval_n<40, ShellVolumes::kMaxAlphaDegree>(x, ta);
     }
   }
-  template <int NA>
+  // sum_i T_i(x) b_i with b_i = sum_j c_ij T_j(alpha). Unlike Clenshaw's recurrence, whose every
+  // step waits for the one before, the b_i are independent of one another; only T_i(x) is a
+  // recurrence (two operations a step, |T_i| <= 1 on [-1, 1]).
+  template <int NX, int NA>
   double eval_n(double x, std::span<const double> ta) const {
+    static_assert(NX % 2 == 0 && NX >= 2);
     std::array<double, NA> t{};
     for (int j = 0; j < NA; ++j) t[j] = ta[j];
-    double b1 = 0.0, b2 = 0.0;
-    for (int i = nx - 1; i >= 1; --i) {
-      const double* ci = &c[static_cast<std::size_t>(i) * NA];
-      double bi = 0.0;
-      for (int j = 0; j < NA; ++j) bi += ci[j] * t[j];
-      const double next = 2.0 * x * b1 - b2 + bi;
-      b2 = b1;
-      b1 = next;
+    std::array<double, NX> tx{};
+    tx[0] = 1.0;
+    tx[1] = x;
+    const double x2 = 2.0 * x;
+    for (int i = 2; i < NX; ++i) tx[i] = x2 * tx[i - 1] - tx[i - 2];
+    const double* ci = c.data();
+    double s0 = 0.0, s1 = 0.0;
+    for (int i = 0; i < NX; i += 2, ci += 2 * NA) {
+      double b0 = 0.0, b1 = 0.0;
+      for (int j = 0; j < NA; ++j) {
+        b0 += ci[j] * t[j];
+        b1 += ci[NA + j] * t[j];
+      }
+      s0 += tx[i] * b0;
+      s1 += tx[i + 1] * b1;
     }
-    double b0 = 0.0;
-    for (int j = 0; j < NA; ++j) b0 += c[j] * t[j];
-    return x * b1 - b2 + b0;
+    return s0 + s1;
   }
 };
 
@@ -363,7 +382,13 @@ void chebyshev_values(double alpha, int n, std::array<double, ShellVolumes::kMax
 }  // namespace
 
 ShellVolumes::ShellVolumes(std::vector<double> r_edges, double a_min, double a_max)
-    : edges_(std::move(r_edges)), a_min_(a_min), a_max_(a_max), tables_(edges_.size()) {}
+    : edges_(std::move(r_edges)),
+      a_min_(a_min),
+      a_max_(a_max),
+      monodisperse_(!(a_max > a_min)),
+      mid_(0.5 * (a_min + a_max)),
+      half_(0.5 * (a_max - a_min)),
+      tables_(edges_.size()) {}
 ShellVolumes::~ShellVolumes() = default;
 ShellVolumes::ShellVolumes(ShellVolumes&&) noexcept = default;
 ShellVolumes& ShellVolumes::operator=(ShellVolumes&&) noexcept = default;
@@ -374,80 +399,81 @@ int ShellVolumes::tables_in_use() const {
   return n;
 }
 
+const ShellVolumes::Table& ShellVolumes::table(std::size_t edge) const {
+  auto& table = tables_[edge];
+  if (table) return *table;
+  table = std::make_unique<Table>();
+  const double R = edges_[edge];
+  // Degrees: measured, the coefficients of the Couette cell's edges (R / a >= 16, radii within
+  // +-10 %) fall below 1e-15 by degree 12 in x and 5 in a (error 4e-15 of the sphere at R = 9);
+  // the larger pairs are for edges closer to the spheres' size or wider radius ranges.
+  for (const auto& [nx, na] :
+       {std::pair{12, 5}, std::pair{16, 6}, std::pair{24, 10}, std::pair{40, kMaxAlphaDegree}}) {
+    Table t;
+    t.nx = nx;
+    t.na = monodisperse_ ? 1 : na;
+    std::vector<double> f(static_cast<std::size_t>(t.nx) * t.na);
+    auto node = [](int i, int n) { return std::cos(pi * (i + 0.5) / n); };
+    auto radius = [&](double alpha) { return monodisperse_ ? a_min_ : mid_ + half_ * alpha; };
+    auto exact = [&](double x, double ar) { return cylinder_part(ar, R - ar * x, R, -ar, ar) / (ar * ar * ar); };
+    for (int i = 0; i < t.nx; ++i)
+      for (int j = 0; j < t.na; ++j)
+        f[static_cast<std::size_t>(i) * t.na + j] = exact(node(i, t.nx), radius(node(j, t.na)));
+    t.c.assign(f.size(), 0.0);
+    for (int p = 0; p < t.nx; ++p)
+      for (int q = 0; q < t.na; ++q) {
+        double sum = 0.0;
+        for (int i = 0; i < t.nx; ++i)
+          for (int j = 0; j < t.na; ++j)
+            sum += f[static_cast<std::size_t>(i) * t.na + j] * std::cos(pi * p * (i + 0.5) / t.nx) *
+                   std::cos(pi * q * (j + 0.5) / t.na);
+        t.c[static_cast<std::size_t>(p) * t.na + q] = sum * (p ? 2.0 : 1.0) / t.nx * (q ? 2.0 : 1.0) / t.na;
+      }
+    // Check on a uniform grid (ends included) between and beyond the nodes.
+    bool ok = true;
+    const int mx = 2 * t.nx + 1, ma = t.na > 1 ? 2 * t.na + 1 : 1;
+    std::array<double, ShellVolumes::kMaxAlphaDegree> ta{};
+    for (int j = 0; j < ma && ok; ++j) {
+      const double alpha = ma > 1 ? -1.0 + 2.0 * j / (ma - 1) : 0.0;
+      chebyshev_values(alpha, t.na, ta);
+      for (int i = 0; i < mx && ok; ++i) {
+        const double x = -1.0 + 2.0 * i / (mx - 1);
+        const double err = t.eval(x, ta) - exact(x, radius(alpha));
+        ok = std::abs(err) <= kTolerance * (4.0 * pi / 3.0);
+      }
+    }
+    if (ok) {
+      t.ok = true;
+      *table = std::move(t);
+      break;
+    }
+  }
+  return *table;
+}
+
 double ShellVolumes::inside(std::size_t edge, double a, double d, AlphaValues& ta) const {
   const double R = edges_[edge];
   if (!(R > 0.0) || R <= d - a) return 0.0;
   if (R >= d + a) return ta.ball;
-  auto& table = tables_[edge];
-  const bool monodisperse = !(a_max_ > a_min_);
-  const double mid = 0.5 * (a_min_ + a_max_), half = 0.5 * (a_max_ - a_min_);
-  if (!table) {
-    table = std::make_unique<Table>();
-    // Degrees: measured, the coefficients of the Couette cell's edges (R / a >= 16, radii
-    // within +-10 %) fall below 1e-15 by degree 12 in x and 5 in a (error 4e-15 of the sphere
-    // at R = 9); the larger pairs are for edges closer to the spheres' size or wider radius
-    // ranges.
-    for (const auto& [nx, na] :
-         {std::pair{12, 5}, std::pair{16, 6}, std::pair{24, 10}, std::pair{40, kMaxAlphaDegree}}) {
-      Table t;
-      t.nx = nx;
-      t.na = monodisperse ? 1 : na;
-      std::vector<double> f(static_cast<std::size_t>(t.nx) * t.na);
-      auto node = [](int i, int n) { return std::cos(pi * (i + 0.5) / n); };
-      auto radius = [&](double alpha) { return monodisperse ? a_min_ : mid + half * alpha; };
-      auto exact = [&](double x, double ar) {
-        return cylinder_part(ar, R - ar * x, R, -ar, ar) / (ar * ar * ar);
-      };
-      for (int i = 0; i < t.nx; ++i)
-        for (int j = 0; j < t.na; ++j) f[static_cast<std::size_t>(i) * t.na + j] = exact(node(i, t.nx), radius(node(j, t.na)));
-      t.c.assign(f.size(), 0.0);
-      for (int p = 0; p < t.nx; ++p)
-        for (int q = 0; q < t.na; ++q) {
-          double sum = 0.0;
-          for (int i = 0; i < t.nx; ++i)
-            for (int j = 0; j < t.na; ++j)
-              sum += f[static_cast<std::size_t>(i) * t.na + j] * std::cos(pi * p * (i + 0.5) / t.nx) *
-                     std::cos(pi * q * (j + 0.5) / t.na);
-          t.c[static_cast<std::size_t>(p) * t.na + q] = sum * (p ? 2.0 : 1.0) / t.nx * (q ? 2.0 : 1.0) / t.na;
-        }
-      // Check on a uniform grid (ends included) between and beyond the nodes.
-      bool ok = true;
-      const int mx = 2 * t.nx + 1, ma = t.na > 1 ? 2 * t.na + 1 : 1;
-      std::array<double, ShellVolumes::kMaxAlphaDegree> ta{};
-      for (int j = 0; j < ma && ok; ++j) {
-        const double alpha = ma > 1 ? -1.0 + 2.0 * j / (ma - 1) : 0.0;
-        chebyshev_values(alpha, t.na, ta);
-        for (int i = 0; i < mx && ok; ++i) {
-          const double x = -1.0 + 2.0 * i / (mx - 1);
-          const double err = t.eval(x, ta) - exact(x, radius(alpha));
-          ok = std::abs(err) <= kTolerance * (4.0 * pi / 3.0);
-        }
-      }
-      if (ok) {
-        t.ok = true;
-        *table = std::move(t);
-        break;
-      }
-    }
-  }
-  if (!table->ok || a < a_min_ || a > a_max_) return cylinder_part(a, d, R, -a, a);
-  if (ta.n < table->na) {
-    chebyshev_values(half > 0.0 ? std::clamp((a - mid) / half, -1.0, 1.0) : 0.0, table->na, ta.t);
-    ta.n = table->na;
+  const Table& t = table(edge);
+  if (!t.ok || a < a_min_ || a > a_max_) return cylinder_part(a, d, R, -a, a);
+  if (ta.n < t.na) {
+    chebyshev_values(half_ > 0.0 ? std::clamp((a - mid_) / half_, -1.0, 1.0) : 0.0, t.na, ta.t);
+    ta.n = t.na;
   }
   const double x = std::clamp((R - d) / a, -1.0, 1.0);
-  const double v = a * a * a * table->eval(x, ta.t);
+  const double v = a * a * a * t.eval(x, ta.t);
   return std::clamp(v, 0.0, ta.ball);
 }
 
 void ShellVolumes::volumes(const Vec3& c, double a, std::vector<BinVolume>& out) const {
-  volumes_at(std::hypot(c.x(), c.z()), a, out);
+  volumes_at(axis_distance(c), a, out);
 }
 
 void ShellVolumes::volumes_at(double d, double a, std::vector<BinVolume>& out) const {
   out.clear();
   if (edges_.size() < 2) return;
-  const auto [ir0, ir1] = touched(edges_, std::max(0.0, d - a), d + a);
+  const auto [ir0, ir1] = edges_.touched(std::max(0.0, d - a), d + a);
   AlphaValues ta;
   ta.ball = slab_part(a, -a, a);  // as sphere_bin_volumes for a sphere inside rho <= R
   double inner = inside(static_cast<std::size_t>(ir0), a, d, ta);

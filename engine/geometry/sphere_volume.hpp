@@ -15,15 +15,81 @@
 // the (s - k)^{3/2} behaviour at a kink into an analytic integrand. Accuracy: absolute error
 // below 1e-13 of the sphere's volume (tests/test_sphere_volume.cpp holds it against an
 // independent long-double reference).
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "engine/core/vec.hpp"
 
 namespace shearcell {
+
+// Distance of c from the cell's axis (the y axis), as the profiles bin spheres by it, online and
+// offline alike: sqrt(x^2 + z^2) (hypot's guard against overflow costs ~20 ns and positions are
+// nowhere near it).
+inline double axis_distance(const Vec3& c) { return std::sqrt(c.x() * c.x() + c.z() * c.z()); }
+
+namespace detail {
+// The walks that correct a guess i of an edge index at v (not NaN) into the answers of
+// std::upper_bound - 1 and std::lower_bound on ascending edges e (any guess gives them; a good one
+// takes no step).
+inline int walk_to_last_at_or_below(std::span<const double> e, int i, double v) {
+  const auto n = static_cast<int>(e.size());
+  while (i >= 0 && e[i] > v) --i;
+  while (i + 1 < n && e[i + 1] <= v) ++i;
+  return i;
+}
+inline int walk_to_first_at_or_above(std::span<const double> e, int i, double v) {
+  const auto n = static_cast<int>(e.size());
+  while (i > 0 && e[i - 1] >= v) --i;
+  while (i < n && e[i] < v) ++i;
+  return i;
+}
+}  // namespace detail
+
+// Ascending bin edges and the searches the profiles make for every sphere, each started from a
+// guess for evenly spaced edges (the profiles' grids) and corrected by walking, so that any
+// ascending edges give std::upper_bound's and std::lower_bound's answers.
+class BinEdges {
+ public:
+  explicit BinEdges(std::vector<double> edges);
+  std::span<const double> values() const { return e_; }
+  std::size_t size() const { return e_.size(); }
+  double operator[](std::size_t i) const { return e_[i]; }
+  // Index of the last edge <= v (-1 if none): std::upper_bound - 1.
+  int last_at_or_below(double v) const {
+    if (e_.empty()) return -1;
+    if (std::isnan(v)) return static_cast<int>(std::upper_bound(e_.begin(), e_.end(), v) - e_.begin()) - 1;
+    return detail::walk_to_last_at_or_below(e_, guess(v), v);
+  }
+  // Index of the first edge >= v (size() if none): std::lower_bound.
+  int first_at_or_above(double v) const {
+    if (std::isnan(v)) return static_cast<int>(std::lower_bound(e_.begin(), e_.end(), v) - e_.begin());
+    return detail::walk_to_first_at_or_above(e_, guess(v), v);
+  }
+  // The edge range [first, last] of the bins [e_k, e_k+1] that (lo, hi) overlaps: first = last
+  // edge <= lo, last = first edge >= hi, clamped to the grid.
+  std::pair<int, int> touched(double lo, double hi) const {
+    const auto n = static_cast<int>(e_.size());
+    return {std::max(last_at_or_below(lo), 0), std::min(first_at_or_above(hi), n - 1)};
+  }
+
+ private:
+  // Without a finite span (fewer than two edges, an infinite edge) the walk starts at 0; an
+  // infinite v is clamped to the ends.
+  int guess(double v) const {
+    if (!(scale_ > 0.0)) return 0;
+    const double g = (v - origin_) * scale_;
+    const auto last = static_cast<int>(e_.size()) - 1;
+    return g > 0.0 ? (g < last ? static_cast<int>(g) : last) : 0;
+  }
+  std::vector<double> e_;
+  double origin_ = 0.0, scale_ = 0.0;  // guess = (v - origin) * scale; scale 0: no guess
+};
 
 // Volume of the sphere (centre c, radius a) with y0 <= y <= y1.
 double sphere_slab_volume(const Vec3& c, double a, double y0, double y1);
@@ -57,6 +123,9 @@ void sphere_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges
 // The same for slabs only (ir = 0 throughout).
 void sphere_slab_bin_volumes(const Vec3& c, double a, std::span<const double> y_edges,
                              std::vector<BinVolume>& out);
+// The same numbers for a sphere at height y, with the edges' searches of BinEdges (the online
+// profiles, once per sphere and sample).
+void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::vector<BinVolume>& out);
 
 // Radial shells of many spheres over all y (the online profiles of SPEC §6), fast: a sphere cut
 // by a shell edge R needs V_R(a, d), its volume inside rho <= R, which costs one adaptive
@@ -93,8 +162,11 @@ class ShellVolumes {
     std::array<double, kMaxAlphaDegree> t{};
   };
   double inside(std::size_t edge, double a, double d, AlphaValues& ta) const;
-  std::vector<double> edges_;
+  const Table& table(std::size_t edge) const;
+  BinEdges edges_;
   double a_min_, a_max_;
+  bool monodisperse_;
+  double mid_, half_;  // alpha = (a - mid) / half
   mutable std::vector<std::unique_ptr<Table>> tables_;
 };
 

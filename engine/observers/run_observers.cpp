@@ -91,14 +91,15 @@ void ProfileObserver::sample(double t, const SampleView& ps) {
       a_min = std::min(a_min, p.radius);
       a_max = std::max(a_max, p.radius);
     }
-    shells_ = std::make_unique<ShellVolumes>(r_edges_, a_min, a_max);
+    shells_ = std::make_unique<ShellVolumes>(std::vector<double>(r_edges_.values().begin(), r_edges_.values().end()), a_min, a_max);
   }
-  for (const Particle& p : ps) {
-    const double rho = std::hypot(p.r.x(), p.r.z());
-    const double vtheta = rho > 0.0 ? (p.v.x() * p.r.z() - p.v.z() * p.r.x()) / rho : 0.0;
+  for (const Particle& p : ps.stored()) {
+    const Vec3 c = p.position_at(t);  // the particle streamed to t
+    const double rho = axis_distance(c);
+    const double vtheta = rho > 0.0 ? (p.v.x() * c.z() - p.v.z() * c.x()) / rho : 0.0;
     const double scaled = rho > 0.0 && scene_.top_omega != 0.0 ? vtheta / (scene_.top_omega * rho) : 0.0;
     const double d = 2.0 * p.radius;
-    sphere_slab_bin_volumes(p.r, p.radius, y_edges_, scratch_);
+    sphere_slab_bin_volumes(c.y(), p.radius, y_edges_, scratch_);
     for (const BinVolume& b : scratch_) {
       vy[b.iy] += b.volume;
       y_.vtheta[b.iy] += b.volume * vtheta;
@@ -110,12 +111,12 @@ void ProfileObserver::sample(double t, const SampleView& ps) {
       r_.vtheta[b.ir] += b.volume * vtheta;
       r_.vscaled[b.ir] += b.volume * scaled;
     }
-    const auto iy = last_at_or_below(y_edges_, p.r.y());
+    const auto iy = y_edges_.last_at_or_below(c.y());
     if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
       y_.dsum[iy] += d;
       y_.count[iy] += 1.0;
     }
-    const auto ir = last_at_or_below(r_edges_, rho);
+    const auto ir = r_edges_.last_at_or_below(rho);
     if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
       r_.dsum[ir] += d;
       r_.count[ir] += 1.0;

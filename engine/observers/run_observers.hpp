@@ -71,7 +71,7 @@ class ProfileObserver final : public Observer {
 
   RunFileWriter& out_;
   const Scene& scene_;
-  std::vector<double> y_edges_, r_edges_;
+  BinEdges y_edges_, r_edges_;
   double window_, dt_;
   std::function<double(double)> bottom_;
   std::int64_t window_index_ = -1;
