@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 namespace shearcell {
@@ -323,7 +324,7 @@ void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::v
 
 // --- ShellVolumes ----------------------------------------------------------------------------
 
-// f(x, alpha) = V_R(a, R - a x) / a^3 with a = mid + half alpha, as sum c[i na + j] T_i(x) T_j(alpha).
+// f(x, alpha) = V_R(a, R - a x) / a^3 with a = mid + half alpha, as sum c_ij T_i(x) T_j(alpha).
 struct ShellVolumes::Table {
   bool ok = false;
   int nx = 0, na = 0;
@@ -342,31 +343,43 @@ struct ShellVolumes::Table {
       default: return eval_n<40, ShellVolumes::kMaxAlphaDegree>(x, ta);
     }
   }
+  // Where c_ij is kept: degrees 2k and 2k + 1 of x side by side for each j, so that the sums
+  // below run on both at once (nx is even).
+  std::size_t at(int i, int j) const { return static_cast<std::size_t>((i / 2) * 2 * na + 2 * j + i % 2); }
+
   // sum_i T_i(x) b_i with b_i = sum_j c_ij T_j(alpha). Unlike Clenshaw's recurrence, whose every
-  // step waits for the one before, the b_i are independent of one another; only T_i(x) is a
-  // recurrence (two operations a step, |T_i| <= 1 on [-1, 1]).
+  // step waits for the one before, the b_i are independent of one another; T_i(x) comes from
+  // T_{i+2} = 2 T_2 T_i - T_{i-2} (the Chebyshev recurrence in T_2, |T_i| <= 1 on [-1, 1]).
+  // Even and odd degrees are the two lanes of one vector: the same operations on each as one at a
+  // time would do, in half the instructions.
   template <int NX, int NA>
   double eval_n(double x, std::span<const double> ta) const {
-    static_assert(NX % 2 == 0 && NX >= 2);
-    std::array<double, NA> t{};
-    for (int j = 0; j < NA; ++j) t[j] = ta[j];
-    std::array<double, NX> tx{};
-    tx[0] = 1.0;
-    tx[1] = x;
-    const double x2 = 2.0 * x;
-    for (int i = 2; i < NX; ++i) tx[i] = x2 * tx[i - 1] - tx[i - 2];
-    const double* ci = c.data();
-    double s0 = 0.0, s1 = 0.0;
-    for (int i = 0; i < NX; i += 2, ci += 2 * NA) {
-      double b0 = 0.0, b1 = 0.0;
+    static_assert(NX % 2 == 0 && NX >= 4);
+    using v2 = double __attribute__((vector_size(16)));
+    v2 t[NA];
+    for (int j = 0; j < NA; ++j) t[j] = v2{ta[j], ta[j]};
+    const double* cp = c.data();
+    auto b = [&](int pair) {  // {b_2pair, b_2pair+1}
+      v2 sum = {0.0, 0.0};
       for (int j = 0; j < NA; ++j) {
-        b0 += ci[j] * t[j];
-        b1 += ci[NA + j] * t[j];
+        v2 cij;
+        std::memcpy(&cij, cp + 2 * (pair * NA + j), sizeof cij);
+        sum += cij * t[j];
       }
-      s0 += tx[i] * b0;
-      s1 += tx[i + 1] * b1;
+      return sum;
+    };
+    const double t2 = 2.0 * x * x - 1.0;
+    const v2 m = {2.0 * t2, 2.0 * t2};
+    v2 before = {1.0, x}, last = {t2, 2.0 * x * t2 - x};  // {T_2k-2, T_2k-1}, {T_2k, T_2k+1}
+    v2 sum = before * b(0) + last * b(1);
+#pragma GCC unroll 20
+    for (int pair = 2; pair < NX / 2; ++pair) {
+      const v2 next = m * last - before;
+      before = last;
+      last = next;
+      sum += next * b(pair);
     }
-    return s0 + s1;
+    return sum[0] + sum[1];
   }
 };
 
@@ -374,9 +387,16 @@ namespace {
 
 // T_0 .. T_{n-1} at alpha.
 void chebyshev_values(double alpha, int n, std::array<double, ShellVolumes::kMaxAlphaDegree>& t) {
-  t[0] = 1.0;
-  if (n > 1) t[1] = alpha;
-  for (int j = 2; j < n; ++j) t[j] = 2.0 * alpha * t[j - 1] - t[j - 2];
+  // The last two values in registers (through the array, each step would wait for a store).
+  double before = 1.0, last = alpha;
+  t[0] = before;
+  if (n > 1) t[1] = last;
+  for (int j = 2; j < n; ++j) {
+    const double next = 2.0 * alpha * last - before;
+    t[j] = next;
+    before = last;
+    last = next;
+  }
 }
 
 }  // namespace
@@ -427,7 +447,7 @@ const ShellVolumes::Table& ShellVolumes::table(std::size_t edge) const {
           for (int j = 0; j < t.na; ++j)
             sum += f[static_cast<std::size_t>(i) * t.na + j] * std::cos(pi * p * (i + 0.5) / t.nx) *
                    std::cos(pi * q * (j + 0.5) / t.na);
-        t.c[static_cast<std::size_t>(p) * t.na + q] = sum * (p ? 2.0 : 1.0) / t.nx * (q ? 2.0 : 1.0) / t.na;
+        t.c[t.at(p, q)] = sum * (p ? 2.0 : 1.0) / t.nx * (q ? 2.0 : 1.0) / t.na;
       }
     // Check on a uniform grid (ends included) between and beyond the nodes.
     bool ok = true;

@@ -159,7 +159,7 @@ class ShellVolumes {
   struct AlphaValues {
     double ball = 0.0;  // the sphere's volume
     int n = 0;
-    std::array<double, kMaxAlphaDegree> t{};
+    std::array<double, kMaxAlphaDegree> t;  // not zeroed: filled up to n before use
   };
   double inside(std::size_t edge, double a, double d, AlphaValues& ta) const;
   const Table& table(std::size_t edge) const;
