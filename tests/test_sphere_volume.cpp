@@ -368,6 +368,39 @@ TEST(SphereVolume, BinsCoveringTheSphereSumToItsVolume) {
   EXPECT_NEAR(sum, sphere_cylinder_volume(c, 0.5, 9.0), 1e-15);
 }
 
+// The online profiles' slab bins (BinEdges, caps for the bins that hold the sphere's bottom or
+// top) against the offline ones (slab differences everywhere), including spheres that stick out
+// of the grid at either end and spheres inside one bin (the ball, bit for bit).
+TEST(SphereVolume, OnlineSlabBinsMatchTheOfflineOnes) {
+  Rng rng(seed + 7);
+  std::vector<BinVolume> fast, exact;
+  for (int i = 0; i < 20000; ++i) {
+    const double a = rng.uniform(0.45, 0.55), h = rng.uniform(0.3, 3.0);
+    std::vector<double> e;
+    for (int k = 0; k <= 6; ++k) e.push_back(h * k);
+    const BinEdges edges(e);
+    const double y = rng.uniform(-1.0, e.back() + 1.0);
+    sphere_slab_bin_volumes(y, a, edges, fast);
+    sphere_slab_bin_volumes(Vec3(3.0, y, 1.0), a, e, exact);
+    ASSERT_EQ(fast.size(), exact.size()) << "case " << i;
+    for (std::size_t k = 0; k < fast.size(); ++k) {
+      ASSERT_EQ(fast[k].iy, exact[k].iy) << "case " << i;
+      ASSERT_NEAR(fast[k].volume, exact[k].volume, 2e-15 * ball(a)) << "case " << i << " y " << y << " bin " << k;
+      ASSERT_NEAR(fast[k].volume, cap(a, std::min(e[fast[k].iy + 1], y + a) - (y - a)) -
+                                      cap(a, std::max(e[fast[k].iy], y - a) - (y - a)),
+                  1e-13 * ball(a));
+    }
+    if (y - a >= e.front() && y + a <= e.back()) {
+      double sum = 0.0;
+      for (const BinVolume& b : fast) sum += b.volume;
+      ASSERT_NEAR(sum, ball(a), 4e-15 * ball(a)) << "case " << i;
+    }
+    if (fast.size() == 1 && exact.size() == 1 && y - a >= e[fast[0].iy] && y + a <= e[fast[0].iy + 1]) {
+      ASSERT_EQ(fast[0].volume, exact[0].volume);
+    }
+  }
+}
+
 // --- ShellVolumes: the profiles' fast radial shells ------------------------------------------
 
 // Against the independent long-double reference, for the Couette cell's shells (edges 8..12,

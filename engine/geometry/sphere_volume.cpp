@@ -316,8 +316,17 @@ void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::v
   out.clear();
   if (y_edges.size() < 2) return;
   const auto [iy0, iy1] = y_edges.touched(y - a, y + a);
+  // A bin that holds the sphere's bottom or top holds a cap of it, pi h^2 (3a - h) / 3 with h the
+  // cap's height: the slab's volume with fewer operations and no branch on the planes' sides of
+  // the centre (which is unpredictable from sphere to sphere).
+  const auto cap = [a](double h) {
+    h = std::clamp(h, 0.0, 2.0 * a);
+    return pi * h * h * (3.0 * a - h) / 3.0;
+  };
   for (int iy = iy0; iy < iy1; ++iy) {
-    const double v = slab_part(a, y_edges[iy] - y, y_edges[iy + 1] - y);
+    const double u0 = y_edges[iy] - y, u1 = y_edges[iy + 1] - y;
+    const bool bottom = u0 <= -a, top = u1 >= a;
+    const double v = bottom == top ? slab_part(a, u0, u1) : (bottom ? cap(a + u1) : cap(a - u0));
     if (v > 0.0) out.push_back({iy, 0, v});
   }
 }
