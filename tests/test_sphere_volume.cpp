@@ -405,14 +405,17 @@ TEST(SphereVolume, OnlineSlabBinsMatchTheOfflineOnes) {
 
 // Against the independent long-double reference, for the Couette cell's shells (edges 8..12,
 // radii within +-10 %), spheres cut by an edge anywhere, barely, or centred on it.
-TEST(SphereVolume, ShellTablesMatchIndependentReference) {
+// The Couette cell's radii (tables of degree 5 in the radius, whose T_j(alpha) each sphere
+// keeps) and a wide range of radii (tables of a higher degree, computed per cut).
+namespace {
+void check_shell_tables(double a_min, double a_max) {
   const std::vector<double> edges{8.0, 9.0, 10.0, 11.0, 12.0};
-  const ShellVolumes shells(edges, 0.45, 0.55);
+  const ShellVolumes shells(edges, a_min, a_max);
   Rng rng(seed + 4);
   std::vector<BinVolume> bins;
   double worst = 0;
   for (int i = 0; i < 600; ++i) {
-    const double a = rng.uniform(0.45, 0.55);
+    const double a = rng.uniform(a_min, a_max);
     const double R = edges[1 + i % 3];
     double d = R + rng.uniform(-a, a);
     if (i % 5 == 1) d = R + (rng.uniform() < 0.5 ? -1 : 1) * a * (1 - std::pow(rng.uniform(), 8));
@@ -429,7 +432,17 @@ TEST(SphereVolume, ShellTablesMatchIndependentReference) {
   }
   // The cuts went through the tables (every edge cuts some sphere), not the quadrature.
   EXPECT_EQ(shells.tables_in_use(), 5);
-  std::printf("worst error of the shell tables / sphere volume %.2e\n", worst);
+  int degree = 0;
+  for (std::size_t e = 1; e + 1 < edges.size(); ++e) degree = std::max(degree, shells.table_alpha_degree(e));
+  if (a_max - a_min > 0.2) EXPECT_GT(degree, ShellVolumes::kSphereAlphaDegree);
+  else EXPECT_LE(degree, ShellVolumes::kSphereAlphaDegree);
+  std::printf("radii %.2f..%.2f: worst error of the shell tables / sphere volume %.2e\n", a_min, a_max, worst);
+}
+}  // namespace
+
+TEST(SphereVolume, ShellTablesMatchIndependentReference) {
+  check_shell_tables(0.45, 0.55);
+  check_shell_tables(0.25, 0.75);
 }
 
 // Equal to sphere_bin_volumes over all y within the tolerance; bit for bit where no edge cuts

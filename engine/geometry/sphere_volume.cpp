@@ -428,6 +428,11 @@ int ShellVolumes::tables_in_use() const {
   return n;
 }
 
+int ShellVolumes::table_alpha_degree(std::size_t edge) const {
+  const auto& t = tables_.at(edge);
+  return t && t->ok ? t->na : 0;
+}
+
 const ShellVolumes::Table& ShellVolumes::table(std::size_t edge) const {
   auto& table = tables_[edge];
   if (table) return *table;
@@ -480,34 +485,47 @@ const ShellVolumes::Table& ShellVolumes::table(std::size_t edge) const {
   return *table;
 }
 
-double ShellVolumes::inside(std::size_t edge, double a, double d, AlphaValues& ta) const {
+double ShellVolumes::alpha(double a) const { return half_ > 0.0 ? std::clamp((a - mid_) / half_, -1.0, 1.0) : 0.0; }
+
+ShellVolumes::Sphere ShellVolumes::sphere(double a) const {
+  Sphere s;
+  s.ball = slab_part(a, -a, a);  // as sphere_bin_volumes for a sphere inside rho <= R
+  s.inverse = 1.0 / a;
+  std::array<double, kMaxAlphaDegree> t;
+  chebyshev_values(alpha(a), kSphereAlphaDegree, t);
+  std::copy_n(t.begin(), kSphereAlphaDegree, s.t.begin());
+  return s;
+}
+
+double ShellVolumes::inside(std::size_t edge, double a, double d, const Sphere& s) const {
   const double R = edges_[edge];
   if (!(R > 0.0) || R <= d - a) return 0.0;
-  if (R >= d + a) return ta.ball;
+  if (R >= d + a) return s.ball;
   const Table& t = table(edge);
   if (!t.ok || a < a_min_ || a > a_max_) return cylinder_part(a, d, R, -a, a);
-  if (ta.n < t.na) {
-    chebyshev_values(half_ > 0.0 ? std::clamp((a - mid_) / half_, -1.0, 1.0) : 0.0, t.na, ta.t);
-    ta.n = t.na;
+  const double x = std::clamp((R - d) * s.inverse, -1.0, 1.0);
+  double f;
+  if (t.na <= kSphereAlphaDegree) {
+    f = t.eval(x, s.t);
+  } else {
+    std::array<double, kMaxAlphaDegree> ta;
+    chebyshev_values(alpha(a), t.na, ta);
+    f = t.eval(x, ta);
   }
-  const double x = std::clamp((R - d) / a, -1.0, 1.0);
-  const double v = a * a * a * t.eval(x, ta.t);
-  return std::clamp(v, 0.0, ta.ball);
+  return std::clamp(a * a * a * f, 0.0, s.ball);
 }
 
 void ShellVolumes::volumes(const Vec3& c, double a, std::vector<BinVolume>& out) const {
   volumes_at(axis_distance(c), a, out);
 }
 
-void ShellVolumes::volumes_at(double d, double a, std::vector<BinVolume>& out) const {
+void ShellVolumes::volumes_at(double d, double a, const Sphere& s, std::vector<BinVolume>& out) const {
   out.clear();
   if (edges_.size() < 2) return;
   const auto [ir0, ir1] = edges_.touched(std::max(0.0, d - a), d + a);
-  AlphaValues ta;
-  ta.ball = slab_part(a, -a, a);  // as sphere_bin_volumes for a sphere inside rho <= R
-  double inner = inside(static_cast<std::size_t>(ir0), a, d, ta);
+  double inner = inside(static_cast<std::size_t>(ir0), a, d, s);
   for (int ir = ir0; ir < ir1; ++ir) {
-    const double outer = inside(static_cast<std::size_t>(ir) + 1, a, d, ta);
+    const double outer = inside(static_cast<std::size_t>(ir) + 1, a, d, s);
     const double v = outer - inner;
     if (v > 0.0) out.push_back({0, ir, v});
     inner = outer;

@@ -131,7 +131,7 @@ void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::v
 // by a shell edge R needs V_R(a, d), its volume inside rho <= R, which costs one adaptive
 // quadrature above (microseconds). V_R / a^3 is an analytic function of x = (R - d) / a on
 // [-1, 1] and of a over the run's radii, so per edge a 2-D Chebyshev interpolant built from the
-// quadrature at Chebyshev nodes replaces it: about 200 multiply-adds per cut. Each table is
+// quadrature at Chebyshev nodes replaces it: 60 multiply-adds per cut in the Couette cell. Each table is
 // built on first use and checked against the quadrature on a finer set of points before it is
 // used; a table that misses the tolerance (e.g. an edge not much larger than the spheres, near
 // the axis) is not used, nor is a sphere whose radius lies outside [a_min, a_max]: those take the
@@ -146,22 +146,30 @@ class ShellVolumes {
   ~ShellVolumes();
   ShellVolumes(ShellVolumes&&) noexcept;
   ShellVolumes& operator=(ShellVolumes&&) noexcept;
+  // What the shells' volumes need of a sphere's radius a, computed once per sphere (a particle's
+  // radius never changes): its volume, 1 / a and T_j(alpha) of the degrees the Couette cell's
+  // tables use (one cache line; a table of a higher degree in a computes the rest per cut).
+  static constexpr int kSphereAlphaDegree = 6;
+  struct Sphere {
+    double ball = 0.0, inverse = 0.0;
+    std::array<double, kSphereAlphaDegree> t{};
+  };
+  Sphere sphere(double a) const;
   // As sphere_bin_volumes(c, a, {-inf, inf}, r_edges, out) (iy = 0), to within kTolerance.
   void volumes(const Vec3& c, double a, std::vector<BinVolume>& out) const;
-  // The same for a centre at distance d = hypot(c.x, c.z) from the axis.
-  void volumes_at(double d, double a, std::vector<BinVolume>& out) const;
+  // The same for a centre at distance d = axis_distance(c) from the axis.
+  void volumes_at(double d, double a, std::vector<BinVolume>& out) const { volumes_at(d, a, sphere(a), out); }
+  // The same with s = sphere(a).
+  void volumes_at(double d, double a, const Sphere& s, std::vector<BinVolume>& out) const;
   // Edges whose table has been built and passed its check (for the tests and benchmarks).
   int tables_in_use() const;
+  // The degree in the radius of an edge's table (0 if it has none in use).
+  int table_alpha_degree(std::size_t edge) const;
 
  private:
   struct Table;
-  // Per sphere: its volume, and T_j(alpha), j < n, of its radius (computed at its first cut).
-  struct AlphaValues {
-    double ball = 0.0;  // the sphere's volume
-    int n = 0;
-    std::array<double, kMaxAlphaDegree> t;  // not zeroed: filled up to n before use
-  };
-  double inside(std::size_t edge, double a, double d, AlphaValues& ta) const;
+  double inside(std::size_t edge, double a, double d, const Sphere& s) const;
+  double alpha(double a) const;
   const Table& table(std::size_t edge) const;
   BinEdges edges_;
   double a_min_, a_max_;

@@ -93,6 +93,11 @@ void ProfileObserver::sample(double t, const SampleView& ps) {
     }
     shells_ = std::make_unique<ShellVolumes>(std::vector<double>(r_edges_.values().begin(), r_edges_.values().end()), a_min, a_max);
   }
+  if (spheres_.size() != ps.size()) {
+    spheres_.clear();
+    for (const Particle& p : ps.stored()) spheres_.push_back(shells_->sphere(p.radius));
+  }
+  const ShellVolumes::Sphere* sphere = spheres_.data();
   for (const Particle& p : ps.stored()) {
     const Vec3 c = p.position_at(t);  // the particle streamed to t
     const double rho = axis_distance(c);
@@ -105,7 +110,7 @@ void ProfileObserver::sample(double t, const SampleView& ps) {
       y_.vtheta[b.iy] += b.volume * vtheta;
       y_.vscaled[b.iy] += b.volume * scaled;
     }
-    shells_->volumes_at(rho, p.radius, scratch_);
+    shells_->volumes_at(rho, p.radius, *sphere++, scratch_);
     for (const BinVolume& b : scratch_) {
       vr[b.ir] += b.volume;
       r_.vtheta[b.ir] += b.volume * vtheta;

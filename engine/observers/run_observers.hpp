@@ -80,6 +80,7 @@ class ProfileObserver final : public Observer {
   std::vector<BinVolume> scratch_;
   // The radial shells' volumes, with tables for the run's radii (built at the first sample).
   std::unique_ptr<ShellVolumes> shells_;
+  std::vector<ShellVolumes::Sphere> spheres_;  // per particle, what the shells need of its radius
   std::vector<double> vy_, vr_;
 };
 
