@@ -433,9 +433,8 @@ int ShellVolumes::table_alpha_degree(std::size_t edge) const {
   return t && t->ok ? t->na : 0;
 }
 
-const ShellVolumes::Table& ShellVolumes::table(std::size_t edge) const {
+const ShellVolumes::Table& ShellVolumes::build_table(std::size_t edge) const {
   auto& table = tables_[edge];
-  if (table) return *table;
   table = std::make_unique<Table>();
   const double R = edges_[edge];
   // Degrees: measured, the coefficients of the Couette cell's edges (R / a >= 16, radii within

@@ -170,7 +170,12 @@ class ShellVolumes {
   struct Table;
   double inside(std::size_t edge, double a, double d, const Sphere& s) const;
   double alpha(double a) const;
-  const Table& table(std::size_t edge) const;
+  // The edge's table, built at its first use.
+  const Table& table(std::size_t edge) const {
+    const Table* t = tables_[edge].get();
+    return t ? *t : build_table(edge);
+  }
+  const Table& build_table(std::size_t edge) const;
   BinEdges edges_;
   double a_min_, a_max_;
   bool monodisperse_;
