@@ -99,7 +99,7 @@ void ProfileObserver::sample(double t, const SampleView& ps) {
   }
   const ShellVolumes::Sphere* sphere = spheres_.data();
   for (const Particle& p : ps.stored()) {
-    const Vec3 c = p.position_at(t);  // the particle streamed to t
+    const Vec3 c = p.position_at(ps.time());  // the particle streamed to the view's time
     const double rho = axis_distance(c);
     const double vtheta = rho > 0.0 ? (p.v.x() * c.z() - p.v.z() * c.x()) / rho : 0.0;
     const double scaled = rho > 0.0 && scene_.top_omega != 0.0 ? vtheta / (scene_.top_omega * rho) : 0.0;
