@@ -9,7 +9,7 @@
 #include "analysis/run_input.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
-#include "engine/geometry/sphere_volume.hpp"
+#include "engine/geometry/profile_grid.hpp"
 
 namespace shearcell::analysis {
 
@@ -200,8 +200,6 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   ProfileResult res;
   res.y_edges = linspace(0.0, H, spec.ybins);
   res.r_edges = linspace(ri, ro, spec.rbins);
-  const double inf = std::numeric_limits<double>::infinity();
-  const std::vector<double> all_y{-inf, inf};
   std::vector<ControllerRow> ctl;
   if (h.bottom_mode == "stress") ctl = rd.controller();
   const auto bottom = [&](double t) {
@@ -218,7 +216,10 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   const double eps = 1e-9 * std::max(1.0, std::abs(t1));
   const std::size_t ny = spec.ybins, nr = spec.rbins;
 
-  std::vector<BinVolume> bins;
+  std::vector<double> radii(diam.size());
+  std::transform(diam.begin(), diam.end(), radii.begin(), [](double d) { return 0.5 * d; });
+  const ProfileGrid grid(res.y_edges, res.r_edges, radii);  // the online profiles' binning
+  std::vector<BinVolume> in_y, in_r;
   SampleBins sb(ny, nr);
   const auto bin_snapshot = [&](std::size_t k) {
     for (SampleFamily* f : {&sb.y, &sb.r})
@@ -227,28 +228,26 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
     const std::size_t n = std::min(diam.size(), s.r.size() / 3);
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 c(s.r[3 * i], s.r[3 * i + 1], s.r[3 * i + 2]);
-      const double a = 0.5 * diam[i];
       const double rho = axis_distance(c);
       const double vt = rho > 0.0 ? (s.v[3 * i] * c.z() - s.v[3 * i + 2] * c.x()) / rho : 0.0;
       const double vs = omega == 0.0 ? std::nan("") : rho > 0.0 ? vt / (omega * rho) : 0.0;
-      sphere_slab_bin_volumes(c, a, res.y_edges, bins);
-      for (const BinVolume& b : bins) {
+      grid.volumes(i, c, rho, in_y, in_r);
+      for (const BinVolume& b : in_y) {
         sb.y.vol[b.iy] += b.volume;
         sb.y.vt[b.iy] += b.volume * vt;
         sb.y.vs[b.iy] += b.volume * vs;
       }
-      sphere_bin_volumes(c, a, all_y, res.r_edges, bins);
-      for (const BinVolume& b : bins) {
+      for (const BinVolume& b : in_r) {
         sb.r.vol[b.ir] += b.volume;
         sb.r.vt[b.ir] += b.volume * vt;
         sb.r.vs[b.ir] += b.volume * vs;
       }
-      const auto iy = std::upper_bound(res.y_edges.begin(), res.y_edges.end(), c.y()) - res.y_edges.begin() - 1;
+      const int iy = grid.y_bin(c.y());
       if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
         sb.y.dsum[iy] += diam[i];
         sb.y.count[iy] += 1.0;
       }
-      const auto ir = std::upper_bound(res.r_edges.begin(), res.r_edges.end(), rho) - res.r_edges.begin() - 1;
+      const int ir = grid.r_bin(rho);
       if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
         sb.r.dsum[ir] += diam[i];
         sb.r.count[ir] += 1.0;

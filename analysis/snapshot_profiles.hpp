@@ -4,8 +4,9 @@
 //  * online: the run's /profiles windows; a window counts for the steady profile when it lies
 //    inside [t_from, t_to), for twelfth k when its centre lies in that twelfth; windows are
 //    averaged weighted by their n_samples (bin by bin, skipping undefined values).
-//  * snapshots: re-binned from /snapshots with the exact sphere volumes of
-//    engine/geometry/sphere_volume.hpp: y bins = ybins equal slabs of [0, H] (over the whole
+//  * snapshots: re-binned from /snapshots with the sphere volumes of the online profiles
+//    (engine/geometry/profile_grid.hpp: closed forms in y, tables within 2e-13 of the exact
+//    value in rho): y bins = ybins equal slabs of [0, H] (over the whole
 //    annulus), shells = rbins equal shells of [R_i, R_o] (over the whole height). Per snapshot
 //    nu = solid volume in the bin / the bin's volume inside the cell at that instant (a moving
 //    bottom wall at y_b cuts the slabs; y_b from the oscillation law or the /controller log).

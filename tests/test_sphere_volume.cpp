@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/core/rng.hpp"
+#include "engine/geometry/profile_grid.hpp"
 #include "engine/geometry/sphere_volume.hpp"
 
 using namespace shearcell;
@@ -512,4 +513,42 @@ TEST(SphereVolume, EdgeSearchesAreUpperAndLowerBound) {
       ASSERT_EQ(bins.last_at_or_below(v), static_cast<int>(std::upper_bound(grid.begin(), grid.end(), v) - grid.begin()) - 1);
       ASSERT_EQ(bins.first_at_or_above(v), static_cast<int>(std::lower_bound(grid.begin(), grid.end(), v) - grid.begin()));
     }
+}
+
+// The profiles' grid (online and re-binned alike) against the exact volumes of
+// sphere_bin_volumes, sphere by sphere, on the default cell's bins and on finer ones, with
+// spheres reaching past the grid's ends; the centres' bins as std::upper_bound - 1.
+TEST(SphereVolume, ProfileGridMatchesTheExactBinVolumes) {
+  Rng rng(seed + 8);
+  const std::vector<double> all_y{-inf, inf};
+  for (const int bins : {4, 10, 33}) {
+    std::vector<double> y_edges, r_edges, radii;
+    for (int k = 0; k <= bins; ++k) {
+      y_edges.push_back(10.4 * k / bins);
+      r_edges.push_back(8.0 + 4.0 * k / (bins / 2 + 1));
+    }
+    for (int i = 0; i < 300; ++i) radii.push_back(rng.uniform(0.45, 0.55));
+    const ProfileGrid grid(y_edges, r_edges, radii);
+    std::vector<BinVolume> y, r, exact;
+    for (std::size_t i = 0; i < radii.size(); ++i) {
+      const double a = radii[i], rho = rng.uniform(7.5, r_edges.back() + 0.5), phi = rng.uniform(0, 2 * pi);
+      const Vec3 c(rho * std::cos(phi), rng.uniform(-0.5, 10.9), rho * std::sin(phi));
+      grid.volumes(i, c, axis_distance(c), y, r);
+      sphere_slab_bin_volumes(c, a, y_edges, exact);
+      ASSERT_EQ(y.size(), exact.size());
+      for (std::size_t k = 0; k < y.size(); ++k) {
+        ASSERT_EQ(y[k].iy, exact[k].iy);
+        ASSERT_NEAR(y[k].volume, exact[k].volume, 2e-15 * ball(a));
+      }
+      sphere_bin_volumes(c, a, all_y, r_edges, exact);
+      ASSERT_EQ(r.size(), exact.size()) << "bins " << bins << " sphere " << i;
+      for (std::size_t k = 0; k < r.size(); ++k) {
+        ASSERT_EQ(r[k].ir, exact[k].ir);
+        ASSERT_NEAR(r[k].volume, exact[k].volume, 2 * ShellVolumes::kTolerance * ball(a)) << "bins " << bins;
+      }
+      ASSERT_EQ(grid.y_bin(c.y()), std::upper_bound(y_edges.begin(), y_edges.end(), c.y()) - y_edges.begin() - 1);
+      ASSERT_EQ(grid.r_bin(axis_distance(c)),
+                std::upper_bound(r_edges.begin(), r_edges.end(), axis_distance(c)) - r_edges.begin() - 1);
+    }
+  }
 }

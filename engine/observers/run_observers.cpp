@@ -85,43 +85,35 @@ void ProfileObserver::sample(double t, const SampleView& ps) {
   vr_.assign(nr, 0.0);
   auto& vy = vy_;
   auto& vr = vr_;
-  if (!shells_) {
-    double a_min = std::numeric_limits<double>::infinity(), a_max = 0.0;
-    for (const Particle& p : ps.stored()) {
-      a_min = std::min(a_min, p.radius);
-      a_max = std::max(a_max, p.radius);
-    }
-    shells_ = std::make_unique<ShellVolumes>(std::vector<double>(r_edges_.values().begin(), r_edges_.values().end()), a_min, a_max);
+  if (!grid_ || grid_->spheres() != ps.size()) {
+    std::vector<double> radii;
+    for (const Particle& p : ps.stored()) radii.push_back(p.radius);
+    grid_ = std::make_unique<ProfileGrid>(y_edges_, r_edges_, radii);
   }
-  if (spheres_.size() != ps.size()) {
-    spheres_.clear();
-    for (const Particle& p : ps.stored()) spheres_.push_back(shells_->sphere(p.radius));
-  }
-  const ShellVolumes::Sphere* sphere = spheres_.data();
-  for (const Particle& p : ps.stored()) {
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const Particle& p = ps.stored()[i];
     const Vec3 c = p.position_at(ps.time());  // the particle streamed to the view's time
     const double rho = axis_distance(c);
     const double vtheta = rho > 0.0 ? (p.v.x() * c.z() - p.v.z() * c.x()) / rho : 0.0;
     const double scaled = rho > 0.0 && scene_.top_omega != 0.0 ? vtheta / (scene_.top_omega * rho) : 0.0;
     const double d = 2.0 * p.radius;
-    sphere_slab_bin_volumes(c.y(), p.radius, y_edges_, scratch_);
-    for (const BinVolume& b : scratch_) {
+    grid_->volumes(i, c, rho, in_y_, in_r_);
+    for (const BinVolume& b : in_y_) {
       vy[b.iy] += b.volume;
       y_.vtheta[b.iy] += b.volume * vtheta;
       y_.vscaled[b.iy] += b.volume * scaled;
     }
-    shells_->volumes_at(rho, p.radius, *sphere++, scratch_);
-    for (const BinVolume& b : scratch_) {
+    for (const BinVolume& b : in_r_) {
       vr[b.ir] += b.volume;
       r_.vtheta[b.ir] += b.volume * vtheta;
       r_.vscaled[b.ir] += b.volume * scaled;
     }
-    const auto iy = y_edges_.last_at_or_below(c.y());
+    const auto iy = grid_->y_bin(c.y());
     if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
       y_.dsum[iy] += d;
       y_.count[iy] += 1.0;
     }
-    const auto ir = r_edges_.last_at_or_below(rho);
+    const auto ir = grid_->r_bin(rho);
     if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
       r_.dsum[ir] += d;
       r_.count[ir] += 1.0;

@@ -9,7 +9,7 @@
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/geometry/sphere_volume.hpp"
+#include "engine/geometry/profile_grid.hpp"
 #include "engine/observers/observer.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/totals.hpp"
@@ -71,16 +71,15 @@ class ProfileObserver final : public Observer {
 
   RunFileWriter& out_;
   const Scene& scene_;
-  BinEdges y_edges_, r_edges_;
+  std::vector<double> y_edges_, r_edges_;
   double window_, dt_;
   std::function<double(double)> bottom_;
   std::int64_t window_index_ = -1;
   std::int64_t samples_ = 0;
   Family y_, r_;
-  std::vector<BinVolume> scratch_;
-  // The radial shells' volumes, with tables for the run's radii (built at the first sample).
-  std::unique_ptr<ShellVolumes> shells_;
-  std::vector<ShellVolumes::Sphere> spheres_;  // per particle, what the shells need of its radius
+  // The bins for the run's particles (built at the first sample) and one particle's volumes in them.
+  std::unique_ptr<ProfileGrid> grid_;
+  std::vector<BinVolume> in_y_, in_r_;
   std::vector<double> vy_, vr_;
 };
 

@@ -1,0 +1,47 @@
+#pragma once
+// The bins of the profiles (SPEC §6) for a fixed set of spheres: slabs in y and shells about the
+// cell's axis, and for each sphere its exact volume in every bin it reaches and the bins of its
+// centre. The online profiles (engine/observers/run_observers.hpp) and the profiles re-binned
+// from snapshots (analysis/snapshot_profiles.hpp) bin with it alike; each keeps its own sums.
+//
+// Per sphere and sample: the slabs' volumes from the closed forms of sphere_volume.hpp, the
+// shells' from the Chebyshev tables of ShellVolumes (within 2e-13 of the sphere's volume of the
+// exact value) with what they need of the sphere's radius computed once.
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "engine/core/vec.hpp"
+#include "engine/geometry/sphere_volume.hpp"
+
+namespace shearcell {
+
+class ProfileGrid {
+ public:
+  // Sphere i has radius radii[i]; edges ascending, at least two each.
+  ProfileGrid(std::vector<double> y_edges, std::vector<double> r_edges, std::span<const double> radii);
+
+  const BinEdges& y_edges() const { return y_; }
+  const BinEdges& r_edges() const { return r_; }
+  std::size_t spheres() const { return sphere_.size(); }
+
+  // Sphere i with its centre at c, rho = axis_distance(c): its volume in each y bin it reaches
+  // (in y, iy ascending) and in each radial shell (in r, ir ascending), volumes > 0.
+  void volumes(std::size_t i, const Vec3& c, double rho, std::vector<BinVolume>& y,
+               std::vector<BinVolume>& r) const {
+    sphere_slab_bin_volumes(c.y(), radius_[i], y_, y);
+    shells_.volumes_at(rho, radius_[i], sphere_[i], r);
+  }
+  // The bins of a centre at height y and distance rho from the axis (-1 or the bin count where it
+  // lies outside the grid, as std::upper_bound - 1).
+  int y_bin(double y) const { return y_.last_at_or_below(y); }
+  int r_bin(double rho) const { return r_.last_at_or_below(rho); }
+
+ private:
+  BinEdges y_, r_;
+  ShellVolumes shells_;
+  std::vector<double> radius_;
+  std::vector<ShellVolumes::Sphere> sphere_;
+};
+
+}  // namespace shearcell
