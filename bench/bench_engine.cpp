@@ -313,19 +313,29 @@ void BM_RunCouette(benchmark::State& state) {
 }
 BENCHMARK(BM_RunCouette)->Iterations(10)->Unit(benchmark::kMillisecond);
 
+// A fresh temporary directory for a benchmark's run file (the benchmark removes it), and a run
+// file there for the simulation's observers.
+std::filesystem::path scratch_dir(const std::string& tag) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("shearcell-bench-" + tag + "-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+RunFileWriter scratch_run_file(const Simulation& sim, const std::filesystem::path& dir) {
+  RunHeader header;
+  header.config = to_ini(sim.config());
+  header.n_particles = static_cast<int>(sim.particles().size());
+  return RunFileWriter::create(dir / "run.h5", header, RunLayout{});
+}
+
 // The same cell and trajectory (observing never changes it) with every wall collision logged to
 // a run file in a temporary directory: the log's overhead against BM_RunCouette.
 void BM_RunCouetteWallLog(benchmark::State& state) {
   // A separate copy of the equilibrated state (the cache key differs by a key that changes
   // nothing in the dynamics), so the wall log stays attached to this one only.
   Simulation& sim = equilibrated({"output.log_walls=all"});
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("shearcell-bench-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  RunHeader header;
-  header.config = to_ini(sim.config());
-  header.n_particles = static_cast<int>(sim.particles().size());
-  RunFileWriter writer = RunFileWriter::create(dir / "run.h5", header, RunLayout{});
+  const std::filesystem::path dir = scratch_dir("log");
+  RunFileWriter writer = scratch_run_file(sim, dir);
   WallLogObserver log(writer, sim.config().output.log_walls);
   sim.add_observer(&log);
   const std::uint64_t records0 = writer.lengths().walls;
@@ -347,14 +357,9 @@ BENCHMARK(BM_RunCouetteWallLog)->Iterations(10)->Unit(benchmark::kMillisecond);
 // the same instant, inside one window, so nothing is written.
 void BM_ProfileSample(benchmark::State& state) {
   Simulation& sim = equilibrated({"output.log_walls=none"});
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("shearcell-bench-profile-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  RunHeader header;
-  header.config = to_ini(sim.config());
-  header.n_particles = static_cast<int>(sim.particles().size());
+  const std::filesystem::path dir = scratch_dir("profile");
   {
-    RunFileWriter writer = RunFileWriter::create(dir / "run.h5", header, RunLayout{});
+    RunFileWriter writer = scratch_run_file(sim, dir);
     const Scene& s = sim.scene();
     ProfileObserver profiles(writer, s, profile_y_edges(s, sim.config().output.ybins),
                              profile_r_edges(s, sim.config().output.rbins), sim.config().output.profile_window,
