@@ -427,7 +427,8 @@ void check_shell_tables(double a_min, double a_max) {
     for (const BinVolume& b : bins) {
       const double ref = static_cast<double>(reference_shell_slab(c, a, edges[b.ir], edges[b.ir + 1], -inf, inf));
       worst = std::max(worst, std::abs(b.volume - ref) / ball(a));
-      ASSERT_LE(std::abs(b.volume - ref), 1e-13 * ball(a)) << "case " << i << " a=" << a << " d=" << d << " shell " << b.ir;
+      ASSERT_LE(std::abs(b.volume - ref), 1e-13 * ball(a))
+          << "case " << i << " a=" << a << " d=" << d << " shell " << b.ir;
       ASSERT_EQ(b.iy, 0);
     }
   }
@@ -510,8 +511,10 @@ TEST(SphereVolume, EdgeSearchesAreUpperAndLowerBound) {
   const BinEdges bins(grid);
   for (double x : grid)
     for (double v : {std::nextafter(x, -inf), x, std::nextafter(x, inf)}) {
-      ASSERT_EQ(bins.last_at_or_below(v), static_cast<int>(std::upper_bound(grid.begin(), grid.end(), v) - grid.begin()) - 1);
-      ASSERT_EQ(bins.first_at_or_above(v), static_cast<int>(std::lower_bound(grid.begin(), grid.end(), v) - grid.begin()));
+      const auto upper = std::upper_bound(grid.begin(), grid.end(), v) - grid.begin();
+      const auto lower = std::lower_bound(grid.begin(), grid.end(), v) - grid.begin();
+      ASSERT_EQ(bins.last_at_or_below(v), static_cast<int>(upper) - 1);
+      ASSERT_EQ(bins.first_at_or_above(v), static_cast<int>(lower));
     }
 }
 

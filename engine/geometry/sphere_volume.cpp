@@ -340,7 +340,7 @@ struct ShellVolumes::Table {
   std::vector<double> c;
 
   double eval(double x, std::span<const double> ta) const {
-    // The degree pairs tried in ShellVolumes::table, with the sums unrolled.
+    // The degree pairs tried in ShellVolumes::build_table, with the sums unrolled.
     switch (nx * 100 + na) {
       case 1201: return eval_n<12, 1>(x, ta);
       case 1205: return eval_n<12, 5>(x, ta);

@@ -131,9 +131,9 @@ void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::v
 // by a shell edge R needs V_R(a, d), its volume inside rho <= R, which costs one adaptive
 // quadrature above (microseconds). V_R / a^3 is an analytic function of x = (R - d) / a on
 // [-1, 1] and of a over the run's radii, so per edge a 2-D Chebyshev interpolant built from the
-// quadrature at Chebyshev nodes replaces it: 60 multiply-adds per cut in the Couette cell. Each table is
-// built on first use and checked against the quadrature on a finer set of points before it is
-// used; a table that misses the tolerance (e.g. an edge not much larger than the spheres, near
+// quadrature at Chebyshev nodes replaces it: 60 multiply-adds per cut in the Couette cell. Each
+// table is built on first use and checked against the quadrature on a finer set of points before
+// it is used; a table that misses the tolerance (e.g. an edge not much larger than the spheres, near
 // the axis) is not used, nor is a sphere whose radius lies outside [a_min, a_max]: those take the
 // quadrature. Tolerance: |interpolant - quadrature| <= kTolerance of the sphere's volume, about
 // the quadrature's own accuracy (so within 2e-13 of the exact volume, tests/test_sphere_volume.cpp).
