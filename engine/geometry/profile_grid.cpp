@@ -1,7 +1,7 @@
 #include "engine/geometry/profile_grid.hpp"
 
 #include <algorithm>
-#include <limits>
+#include <utility>
 
 namespace shearcell {
 

@@ -5,8 +5,8 @@
 // from snapshots (analysis/snapshot_profiles.hpp) bin with it alike; each keeps its own sums.
 //
 // Per sphere and sample: the slabs' volumes from the closed forms of sphere_volume.hpp, the
-// shells' from the Chebyshev tables of ShellVolumes (within 2e-13 of the sphere's volume of the
-// exact value) with what they need of the sphere's radius computed once.
+// shells' from the Chebyshev tables of ShellVolumes (within 2e-13 of the exact value, relative to
+// the sphere's volume), with what they need of the sphere's radius computed once.
 #include <cstddef>
 #include <span>
 #include <vector>
@@ -21,8 +21,6 @@ class ProfileGrid {
   // Sphere i has radius radii[i]; edges ascending, at least two each.
   ProfileGrid(std::vector<double> y_edges, std::vector<double> r_edges, std::span<const double> radii);
 
-  const BinEdges& y_edges() const { return y_; }
-  const BinEdges& r_edges() const { return r_; }
   std::size_t spheres() const { return sphere_.size(); }
 
   // Sphere i with its centre at c, rho = axis_distance(c): its volume in each y bin it reaches

@@ -57,7 +57,6 @@ inline int walk_to_first_at_or_above(std::span<const double> e, int i, double v)
 class BinEdges {
  public:
   explicit BinEdges(std::vector<double> edges);
-  std::span<const double> values() const { return e_; }
   std::size_t size() const { return e_.size(); }
   double operator[](std::size_t i) const { return e_[i]; }
   // Index of the last edge <= v (-1 if none): std::upper_bound - 1.
