@@ -217,32 +217,18 @@ BinEdges::BinEdges(std::vector<double> edges) : e_(std::move(edges)) {
 
 namespace {
 
-// The same searches on edges given as a span (the offline profiles, any grid): the guess from
-// the edges' span each time.
-int guess_index(std::span<const double> e, double v) {
-  const auto n = static_cast<int>(e.size());
-  const double span = e[n - 1] - e[0];
-  if (!(span > 0.0) || !std::isfinite(span) || !std::isfinite(v)) return 0;
-  const double g = (v - e[0]) / span * (n - 1);
-  return g <= 0.0 ? 0 : (g >= n - 1 ? n - 1 : static_cast<int>(g));
-}
-
-int first_at_or_above(std::span<const double> e, double v) {
-  if (std::isnan(v)) return static_cast<int>(std::lower_bound(e.begin(), e.end(), v) - e.begin());
-  return detail::walk_to_first_at_or_above(e, guess_index(e, v), v);
-}
-
+// The edge range of the bins (lo, hi) overlaps, on edges given as a span (the general functions
+// below; the profiles' grids search with BinEdges).
 std::pair<int, int> touched(std::span<const double> e, double lo, double hi) {
   const auto n = static_cast<int>(e.size());
-  return {std::max(last_at_or_below(e, lo), 0), std::min(first_at_or_above(e, hi), n - 1)};
+  const auto first = static_cast<int>(std::lower_bound(e.begin(), e.end(), hi) - e.begin());
+  return {std::max(last_at_or_below(e, lo), 0), std::min(first, n - 1)};
 }
 
 }  // namespace
 
 int last_at_or_below(std::span<const double> e, double v) {
-  if (e.empty()) return -1;
-  if (std::isnan(v)) return static_cast<int>(std::upper_bound(e.begin(), e.end(), v) - e.begin()) - 1;
-  return detail::walk_to_last_at_or_below(e, guess_index(e, v), v);
+  return static_cast<int>(std::upper_bound(e.begin(), e.end(), v) - e.begin()) - 1;
 }
 
 double disk_overlap_area(double s, double R, double d) {

@@ -33,24 +33,6 @@ namespace shearcell {
 // nowhere near it).
 inline double axis_distance(const Vec3& c) { return std::sqrt(c.x() * c.x() + c.z() * c.z()); }
 
-namespace detail {
-// The walks that correct a guess i of an edge index at v (not NaN) into the answers of
-// std::upper_bound - 1 and std::lower_bound on ascending edges e (any guess gives them; a good one
-// takes no step).
-inline int walk_to_last_at_or_below(std::span<const double> e, int i, double v) {
-  const auto n = static_cast<int>(e.size());
-  while (i >= 0 && e[i] > v) --i;
-  while (i + 1 < n && e[i + 1] <= v) ++i;
-  return i;
-}
-inline int walk_to_first_at_or_above(std::span<const double> e, int i, double v) {
-  const auto n = static_cast<int>(e.size());
-  while (i > 0 && e[i - 1] >= v) --i;
-  while (i < n && e[i] < v) ++i;
-  return i;
-}
-}  // namespace detail
-
 // Ascending bin edges and the searches the profiles make for every sphere, each started from a
 // guess for evenly spaced edges (the profiles' grids) and corrected by walking, so that any
 // ascending edges give std::upper_bound's and std::lower_bound's answers.
@@ -63,12 +45,12 @@ class BinEdges {
   int last_at_or_below(double v) const {
     if (e_.empty()) return -1;
     if (std::isnan(v)) return static_cast<int>(std::upper_bound(e_.begin(), e_.end(), v) - e_.begin()) - 1;
-    return detail::walk_to_last_at_or_below(e_, guess(v), v);
+    return walk_to_last_at_or_below(guess(v), v);
   }
   // Index of the first edge >= v (size() if none): std::lower_bound.
   int first_at_or_above(double v) const {
     if (std::isnan(v)) return static_cast<int>(std::lower_bound(e_.begin(), e_.end(), v) - e_.begin());
-    return detail::walk_to_first_at_or_above(e_, guess(v), v);
+    return walk_to_first_at_or_above(guess(v), v);
   }
   // The edge range [first, last] of the bins [e_k, e_k+1] that (lo, hi) overlaps: first = last
   // edge <= lo, last = first edge >= hi, clamped to the grid.
@@ -85,6 +67,20 @@ class BinEdges {
     const double g = (v - origin_) * scale_;
     const auto last = static_cast<int>(e_.size()) - 1;
     return g > 0.0 ? (g < last ? static_cast<int>(g) : last) : 0;
+  }
+  // The walks that correct a guess i of an edge index at v (not NaN) into the answers (any guess
+  // gives them; a good one takes no step).
+  int walk_to_last_at_or_below(int i, double v) const {
+    const auto n = static_cast<int>(e_.size());
+    while (i >= 0 && e_[i] > v) --i;
+    while (i + 1 < n && e_[i + 1] <= v) ++i;
+    return i;
+  }
+  int walk_to_first_at_or_above(int i, double v) const {
+    const auto n = static_cast<int>(e_.size());
+    while (i > 0 && e_[i - 1] >= v) --i;
+    while (i < n && e_[i] < v) ++i;
+    return i;
   }
   std::vector<double> e_;
   double origin_ = 0.0, scale_ = 0.0;  // guess = (v - origin) * scale; scale 0: no guess
@@ -182,8 +178,8 @@ class ShellVolumes {
   mutable std::vector<std::unique_ptr<Table>> tables_;
 };
 
-// Index of the last edge <= v (-1 if none): std::upper_bound - 1, found from a guess for evenly
-// spaced edges (any ascending edges give the same answer).
+// Index of the last edge <= v (-1 if none): std::upper_bound - 1 (BinEdges for many searches on
+// one grid).
 int last_at_or_below(std::span<const double> edges, double v);
 
 // Area of the intersection of a disk of radius s whose centre is at distance d from the origin
