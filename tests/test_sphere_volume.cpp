@@ -404,10 +404,10 @@ TEST(SphereVolume, OnlineSlabBinsMatchTheOfflineOnes) {
 
 // --- ShellVolumes: the profiles' fast radial shells ------------------------------------------
 
-// Against the independent long-double reference, for the Couette cell's shells (edges 8..12,
-// radii within +-10 %), spheres cut by an edge anywhere, barely, or centred on it.
-// The Couette cell's radii (tables of degree 5 in the radius, whose T_j(alpha) each sphere
-// keeps) and a wide range of radii (tables of a higher degree, computed per cut).
+// Against the independent long-double reference, for the Couette cell's shells (edges 8..12),
+// spheres cut by an edge anywhere, barely, or centred on it: radii within +-10 % (tables of degree
+// 5 in the radius, whose T_j(alpha) each sphere keeps) and within +-50 % (tables of a higher
+// degree, whose T_j are computed per cut).
 namespace {
 void check_shell_tables(double a_min, double a_max) {
   const std::vector<double> edges{8.0, 9.0, 10.0, 11.0, 12.0};
