@@ -12,6 +12,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/core/error.hpp"
@@ -26,34 +27,47 @@ namespace {
 
 class NeighboursScope {
  public:
-  ~NeighboursScope() { set_periodic_neighbours(PeriodicNeighbours::automatic); }
+  ~NeighboursScope() { set_neighbour_scheme(NeighbourScheme::automatic); }
 };
 
 struct End {
   EngineState state;
   double pressure;
+  std::uint64_t shell_rebuilds;
 };
 
-End run_with(PeriodicNeighbours scheme, const Config& config, double t_end) {
-  set_periodic_neighbours(scheme);
+End run_with(NeighbourScheme scheme, const Config& config, double t_end) {
+  set_neighbour_scheme(scheme);
   Simulation sim(config);
   sim.run_until(t_end);
-  return End{sim.state(), sim.compressibility()};
+  return End{sim.state(), sim.compressibility(), sim.shell_rebuilds()};
 }
 
-void expect_same_trajectory(const std::vector<std::string>& keys, double t_end, std::uint64_t min_collisions) {
+// ends: both runs' ends (cells, shells) for further checks, if wanted.
+void expect_same_trajectory(const std::vector<std::string>& keys, double t_end, std::uint64_t min_collisions,
+                            std::pair<End, End>* ends = nullptr) {
   NeighboursScope scope;
   const Config config = parse_config_text("", keys);
-  const End cells = run_with(PeriodicNeighbours::cells, config, t_end);
-  const End shells = run_with(PeriodicNeighbours::shells, config, t_end);
+  const End cells = run_with(NeighbourScheme::cells, config, t_end);
+  const End shells = run_with(NeighbourScheme::shells, config, t_end);
+  if (ends) *ends = {cells, shells};
   const Totals& a = cells.state.totals;
   const Totals& b = shells.state.totals;
   ASSERT_GE(a.pair_collisions, min_collisions) << "too short a run to say much";
+  EXPECT_EQ(cells.shell_rebuilds, 0u);
+  EXPECT_GT(shells.shell_rebuilds, min_collisions / 100) << "the shells were not used, or hardly";
   EXPECT_EQ(a.pair_collisions, b.pair_collisions);
   EXPECT_EQ(a.virial, b.virial);
   EXPECT_EQ(a.ke_integral, b.ke_integral);
   EXPECT_EQ(a.dissipated_pp, b.dissipated_pp);
+  EXPECT_EQ(a.wall_collisions, b.wall_collisions);
+  EXPECT_EQ(a.work, b.work);
+  EXPECT_EQ(a.dissipated_wall, b.dissipated_wall);
+  EXPECT_EQ(a.torque, b.torque);
   EXPECT_EQ(cells.pressure, shells.pressure);
+  EXPECT_EQ(cells.state.controller.steps, shells.state.controller.steps);
+  EXPECT_EQ(cells.state.controller.y, shells.state.controller.y);
+  EXPECT_EQ(cells.state.controller.v, shells.state.controller.v);
   ASSERT_EQ(cells.state.time, shells.state.time);
   ASSERT_EQ(cells.state.particles.size(), shells.state.particles.size());
   for (std::size_t i = 0; i < cells.state.particles.size(); ++i) {
@@ -96,6 +110,88 @@ TEST(NeighbourShells, SameTrajectoryRoughInelastic) {
 // not take.
 TEST(NeighbourShells, SameTrajectoryInALargeBox) {
   expect_same_trajectory(with(kElastic, {"particles.n=10000", "cell.nu=0.4", "run.seed=9"}), 0.15, 100000);
+}
+
+// The Couette cell has neighbour shells too: no images, the walls and glued spheres predicted as
+// the cell engine predicts them. The same trajectory bit for bit, walls and controller included.
+// Without a root search (fixed or stress-controlled bottom, no glued particles) the shells have
+// no cell events at all (the cell engine's crossings change no state); with one (an oscillating
+// bottom, glued particles) the searches keep the flight window of a grid cell of d_max, whose
+// crossings are then the cell engine's, one for one.
+void expect_same_couette_trajectory(const std::vector<std::string>& keys, double t_end, std::uint64_t min_collisions,
+                                    bool window_cells = false) {
+  std::pair<End, End> ends;
+  expect_same_trajectory(keys, t_end, min_collisions, &ends);
+  const Totals& a = ends.first.state.totals;
+  const Totals& b = ends.second.state.totals;
+  EXPECT_GT(a.cell_crossings, 1000u);
+  if (window_cells) {
+    EXPECT_EQ(b.cell_crossings, a.cell_crossings);
+    EXPECT_EQ(b.events, a.events);
+  } else {
+    EXPECT_EQ(b.cell_crossings, 0u) << "the shells were not used";
+  }
+  EXPECT_EQ(a.glued_collisions, b.glued_collisions);
+  EXPECT_EQ(a.work_glued, b.work_glued);
+  EXPECT_EQ(a.torque_glued, b.torque_glued);
+  EXPECT_GT(b.surface_collisions(), min_collisions / 50) << "too few wall collisions to say much";
+}
+
+TEST(NeighbourShells, CouetteCellSameTrajectoryAsTheCellLists) {
+  expect_same_couette_trajectory({"particles.n=800", "run.seed=3"}, 0.3, 20000);
+}
+
+TEST(NeighbourShells, CouettePolydisperseSmoothWallsSameTrajectory) {
+  expect_same_couette_trajectory({"particles.n=600", "run.seed=4", "particles.d_min=0.7", "particles.d_max=1.3",
+                                  "cell.nu=0.25", "top.mu=0", "particles.epsilon=0.95"},
+                                 1.2, 6000);
+}
+
+TEST(NeighbourShells, StressControlledCouetteCellSameTrajectory) {
+  expect_same_couette_trajectory({"particles.n=600", "run.seed=5", "bottom.mode=stress", "bottom.dtau=0.005"}, 0.3,
+                                 10000);
+}
+
+TEST(NeighbourShells, OscillatingBottomSameTrajectory) {
+  expect_same_couette_trajectory({"particles.n=800", "run.seed=7", "bottom.mode=oscillating", "bottom.amplitude=0.3"},
+                                 0.1, 20000, true);
+}
+
+TEST(NeighbourShells, GluedParticlesAndOscillatingBottomSameTrajectory) {
+  expect_same_couette_trajectory({"particles.n=1000", "run.seed=8", "top.glued=60", "bottom.mode=oscillating",
+                                  "bottom.amplitude=0.3", "top.omega=-2"},
+                                 0.2, 20000, true);
+}
+
+TEST(NeighbourShells, GluedParticlesUnderAStressControlledBottomSameTrajectory) {
+  expect_same_couette_trajectory({"particles.n=800", "run.seed=9", "top.glued=40", "bottom.mode=stress",
+                                  "bottom.dtau=0.005"},
+                                 0.2, 10000, true);
+}
+
+// A Couette cell of more than 8192 particles: the look-ahead through the queue and its hints.
+TEST(NeighbourShells, LargeCouetteCellSameTrajectory) {
+  expect_same_couette_trajectory({"particles.n=9000", "run.seed=6"}, 0.02, 20000);
+}
+
+// Shells by default except under an oscillating bottom (slower there: docs/performance.md §14),
+// where they are used only when asked; the cell lists whenever asked.
+TEST(NeighbourShells, TheSchemeByScene) {
+  NeighboursScope scope;
+  const auto scene_of = [](const std::vector<std::string>& keys) {
+    const Config c = parse_config_text("", keys);
+    return make_scene(c, std::vector<double>(static_cast<std::size_t>(c.particles.n), 1.0));
+  };
+  const std::vector<std::string> oscillating = {"particles.n=100", "top.glued=10", "bottom.mode=oscillating"};
+  for (const auto& keys : std::vector<std::vector<std::string>>{
+           {"particles.n=100"}, {"particles.n=100", "top.glued=10", "bottom.mode=stress"}, kElastic, oscillating}) {
+    set_neighbour_scheme(NeighbourScheme::automatic);
+    EXPECT_EQ(engine_uses_shells(scene_of(keys)), keys != oscillating) << keys.back();
+    set_neighbour_scheme(NeighbourScheme::shells);
+    EXPECT_TRUE(engine_uses_shells(scene_of(keys))) << keys.back();
+    set_neighbour_scheme(NeighbourScheme::cells);
+    EXPECT_FALSE(engine_uses_shells(scene_of(keys))) << keys.back();
+  }
 }
 
 // The width rule (engine.hpp): 0.25 d_max, or 0.3 d_max in a large box, capped where the box

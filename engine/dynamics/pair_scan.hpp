@@ -22,10 +22,11 @@
 
 namespace shearcell {
 
-// The candidates of one prediction, one 32-bit entry each. In the Couette cell an entry is the
-// partner's id. In the periodic box it is id << 6 | image code: bits 2a..2a+1 hold the partner's
-// periodic image along axis a plus one (0, 1, 2 for -1, 0, +1 box lengths), the image being
-// subtracted from the separation as s_a * box_a. Ids are therefore below 2^26 there.
+// The candidates of one prediction, one 32-bit entry each. For the Couette cell's cell lists an
+// entry is the partner's id (scan_pairs<false>). Otherwise it is id << 6 | image code: bits
+// 2a..2a+1 hold the partner's periodic image along axis a plus one (0, 1, 2 for -1, 0, +1 box
+// lengths), the image being subtracted from the separation as s_a * box_a (scan_pairs<true>;
+// the Couette cell's neighbour lists hold image 0 and a zero box). Ids are below 2^26 there.
 struct PairCandidates {
   const std::uint32_t* entry;
   int count;
@@ -61,8 +62,8 @@ bool cpu_has_avx512();
 template <bool Periodic>
 PairHit scan_pairs(const Particle* particles, const Particle& a, const PairCandidates& c);
 
-// The neighbour search of a shell rebuild (the periodic engine's neighbour shells): a shell's
-// centre, folded into the box, and its particle's radius.
+// The neighbour search of a shell rebuild (the engine's neighbour shells): a shell's centre,
+// folded into the box (as it is in the Couette cell), and its particle's radius.
 struct alignas(32) ShellCentre {
   double c[3];
   double radius;

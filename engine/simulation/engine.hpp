@@ -49,6 +49,9 @@ inline double neighbour_shell_width(const Scene& scene, bool large = false) {
   const double w = std::min((large ? 0.3 : 0.25) * scene.d_max, room);
   return w >= 1e-3 * scene.d_max ? w : 0.0;
 }
+// The neighbour shells' radius in the Couette cell, as in a periodic box with room for them (its
+// grid has no images, so any cell holds shells).
+inline double couette_shell_width(const Scene& scene, bool large = false) { return (large ? 0.3 : 0.25) * scene.d_max; }
 // A box whose particle array exceeds what the caches hold (N > 8192): the engine prefetches and
 // looks ahead through the queue there.
 inline bool large_box(std::size_t particles) { return particles * sizeof(Particle) > (std::size_t{1} << 20); }
@@ -70,7 +73,11 @@ class Engine final : public EngineBase {
   static constexpr bool kWindow = kOscillating || Glued;
   static_assert(!Periodic || (std::is_same_v<Bottom, FixedBottomWall> && !Glued),
                 "a periodic scene has no walls");
-  static_assert(!Shells || Periodic, "neighbour shells serve the periodic box only");
+  // With neighbour shells in the Couette cell, a root search's flight window is still that of a
+  // grid cell of d_max (window_, the cell engine's grid): a shell's would depend on when the shell
+  // was built, which a resumed run does not reproduce. The particles cross window_'s cells as
+  // they cross the cell engine's, with no members to move.
+  static constexpr bool kWindowCells = Shells && !Periodic && kWindow;
 
  public:
   Engine(const Scene& scene, EngineState state) : scene_(scene) {
@@ -84,7 +91,7 @@ class Engine final : public EngineBase {
     box_ = scene.box;
     half_box_ = 0.5 * box_;
     gather_ = large_box(particles.size());
-    if constexpr (Shells) {
+    if constexpr (Shells && Periodic) {
       shell_ = shell_width(scene, gather_);
       grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max + 2.0 * shell_, {true, true, true}, false);
       // The upper faces where the cell engine's grid has them (dims * (box / dims), not always
@@ -99,9 +106,12 @@ class Engine final : public EngineBase {
       // for the stress-controlled wall an expansion to twice the cell height.
       const double depth = kStress ? scene.height : scene.amplitude;
       const double y_lo = -depth - margin;
-      grid_ = CellGrid(Vec3(-scene.r_outer - margin, y_lo, -scene.r_outer - margin),
-                       Vec3(scene.r_outer + margin, scene.y_top + margin, scene.r_outer + margin),
-                       scene.d_max, {false, false, false}, false);
+      // With neighbour shells the grid holds the shells' centres, in cells of d_max + 2 w.
+      const Vec3 lo(-scene.r_outer - margin, y_lo, -scene.r_outer - margin);
+      const Vec3 hi(scene.r_outer + margin, scene.y_top + margin, scene.r_outer + margin);
+      if constexpr (Shells) shell_ = couette_shell_width(scene, gather_);
+      if constexpr (kWindowCells) window_ = CellGrid(lo, hi, scene.d_max, {false, false, false}, false);
+      grid_ = CellGrid(lo, hi, scene.d_max + 2.0 * shell_, {false, false, false}, false);
       top_ = TopWall{scene.y_top, scene.top_omega};
       inner_ = InnerCylinder{scene.r_inner};
       outer_ = OuterCylinder{scene.r_outer};
@@ -125,14 +135,15 @@ class Engine final : public EngineBase {
                        std::to_string((std::size_t{1} << (32 - kImageBits)) - 1) + " particles");
     members_.reset(grid_.count(), particles.size());
     if constexpr (Shells) build_shells();
-    for (std::size_t i = 0; !Shells && i < particles.size(); ++i) {
+    for (std::size_t i = 0; (!Shells || kWindowCells) && i < particles.size(); ++i) {
       Particle& p = particles[i];
-      if (p.cell < 0) p.cell = grid_.cell_of(p.position_at(time));
+      const CellGrid& cells = kWindowCells ? window_ : grid_;
+      if (p.cell < 0) p.cell = cells.cell_of(p.position_at(time));
       // A state from a damaged checkpoint (with a valid checksum) must not index outside the grid.
-      if (static_cast<std::size_t>(p.cell) >= grid_.count())
+      if (static_cast<std::size_t>(p.cell) >= cells.count())
         throw FileError("state: particle " + std::to_string(i) + " is in cell " + std::to_string(p.cell) +
-                        ", outside the grid of " + std::to_string(grid_.count()) + " cells");
-      members_.insert(static_cast<std::int32_t>(i), p.cell);
+                        ", outside the grid of " + std::to_string(cells.count()) + " cells");
+      if constexpr (!Shells) members_.insert(static_cast<std::int32_t>(i), p.cell);
     }
     if constexpr (!Smooth) {
       last_collision_.assign(particles.size(), -std::numeric_limits<double>::infinity());
@@ -225,6 +236,7 @@ class Engine final : public EngineBase {
       found_ = {};
     }
   }
+  std::uint64_t shell_rebuilds() const override { return rebuilds_; }
   void reset_measurement() override {
     totals.virial = 0.0;
     totals.ke_integral = 0.0;
@@ -251,6 +263,44 @@ class Engine final : public EngineBase {
     if (earlier(candidate, best)) best = candidate;
   }
 
+  // The crossing of a's current cell of `cells` (particle i), and with a flight window the stretch
+  // [t_in, t_out] of its flight inside that cell (t_in from a.t, t_out from +inf).
+  void predict_cell_exit(const CellGrid& cells, const Particle& a, std::int32_t i, Event& best, double& t_in,
+                         double& t_out) const {
+    const auto c = cells.coords(a.cell);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double v = a.v[axis];
+      if (v > 0.0) {
+        const double t = a.t + (cells.upper(axis, c[axis]) - a.r[axis]) / v;
+        consider(best, Event{t, EventKind::cell, i, 2 * axis + 1, 0});
+        if constexpr (kWindow) {
+          t_out = std::min(t_out, t);
+          t_in = std::max(t_in, a.t + (cells.lower(axis, c[axis]) - a.r[axis]) / v);
+        }
+      } else if (v < 0.0) {
+        const double t = a.t + (cells.lower(axis, c[axis]) - a.r[axis]) / v;
+        consider(best, Event{t, EventKind::cell, i, 2 * axis, 0});
+        if constexpr (kWindow) {
+          t_out = std::min(t_out, t);
+          t_in = std::max(t_in, a.t + (cells.upper(axis, c[axis]) - a.r[axis]) / v);
+        }
+      }
+    }
+  }
+  // The walls' and glued spheres' earliest contact with the stored state a of particle i, whose
+  // flight window is [t_in, t_out].
+  void predict_surfaces(const Particle& a, std::int32_t i, double t_in, double t_out, Event& best) const {
+    consider(best, Event{top_.predict(a), EventKind::wall, i, static_cast<int>(WallId::top), 0});
+    consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
+    consider(best, Event{inner_.predict(a), EventKind::wall, i, static_cast<int>(WallId::inner), 0});
+    consider(best, Event{outer_.predict(a), EventKind::wall, i, static_cast<int>(WallId::outer), 0});
+    if constexpr (Glued) {
+      const GluedPrediction g = glued_.predict(a, t_in, t_out, time);
+      if (g.index >= 0) consider(best, Event{g.t, EventKind::glued, i, g.index, 0});
+      consider(best, Event{g.horizon, EventKind::horizon, i, 0, 0});
+    }
+  }
+
   // The next event of particle i, from the stored states only (and, for the stress-controlled
   // wall, the current controller interval; for glued particles, the time slab of `time`: see
   // glued_particles.hpp).
@@ -263,38 +313,10 @@ class Engine final : public EngineBase {
     Event best;
     best.owner = i;
     // Cell crossing; the flight inside the current cell is [t_in, t_out].
+    double t_in = a.t, t_out = flight::never;
+    predict_cell_exit(grid_, a, i, best, t_in, t_out);
+    if constexpr (!Periodic) predict_surfaces(a, i, t_in, t_out, best);
     const auto c = grid_.coords(a.cell);
-    [[maybe_unused]] double t_in = a.t, t_out = flight::never;
-    for (int axis = 0; axis < 3; ++axis) {
-      const double v = a.v[axis];
-      if (v > 0.0) {
-        const double t = a.t + (grid_.upper(axis, c[axis]) - a.r[axis]) / v;
-        consider(best, Event{t, EventKind::cell, i, 2 * axis + 1, 0});
-        if constexpr (kWindow) {
-          t_out = std::min(t_out, t);
-          t_in = std::max(t_in, a.t + (grid_.lower(axis, c[axis]) - a.r[axis]) / v);
-        }
-      } else if (v < 0.0) {
-        const double t = a.t + (grid_.lower(axis, c[axis]) - a.r[axis]) / v;
-        consider(best, Event{t, EventKind::cell, i, 2 * axis, 0});
-        if constexpr (kWindow) {
-          t_out = std::min(t_out, t);
-          t_in = std::max(t_in, a.t + (grid_.upper(axis, c[axis]) - a.r[axis]) / v);
-        }
-      }
-    }
-    // Walls.
-    if constexpr (!Periodic) {
-      consider(best, Event{top_.predict(a), EventKind::wall, i, static_cast<int>(WallId::top), 0});
-      consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
-      consider(best, Event{inner_.predict(a), EventKind::wall, i, static_cast<int>(WallId::inner), 0});
-      consider(best, Event{outer_.predict(a), EventKind::wall, i, static_cast<int>(WallId::outer), 0});
-    }
-    if constexpr (Glued) {
-      const GluedPrediction g = glued_.predict(a, t_in, t_out, time);
-      if (g.index >= 0) consider(best, Event{g.t, EventKind::glued, i, g.index, 0});
-      consider(best, Event{g.horizon, EventKind::horizon, i, 0, 0});
-    }
     // Pairs in the neighbouring cells. In the periodic box the image of a neighbour cell comes
     // from the cell coordinates (with >= 3 cells per axis two neighbour cells touch through one
     // image only), not from the minimum image at t_ref, which may be long before the contact.
@@ -516,17 +538,19 @@ class Engine final : public EngineBase {
   }
 
   void cross(std::int32_t i, int code, double t) {
-    if constexpr (Shells) {
+    if constexpr (Shells && Periodic) {
       wrap(i, code, t);
       return;
     }
+    // The cell engine's grid, or with shells in the Couette cell the window cells (no members).
+    const CellGrid& cells = Shells ? window_ : grid_;
     Particle& p = particles[i];
     time = std::max(time, t);
     const int axis = code / 2;
     const int dir = (code % 2) ? 1 : -1;
-    auto c = grid_.coords(p.cell);
+    auto c = cells.coords(p.cell);
     int q = c[axis] + dir;
-    if (q < 0 || q >= grid_.dim(axis)) {
+    if (q < 0 || q >= cells.dim(axis)) {
       if constexpr (Periodic) {
         // Wrap the stored position by one box length: a change of the stored state, so
         // predictions made with the old coordinates are invalidated.
@@ -543,9 +567,9 @@ class Engine final : public EngineBase {
       }
     }
     c[axis] = q;
-    members_.remove(i, p.cell);
-    p.cell = grid_.index(c[0], c[1], c[2]);
-    members_.insert(i, p.cell);
+    if constexpr (!Shells) members_.remove(i, p.cell);
+    p.cell = cells.index(c[0], c[1], c[2]);
+    if constexpr (!Shells) members_.insert(i, p.cell);
     ++totals.cell_crossings;
     predict(i);
   }
@@ -562,7 +586,7 @@ class Engine final : public EngineBase {
     }
   }
 
-  // ---- neighbour shells (periodic box; docs/architecture.md) -------------------------------
+  // ---- neighbour shells (docs/architecture.md) ---------------------------------------------
   //
   // Every particle has a shell, a sphere of radius shell_ about its centre (its position when
   // the shell was built), and a list of the particles whose shells overlap its own. Until it
@@ -571,8 +595,10 @@ class Engine final : public EngineBase {
   // holds every possible partner, and the prediction scans only it (no cells). Shell events and
   // new lists change no particle's state, so the trajectory is that of the all-pairs
   // prediction, and a resumed run, which builds its shells afresh, follows it bit for bit.
-  // The stored positions wrap when a particle crosses a face of the box (a cell event), as
-  // before; the centres move with them, and the image codes of the lists follow.
+  // In the periodic box the stored positions wrap when a particle crosses a face of the box (a
+  // cell event), as before; the centres move with them, and the image codes of the lists follow.
+  // In the Couette cell there are no images; the walls (and glued spheres) are predicted as the
+  // cell engine predicts them.
 
   static double shell_width(const Scene& scene, bool large) {
     const double w = neighbour_shell_width(scene, large);
@@ -607,6 +633,25 @@ class Engine final : public EngineBase {
     const std::size_t ui = static_cast<std::size_t>(i);
     int q[3];
     ShellCentre& sc = lists_.centre(i);
+    if constexpr (!Periodic) {
+      // The Couette cell: no images; the grid reaches d_max beyond every wall.
+      for (int a = 0; a < 3; ++a) {
+        const double k = std::floor((c[a] - grid_.lower(a, 0)) / grid_.size(a));
+        if (!(k >= 0.0 && k < grid_.dim(a))) {
+          std::ostringstream msg;
+          msg.precision(17);
+          msg << "particle " << i << " left the cell at t = " << time << " s (shell centre " << c.x() << ", "
+              << c.y() << ", " << c.z() << ")";
+          throw SimulationError(msg.str());
+        }
+        q[a] = static_cast<int>(k);
+        sc.c[a] = c[a];
+      }
+      lists_.image(i) = {0, 0, 0};
+      sc.radius = particles[ui].radius;
+      lists_.cell(i) = grid_.index(q[0], q[1], q[2]);
+      return;
+    }
     for (int a = 0; a < 3; ++a) {
       int img = 0;
       const int k = fold_cell(c[a], a, img);
@@ -689,7 +734,7 @@ class Engine final : public EngineBase {
     const std::size_t n = particles.size();
     lists_.reset(n);
     for (std::size_t i = 0; i < n; ++i) {
-      particles[i].cell = -1;  // the cell lists are not used here
+      if constexpr (!kWindowCells) particles[i].cell = -1;  // no cell lists (nor window cells) here
       place_shell(static_cast<std::int32_t>(i), particles[i].position_at(time));
       members_.insert(static_cast<std::int32_t>(i), lists_.cell(static_cast<std::int32_t>(i)));
     }
@@ -700,6 +745,7 @@ class Engine final : public EngineBase {
   template <bool Gather>
   void rebuild_shell(std::int32_t i, double t) {
     const std::size_t ui = static_cast<std::size_t>(i);
+    ++rebuilds_;
     const std::uint32_t* old = lists_.row(i);
     if constexpr (Gather)
       for (int k = 0, n = lists_.count(i); k < n; ++k) lists_.prefetch(static_cast<std::int32_t>(old[k] >> kImageBits));
@@ -813,6 +859,7 @@ class Engine final : public EngineBase {
   // never an error).
   std::int32_t hint_cell(std::int32_t i, double t) const {
     const Vec3 c = particles[static_cast<std::size_t>(i)].position_at(t);
+    if constexpr (!Periodic) return grid_.cell_of(c);
     int q[3];
     for (int a = 0, img = 0; a < 3; ++a) q[a] = std::clamp(fold_cell(c[a], a, img), 0, grid_.dim(a) - 1);
     return grid_.index(q[0], q[1], q[2]);
@@ -844,15 +891,23 @@ class Engine final : public EngineBase {
       centre[k] = img[k] == 0 ? sc.c[k] : sc.c[k] + img[k] * box_[k];
       d[k] = a.r[k] - centre[k];
     }
-    // Face crossings (wraps): only a face within the shell can be crossed before the shell is
-    // left (the shell event comes first otherwise, and the next shell looks again).
-    const double near = shell_ + 1e-9;
-    for (int axis = 0; axis < 3; ++axis) {
-      const double v = a.v[axis];
-      if (v > 0.0 && face_[axis] - centre[axis] <= near)
-        consider(best, Event{a.t + (face_[axis] - a.r[axis]) / v, EventKind::cell, i, 2 * axis + 1, 0});
-      else if (v < 0.0 && centre[axis] <= near)
-        consider(best, Event{a.t + (0.0 - a.r[axis]) / v, EventKind::cell, i, 2 * axis, 0});
+    if constexpr (Periodic) {
+      // Face crossings (wraps): only a face within the shell can be crossed before the shell is
+      // left (the shell event comes first otherwise, and the next shell looks again).
+      const double near = shell_ + 1e-9;
+      for (int axis = 0; axis < 3; ++axis) {
+        const double v = a.v[axis];
+        if (v > 0.0 && face_[axis] - centre[axis] <= near)
+          consider(best, Event{a.t + (face_[axis] - a.r[axis]) / v, EventKind::cell, i, 2 * axis + 1, 0});
+        else if (v < 0.0 && centre[axis] <= near)
+          consider(best, Event{a.t + (0.0 - a.r[axis]) / v, EventKind::cell, i, 2 * axis, 0});
+      }
+    } else {
+      // The walls and glued spheres as the cell engine predicts them, in the flight window of
+      // window_'s cell (whose crossing is an event as there); without a window no cell events.
+      double t_in = a.t, t_out = flight::never;
+      if constexpr (kWindowCells) predict_cell_exit(window_, a, i, best, t_in, t_out);
+      predict_surfaces(a, i, t_in, t_out, best);
     }
     // |r + v s - centre| = shell_: the later root (cancellation-free form for b > 0).
     const double a2 = a.v.squaredNorm();
@@ -869,6 +924,8 @@ class Engine final : public EngineBase {
     // counter is in the second).
     if (gather_)
       for (int k = 0; k < n; ++k) prefetch_particle(static_cast<std::int32_t>(list[k] >> kImageBits));
+    // The Couette cell's entries carry image code (0, 0, 0) and its box_ is zero: the kernel
+    // subtracts 0 * 0 = +0.0 from each separation, which leaves it as it is, bit for bit.
     const PairHit hit = scan_pairs<true>(ps, a, PairCandidates{list, n, {box_[0], box_[1], box_[2]}});
     if (hit.partner >= 0) consider(best, Event{hit.t, EventKind::pair, i, hit.partner, ps[hit.partner].counter});
     queue_.set(i, best);
@@ -922,12 +979,14 @@ class Engine final : public EngineBase {
   // candidates of its prediction), so one whose cell layer starts above the highest wall
   // position plus a_max cannot; within the low layers a particle can only if its lowest point
   // over [t_start, min(t_end, t_e)], at one end of the straight flight, comes down to that
-  // height. Every other prediction is what a fresh one would be.
+  // height. Every other prediction is what a fresh one would be. With neighbour shells the grid
+  // holds the shells' centres, and a particle stays within shell_ of its centre until its next
+  // event (the shell exit is among its candidates).
   void repredict_near_bottom() {
     const double t0 = bottom_.t_start, t1 = bottom_.t_end;
     const double reach = bottom_.y + std::max(bottom_.v, 0.0) * (t1 - t0) + 1e-9;
-    const double a_max = 0.5 * scene_.d_max;
-    int iy = static_cast<int>(std::floor((bottom_.y - scene_.d_max - grid_.lower(1, 0)) / grid_.size(1)));
+    const double a_max = 0.5 * scene_.d_max + shell_;
+    int iy = static_cast<int>(std::floor((bottom_.y - scene_.d_max - shell_ - grid_.lower(1, 0)) / grid_.size(1)));
     iy = std::max(iy, 0);
     redo_.clear();
     for (; iy < grid_.dim(1) && grid_.lower(1, iy) - a_max <= reach; ++iy)
@@ -1015,14 +1074,16 @@ class Engine final : public EngineBase {
   Scene scene_;
   Vec3 box_ = Vec3::Zero(), half_box_ = Vec3::Zero();
   CellGrid grid_;
+  CellGrid window_;  // kWindowCells: the cells of the flight windows
   CellMembers members_;
-  // Neighbour shells (periodic box).
+  // Neighbour shells.
   double shell_ = 0.0;
   double face_[3] = {0.0, 0.0, 0.0};
   std::vector<std::uint32_t> found_;
   NeighbourLists lists_;
   std::array<IdRing, 2> ahead_;
   bool released_ = false;
+  std::uint64_t rebuilds_ = 0;
   CalendarQueue queue_;
   TopWall top_;
   Bottom bottom_;

@@ -19,10 +19,13 @@ class EngineBase {
   // The running integral's state, EngineState::kinetic.
   virtual std::array<double, 3> kinetic_state() const = 0;
   virtual void reset_measurement() = 0;
-  // Frees what the engine can rebuild from the particles alone (the periodic engine's neighbour
+  // Frees what the engine can rebuild from the particles alone (the engine's neighbour
   // shells), until the next run call rebuilds it: a checkpoint's buffers then take its place in
   // memory. Changes no trajectory (the shells never do).
   virtual void release_rebuildable() {}
+  // Shell exits handled since the engine was built (0 with the cell lists): a diagnostic, not
+  // part of the state (a resumed run builds its shells afresh and exits them at other times).
+  virtual std::uint64_t shell_rebuilds() const { return 0; }
 
   void add_observer(Observer* o);
 

@@ -47,33 +47,43 @@ void EngineBase::fire_samples(double t) {
 namespace {
 
 // The Couette engine for the bottom wall's mode, with or without glued particles (STYLE 4).
+template <class Bottom, bool Glued>
+std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) {
+  if (engine_uses_shells(scene)) return std::make_unique<Engine<false, false, Bottom, Glued, true>>(scene, std::move(state));
+  return std::make_unique<Engine<false, false, Bottom, Glued>>(scene, std::move(state));
+}
 template <class Bottom>
 std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) {
-  if (!state.glued.empty()) return std::make_unique<Engine<false, false, Bottom, true>>(scene, std::move(state));
-  return std::make_unique<Engine<false, false, Bottom, false>>(scene, std::move(state));
+  if (!state.glued.empty()) return make_couette<Bottom, true>(scene, std::move(state));
+  return make_couette<Bottom, false>(scene, std::move(state));
 }
 
 }  // namespace
 
 namespace {
-PeriodicNeighbours initial_neighbours() {
+NeighbourScheme initial_neighbours() {
   const char* env = std::getenv("SHEARCELL_NEIGHBOURS");
-  if (!env || !*env) return PeriodicNeighbours::automatic;
-  if (std::string_view(env) == "cells") return PeriodicNeighbours::cells;
-  if (std::string_view(env) == "shells") return PeriodicNeighbours::shells;
+  if (!env || !*env) return NeighbourScheme::automatic;
+  if (std::string_view(env) == "cells") return NeighbourScheme::cells;
+  if (std::string_view(env) == "shells") return NeighbourScheme::shells;
   throw InputError(std::string("SHEARCELL_NEIGHBOURS = '") + env + "': must be cells or shells");
 }
-PeriodicNeighbours& neighbours_override() {
-  static PeriodicNeighbours choice = initial_neighbours();
+NeighbourScheme& neighbours_override() {
+  static NeighbourScheme choice = initial_neighbours();
   return choice;
 }
 }  // namespace
 
-void set_periodic_neighbours(PeriodicNeighbours choice) { neighbours_override() = choice; }
+void set_neighbour_scheme(NeighbourScheme choice) { neighbours_override() = choice; }
 
-bool periodic_engine_uses_shells(const Scene& scene) {
-  if (neighbour_shell_width(scene) == 0.0) return false;
-  return neighbours_override() != PeriodicNeighbours::cells;
+bool engine_uses_shells(const Scene& scene) {
+  const NeighbourScheme asked = neighbours_override();
+  if (asked == NeighbourScheme::cells) return false;
+  if (scene.geometry == Geometry::periodic) return neighbour_shell_width(scene) > 0.0;
+  // Under an oscillating bottom the fast, dilute layers it makes leave their shells ~0.4 times per
+  // collision: the shells ran at 0.83-0.93 x the cell lists there (docs/performance.md §14), so
+  // only when asked.
+  return scene.bottom_mode != BottomMode::oscillating || asked == NeighbourScheme::shells;
 }
 
 namespace {
@@ -81,7 +91,7 @@ namespace {
 std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
   const bool smooth = scene.particle_law.elastic_smooth();
   if (scene.geometry == Geometry::periodic) {
-    if (periodic_engine_uses_shells(scene)) {
+    if (engine_uses_shells(scene)) {
       if (smooth) return std::make_unique<Engine<true, true, FixedBottomWall, false, true>>(scene, std::move(state));
       return std::make_unique<Engine<true, false, FixedBottomWall, false, true>>(scene, std::move(state));
     }
@@ -157,6 +167,7 @@ EngineState Simulation::state() const {
 
 const std::vector<GluedParticle>& Simulation::glued() const { return engine_->glued; }
 const ControllerState& Simulation::controller() const { return engine_->controller; }
+std::uint64_t Simulation::shell_rebuilds() const { return engine_->shell_rebuilds(); }
 
 EngineState Simulation::state_except_particles() const {
   EngineState s;

@@ -20,15 +20,18 @@
 
 namespace shearcell {
 
-// The periodic engine's neighbour finding: neighbour shells (docs/performance.md §8: faster at
-// every density measured), the cell lists in a box too small for shells. Both give the same
-// trajectory bit for bit (tests/test_neighbour_shells.cpp); only the counts of non-collision
-// events differ (the shells' wraps are their only cell crossings).
-bool periodic_engine_uses_shells(const Scene& scene);
+// The engine's neighbour finding: neighbour shells (docs/performance.md §8, §14) in a periodic
+// box with room for them and in the Couette cell unless its bottom oscillates; the cell lists
+// otherwise. Both give the same trajectory bit for bit (tests/test_neighbour_shells.cpp); only
+// the counts of non-collision events differ (the periodic shells' wraps are their only cell
+// crossings; the Couette cell's shells have none unless a root search needs the flight window in
+// a cell, an oscillating bottom or glued particles, where the crossings are the cell engine's).
+bool engine_uses_shells(const Scene& scene);
 // Overrides the choice for the simulations built afterwards in this process (tests and
-// benchmarks compare the two; also SHEARCELL_NEIGHBOURS=cells|shells in the environment).
-enum class PeriodicNeighbours { automatic, cells, shells };
-void set_periodic_neighbours(PeriodicNeighbours choice);
+// benchmarks compare the two; also SHEARCELL_NEIGHBOURS=cells|shells in the environment; "shells"
+// also under an oscillating bottom; a periodic box too small for shells keeps the cell lists).
+enum class NeighbourScheme { automatic, cells, shells };
+void set_neighbour_scheme(NeighbourScheme choice);
 
 // Everything needed to continue a run exactly (SPEC §7), apart from the configuration.
 struct EngineState {
@@ -88,6 +91,8 @@ class Simulation {
   EngineState state_except_particles() const;
   const std::vector<GluedParticle>& glued() const;
   const ControllerState& controller() const;
+  // Shell exits so far (0 with the cell lists; EngineBase::shell_rebuilds).
+  std::uint64_t shell_rebuilds() const;
   // Particles streamed to the current time (copies).
   std::vector<Particle> streamed_particles() const;
 
