@@ -6,7 +6,9 @@
 //    particle and one random other particle get new events, as after a pair collision);
 //  - whole runs: collisions/s and events/s of the periodic elastic monodisperse hard-sphere scene
 //    (N = 2048 at phi = 0.40 and 0.50, N = 32000 at 0.40) and of the typical Couette cell, with and
-//    without the wall log. Every run is equilibrated first (20 collisions per particle, untimed);
+//    without the wall log, and Couette cells (default, glued, oscillating, both) with the cell
+//    lists and with neighbour shells. Every run is equilibrated first (20 collisions per particle,
+//    untimed);
 //  - observers: one online profile sample of the typical Couette cell, per particle.
 #include <benchmark/benchmark.h>
 
@@ -17,6 +19,7 @@
 #include <memory>
 #include <string>
 #include <unistd.h>
+#include <utility>
 #include <vector>
 
 #include "checkpoints/run_file.hpp"
@@ -267,11 +270,14 @@ std::vector<std::string> periodic_keys(int n, double nu) {
 // An equilibrated simulation per configuration, built once per process (the 32000-particle one
 // takes seconds to pack and equilibrate), shared by the benchmarks of that configuration. The
 // observers a benchmark adds stay registered, so each configuration has one benchmark only.
-Simulation& equilibrated(const std::vector<std::string>& keys) {
-  static std::map<std::vector<std::string>, std::unique_ptr<Simulation>> cache;
-  auto& sim = cache[keys];
+// `scheme`: the neighbour finding asked for (the engine is chosen when the simulation is built).
+Simulation& equilibrated(const std::vector<std::string>& keys, NeighbourScheme scheme = NeighbourScheme::automatic) {
+  static std::map<std::pair<std::vector<std::string>, NeighbourScheme>, std::unique_ptr<Simulation>> cache;
+  auto& sim = cache[{keys, scheme}];
   if (!sim) {
+    set_neighbour_scheme(scheme);
     sim = std::make_unique<Simulation>(parse_config_text("", keys));
+    set_neighbour_scheme(NeighbourScheme::automatic);
     const std::uint64_t target = sim->totals().collisions() + 20 * sim->particles().size();
     while (sim->totals().collisions() < target) sim->run_events(10000);
   }
@@ -312,6 +318,21 @@ void BM_RunCouette(benchmark::State& state) {
   run_chunks(state, equilibrated({}), 100000);
 }
 BENCHMARK(BM_RunCouette)->Iterations(10)->Unit(benchmark::kMillisecond);
+
+// Couette cells with the cell lists (scheme 0) and neighbour shells (1), the same trajectory:
+// the default cell (scene 0), 100 glued particles (1), an oscillating bottom (2: the default
+// scheme there is the cell lists), both (3: the typical cell of the performance issue).
+void BM_RunCouetteNeighbours(benchmark::State& state) {
+  const std::vector<std::vector<std::string>> scenes = {
+      {}, {"top.glued=100"}, {"bottom.mode=oscillating"}, {"top.glued=100", "bottom.mode=oscillating"}};
+  const auto scheme = state.range(0) == 0 ? NeighbourScheme::cells : NeighbourScheme::shells;
+  run_chunks(state, equilibrated(scenes.at(static_cast<std::size_t>(state.range(1))), scheme), 100000);
+}
+BENCHMARK(BM_RunCouetteNeighbours)
+    ->ArgNames({"shells", "scene"})
+    ->ArgsProduct({{0, 1}, {0, 1, 2, 3}})
+    ->Iterations(10)
+    ->Unit(benchmark::kMillisecond);
 
 // A fresh temporary directory for a benchmark's run file (the benchmark removes it), and a run
 // file there for the simulation's observers.

@@ -174,19 +174,22 @@ TEST(NeighbourShells, LargeCouetteCellSameTrajectory) {
   expect_same_couette_trajectory({"particles.n=9000", "run.seed=6"}, 0.02, 20000);
 }
 
-// Shells by default except under an oscillating bottom (slower there: docs/performance.md §14),
-// where they are used only when asked; the cell lists whenever asked.
+// Shells by default except where a root search needs a cell's flight window (an oscillating bottom,
+// glued particles: slower there, docs/performance.md §14), where they are used only when asked;
+// the cell lists whenever asked.
 TEST(NeighbourShells, TheSchemeByScene) {
   NeighboursScope scope;
   const auto scene_of = [](const std::vector<std::string>& keys) {
     const Config c = parse_config_text("", keys);
     return make_scene(c, std::vector<double>(static_cast<std::size_t>(c.particles.n), 1.0));
   };
-  const std::vector<std::string> oscillating = {"particles.n=100", "top.glued=10", "bottom.mode=oscillating"};
+  const std::vector<std::vector<std::string>> with_windows = {
+      {"particles.n=100", "bottom.mode=oscillating"}, {"particles.n=100", "top.glued=10", "bottom.mode=stress"}};
   for (const auto& keys : std::vector<std::vector<std::string>>{
-           {"particles.n=100"}, {"particles.n=100", "top.glued=10", "bottom.mode=stress"}, kElastic, oscillating}) {
+           {"particles.n=100"}, {"particles.n=100", "bottom.mode=stress"}, kElastic, with_windows[0], with_windows[1]}) {
     set_neighbour_scheme(NeighbourScheme::automatic);
-    EXPECT_EQ(engine_uses_shells(scene_of(keys)), keys != oscillating) << keys.back();
+    const bool window = keys == with_windows[0] || keys == with_windows[1];
+    EXPECT_EQ(engine_uses_shells(scene_of(keys)), !window) << keys.back();
     set_neighbour_scheme(NeighbourScheme::shells);
     EXPECT_TRUE(engine_uses_shells(scene_of(keys))) << keys.back();
     set_neighbour_scheme(NeighbourScheme::cells);

@@ -80,10 +80,11 @@ bool engine_uses_shells(const Scene& scene) {
   const NeighbourScheme asked = neighbours_override();
   if (asked == NeighbourScheme::cells) return false;
   if (scene.geometry == Geometry::periodic) return neighbour_shell_width(scene) > 0.0;
-  // Under an oscillating bottom the fast, dilute layers it makes leave their shells ~0.4 times per
-  // collision: the shells ran at 0.83-0.93 x the cell lists there (docs/performance.md §14), so
-  // only when asked.
-  return scene.bottom_mode != BottomMode::oscillating || asked == NeighbourScheme::shells;
+  // Where a root search needs the flight window in a cell (an oscillating bottom, glued
+  // particles) the shells keep that cell's crossings as events and rebuild on top of them; they
+  // ran at 0.83-0.99 x the cell lists there (docs/performance.md §14), so only when asked.
+  const bool window = scene.bottom_mode == BottomMode::oscillating || scene.glued > 0;
+  return !window || asked == NeighbourScheme::shells;
 }
 
 namespace {
