@@ -185,8 +185,9 @@ TEST(NeighbourShells, TheSchemeByScene) {
   };
   const std::vector<std::vector<std::string>> with_windows = {
       {"particles.n=100", "bottom.mode=oscillating"}, {"particles.n=100", "top.glued=10", "bottom.mode=stress"}};
-  for (const auto& keys : std::vector<std::vector<std::string>>{
-           {"particles.n=100"}, {"particles.n=100", "bottom.mode=stress"}, kElastic, with_windows[0], with_windows[1]}) {
+  const std::vector<std::vector<std::string>> scenes = {
+      {"particles.n=100"}, {"particles.n=100", "bottom.mode=stress"}, kElastic, with_windows[0], with_windows[1]};
+  for (const auto& keys : scenes) {
     set_neighbour_scheme(NeighbourScheme::automatic);
     const bool window = keys == with_windows[0] || keys == with_windows[1];
     EXPECT_EQ(engine_uses_shells(scene_of(keys)), !window) << keys.back();

@@ -49,7 +49,8 @@ namespace {
 // The Couette engine for the bottom wall's mode, with or without glued particles (STYLE 4).
 template <class Bottom, bool Glued>
 std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) {
-  if (engine_uses_shells(scene)) return std::make_unique<Engine<false, false, Bottom, Glued, true>>(scene, std::move(state));
+  if (engine_uses_shells(scene))
+    return std::make_unique<Engine<false, false, Bottom, Glued, true>>(scene, std::move(state));
   return std::make_unique<Engine<false, false, Bottom, Glued>>(scene, std::move(state));
 }
 template <class Bottom>

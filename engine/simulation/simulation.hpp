@@ -22,10 +22,11 @@ namespace shearcell {
 
 // The engine's neighbour finding: neighbour shells (docs/performance.md §8, §14) in a periodic
 // box with room for them and in a Couette cell with a fixed or stress-controlled bottom and no
-// glued particles; the cell lists otherwise. Both give the same trajectory bit for bit (tests/test_neighbour_shells.cpp); only
-// the counts of non-collision events differ (the periodic shells' wraps are their only cell
-// crossings; the Couette cell's shells have none unless a root search needs the flight window in
-// a cell, an oscillating bottom or glued particles, where the crossings are the cell engine's).
+// glued particles; the cell lists otherwise. Both give the same trajectory bit for bit
+// (tests/test_neighbour_shells.cpp); only the counts of non-collision events differ (the
+// periodic shells' wraps are their only cell crossings; the Couette cell's shells have none
+// unless a root search needs the flight window in a cell, an oscillating bottom or glued
+// particles, where the crossings are the cell engine's).
 bool engine_uses_shells(const Scene& scene);
 // Overrides the choice for the simulations built afterwards in this process (tests and
 // benchmarks compare the two; also SHEARCELL_NEIGHBOURS=cells|shells in the environment; "shells"
