@@ -270,6 +270,23 @@ TEST(NeighbourShells, AParticleFarOutsideTheBoxIsRefused) {
   }
 }
 
+// Likewise in the Couette cell, whose shell grid reaches d_max beyond the walls; NaN too.
+TEST(NeighbourShells, AParticleFarOutsideTheCouetteCellIsRefused) {
+  const Config config = parse_config_text("", {"particles.n=300", "run.seed=2"});
+  for (const double x : {1e300, -1e300, std::numeric_limits<double>::infinity(), 1e6,
+                         std::numeric_limits<double>::quiet_NaN()}) {
+    EngineState state = Simulation(config).state();
+    state.particles[17].r.x() = x;
+    try {
+      Simulation sim(config, std::move(state));
+      sim.run_events(10);
+      ADD_FAILURE() << "x = " << x << " accepted";
+    } catch (const SimulationError& e) {
+      EXPECT_NE(std::string(e.what()).find("particle 17 left the cell"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // NeighbourLists against a plain model (one std::vector per particle) over random appends,
 // removals and clears that take lists far beyond the entries held in place and back: the same
 // entries in the same order, spilled vectors given back and reused, and the shell fields that
