@@ -253,11 +253,10 @@ TEST(NeighbourShells, ReleasingAndRebuildingTheShellsChangesNothing) {
   }
 }
 
-// A state with a particle far outside the box (a damaged checkpoint with a valid checksum) is
-// refused with one line naming the particle, without undefined behaviour on the way.
-TEST(NeighbourShells, AParticleFarOutsideTheBoxIsRefused) {
-  const Config config = parse_config_text("", with(kElastic, {"particles.n=200", "cell.nu=0.3", "run.seed=2"}));
-  for (const double x : {1e300, -1e300, std::numeric_limits<double>::infinity(), 1e6}) {
+// A state with particle 17 moved to x (a damaged checkpoint with a valid checksum) is refused
+// with one line naming the particle, without undefined behaviour on the way.
+void expect_refused(const Config& config, const std::vector<double>& xs, const std::string& message) {
+  for (const double x : xs) {
     EngineState state = Simulation(config).state();
     state.particles[17].r.x() = x;
     try {
@@ -265,26 +264,23 @@ TEST(NeighbourShells, AParticleFarOutsideTheBoxIsRefused) {
       sim.run_events(10);
       ADD_FAILURE() << "x = " << x << " accepted";
     } catch (const SimulationError& e) {
-      EXPECT_NE(std::string(e.what()).find("particle 17 is outside the periodic box"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
     }
   }
 }
 
+TEST(NeighbourShells, AParticleFarOutsideTheBoxIsRefused) {
+  expect_refused(parse_config_text("", with(kElastic, {"particles.n=200", "cell.nu=0.3", "run.seed=2"})),
+                 {1e300, -1e300, std::numeric_limits<double>::infinity(), 1e6},
+                 "particle 17 is outside the periodic box");
+}
+
 // Likewise in the Couette cell, whose shell grid reaches d_max beyond the walls; NaN too.
 TEST(NeighbourShells, AParticleFarOutsideTheCouetteCellIsRefused) {
-  const Config config = parse_config_text("", {"particles.n=300", "run.seed=2"});
-  for (const double x : {1e300, -1e300, std::numeric_limits<double>::infinity(), 1e6,
-                         std::numeric_limits<double>::quiet_NaN()}) {
-    EngineState state = Simulation(config).state();
-    state.particles[17].r.x() = x;
-    try {
-      Simulation sim(config, std::move(state));
-      sim.run_events(10);
-      ADD_FAILURE() << "x = " << x << " accepted";
-    } catch (const SimulationError& e) {
-      EXPECT_NE(std::string(e.what()).find("particle 17 left the cell"), std::string::npos) << e.what();
-    }
-  }
+  expect_refused(parse_config_text("", {"particles.n=300", "run.seed=2"}),
+                 {1e300, -1e300, std::numeric_limits<double>::infinity(), 1e6,
+                  std::numeric_limits<double>::quiet_NaN()},
+                 "particle 17 left the cell");
 }
 
 // NeighbourLists against a plain model (one std::vector per particle) over random appends,

@@ -35,23 +35,23 @@
 
 namespace shearcell {
 
-// The neighbour shells' radius in the periodic box: a quarter of the largest diameter (neighbour
-// distance 1.5 d_max, Smallenburg 2022's alpha = 0.5; docs/performance.md §8 measures 0.1 to
-// 0.35) in a box whose particles fit the caches, 0.3 d_max in a large one (`large`, as
-// large_box() below says), where a shell rebuild's many pages cost more than the longer lists'
-// candidates (docs/performance.md §11: N = 10^6 and 32000 1.06-1.2x, N = 2048 0.99 with 0.3);
-// smaller where the box is too small for three grid cells of d_max + 2 w per side; 0 when it
-// would be below 1e-3 d_max (the engine then uses the cell lists; whether it is 0 does not
-// depend on `large`).
+// The neighbour shells' radius where the grid has room for it, and so always in the Couette cell
+// (its grid has no images): a quarter of the largest diameter (neighbour distance 1.5 d_max,
+// Smallenburg 2022's alpha = 0.5; docs/performance.md §8 measures 0.1 to 0.35, §14 0.2 to 0.35
+// in the Couette cell) in a box whose particles fit the caches, 0.3 d_max in a large one
+// (`large`, as large_box() below says), where a shell rebuild's many pages cost more than the
+// longer lists' candidates (docs/performance.md §11: N = 10^6 and 32000 1.06-1.2x, N = 2048 0.99
+// with 0.3).
+inline double couette_shell_width(const Scene& scene, bool large = false) { return (large ? 0.3 : 0.25) * scene.d_max; }
+// In the periodic box: that, smaller where the box is too small for three grid cells of
+// d_max + 2 w per side; 0 when it would be below 1e-3 d_max (the engine then uses the cell lists;
+// whether it is 0 does not depend on `large`).
 inline double neighbour_shell_width(const Scene& scene, bool large = false) {
   const double side = std::min(std::min(scene.box[0], scene.box[1]), scene.box[2]);
   const double room = 0.5 * (side / 3.0 - scene.d_max) * (1.0 - 1e-9);
-  const double w = std::min((large ? 0.3 : 0.25) * scene.d_max, room);
+  const double w = std::min(couette_shell_width(scene, large), room);
   return w >= 1e-3 * scene.d_max ? w : 0.0;
 }
-// The neighbour shells' radius in the Couette cell, as in a periodic box with room for them (its
-// grid has no images, so any cell holds shells).
-inline double couette_shell_width(const Scene& scene, bool large = false) { return (large ? 0.3 : 0.25) * scene.d_max; }
 // A box whose particle array exceeds what the caches hold (N > 8192): the engine prefetches and
 // looks ahead through the queue there.
 inline bool large_box(std::size_t particles) { return particles * sizeof(Particle) > (std::size_t{1} << 20); }
