@@ -72,6 +72,13 @@ std::vector<Row> shearcell_rows() {
       {"shearcell run", "run empty.ini --out run", 2, "--out run already holds a run"},
       {"shearcell run", "run empty.ini --out text.h5", 4, "text.h5"},
       {"shearcell run", "run empty.ini --out text.h5/sub", 4, "text.h5/sub"},
+      // run: another run's state as the initial state (init.from)
+      {"shearcell run", "run empty.ini --set init.from=missing --out {OUT}", 4, "init.from = missing: no such"},
+      {"shearcell run", "run empty.ini --set init.from=text.h5 --out {OUT}", 4, "text.h5: not an HDF5 file"},
+      {"shearcell run", "run empty.ini --set init.from=foreign.h5 --out {OUT}", 4, "not a shearcell run file"},
+      {"shearcell run", "run empty.ini --set init.from=run --set particles.n=7 --out {OUT}", 2, "particles.n = 7"},
+      {"shearcell run", "run empty.ini --set init.from=" + kRun + " --set init.snapshot=99 --out {OUT}", 2,
+       "init.snapshot = 99"},
       // resume
       {"shearcell resume", "resume", 2, "missing DIR"},
       {"shearcell resume", "resume missing", 4, "missing/run.h5: no run here"},

@@ -402,12 +402,16 @@ TEST(Config, BadInputsThrowOneLineErrorsNamingKeyAndValue) {
 
 // Every key of the table, given values no key accepts (not finite, not a number, a broken list),
 // from a file and from --set: one line that names the key and repeats the value. Integer keys
-// also refuse fractions and negative counts.
+// also refuse fractions and negative counts (-1 where it is not a value of their range). A path
+// (init.from) is any text until the run opens it (tests/test_initial_from_run.cpp).
 TEST(Config, EveryKeyRejectsNonFiniteAndMalformedValues) {
   int checked = 0;
   for (const KeyInfo& k : config_keys()) {
+    if (k.unit == "path") continue;
     std::vector<std::string> values = {"nan", "-nan", "inf", "-inf", "1e999", "abc", "0x10", "1,,2", "1 2"};
-    if (k.range.find("integer") != std::string::npos) values.insert(values.end(), {"1.5", "-1", "1e3"});
+    if (k.range.find("integer") != std::string::npos) values.insert(values.end(), {"1.5", "1e3"});
+    if (k.range.find("integer") != std::string::npos && k.range.find(">= -1") == std::string::npos)
+      values.push_back("-1");
     const std::string section = k.name.substr(0, k.name.find('.')), key = k.name.substr(k.name.find('.') + 1);
     for (const std::string& v : values) {
       for (const bool from_set : {false, true}) {

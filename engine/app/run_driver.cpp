@@ -14,6 +14,7 @@
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
+#include "engine/app/initial_from_run.hpp"
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
 #include "engine/dynamics/contact_functions.hpp"
@@ -246,8 +247,21 @@ void install_stop_handlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
+namespace {
+
+// A new run's simulation: packed from the seed, or from another run's state (init.from), whose
+// configuration then names the file read (what the run file records).
+Simulation new_simulation(Config& config) {
+  if (config.init.from.empty()) return Simulation(config);
+  StateFromRun start = state_from_run(config);
+  config = start.config;
+  return Simulation(config, std::move(start.state));
+}
+
+}  // namespace
+
 int start_run(const RunOptions& o) {
-  const Config config = load_config(o.config_path, o.overrides);
+  Config config = load_config(o.config_path, o.overrides);
   const fs::path dir(o.out_dir);
   const fs::path file = dir / "run.h5";
   std::error_code ec;
@@ -260,8 +274,8 @@ int start_run(const RunOptions& o) {
   if (!(t_end >= config.run.start_time))
     throw InputError("--until " + std::to_string(t_end) + ": must be >= run.start_time (" +
                      std::to_string(config.run.start_time) + " s)");
+  Simulation sim = new_simulation(config);
   const std::string text = to_ini(config);
-  Simulation sim(config);
   // The run file takes its name only after the first checkpoint exists, so a run killed while
   // starting leaves no run.h5 and can simply be started again; one that has a run.h5 can always
   // be resumed.
@@ -289,7 +303,7 @@ int resume_run(const RunOptions& o) {
   std::error_code ec;
   if (!fs::exists(file, ec)) throw FileError(file.string() + ": no run here (no run.h5)");
   const RunHeader header = RunFileReader(file).header();
-  const Config stored = parse_config_text(header.config, {});
+  Config stored = parse_config_text(header.config, {});
   CheckpointStore store(dir, stored.run.checkpoint_keep);
   std::optional<LoadedCheckpoint> loaded;
   try {
@@ -299,7 +313,7 @@ int resume_run(const RunOptions& o) {
               << stored.run.start_time << " s with the stored configuration\n";
   }
   if (!loaded) {
-    Simulation sim(stored);
+    Simulation sim = new_simulation(stored);
     RunFileWriter writer = RunFileWriter::open_append(file);
     writer.truncate_to(RunLengths{});
     Run run(dir, stored, header.config, std::move(sim), std::move(writer));

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -164,6 +165,11 @@ class Packer {
 
   const std::vector<Vec3>& positions() const { return pos_; }
   const std::vector<std::int32_t>& cells() const { return cell_; }
+  // Start from given positions instead of a lattice (relax_positions).
+  void set_positions(std::vector<Vec3> positions) {
+    pos_ = std::move(positions);
+    cell_.assign(n_, 0);
+  }
 
  private:
   std::vector<Vec3> lattice(double spacing) const {
@@ -332,6 +338,16 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
   packer.minimise();
   for (std::size_t i = 0; i < out.size(); ++i) out[i].r = packer.positions()[i];
   return out;
+}
+
+void relax_positions(const Scene& scene, const std::vector<double>& diameters, std::vector<Vec3>& positions,
+                     std::vector<Obstacle> obstacles) {
+  if (positions.size() != diameters.size()) throw std::logic_error("relax_positions: one position per diameter");
+  Packer packer(scene, diameters);
+  packer.set_positions(std::move(positions));
+  packer.set_obstacles(std::move(obstacles));
+  packer.minimise();
+  positions = packer.positions();
 }
 
 void draw_velocities(std::vector<Particle>& particles, double temperature, Rng& rng) {

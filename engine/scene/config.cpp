@@ -35,8 +35,8 @@ namespace {
 constexpr std::array<std::string_view, 2> geometry_names{"couette", "periodic"};
 constexpr std::array<std::string_view, 3> bottom_mode_names{"fixed", "oscillating", "stress"};
 constexpr std::array<std::string_view, 4> wall_names{"top", "bottom", "inner", "outer"};
-constexpr std::array<std::string_view, 9> section_names{"run",  "cell",  "particles", "top",   "bottom",
-                                                        "side", "inner", "outer",     "output"};
+constexpr std::array<std::string_view, 10> section_names{"run",  "cell",  "particles", "top",    "bottom",
+                                                         "side", "inner", "outer",     "output", "init"};
 
 }  // namespace
 
@@ -474,6 +474,19 @@ std::vector<KeyDef> make_key_defs() {
   k.push_back(real_key("output.snapshot_dt", "s", non_negative,
                        "interval of the full-state /snapshots; 0 = off",
                        SHEARCELL_FIELD(output.snapshot_dt)));
+
+  k.push_back({"init.from",
+               "path",
+               "empty or a run directory, checkpoint file or run file",
+               "start from another run's state instead of a new packing: a run directory (its newest "
+               "usable checkpoint), a checkpoint file (DIR/checkpoints/ckpt-K.h5) or a run file (its "
+               "snapshot init.snapshot); its particles (positions, velocities, spins, diameters) at that "
+               "time, compressed or stretched in y to this cell's height (docs/config.md)",
+               [](Config& c, std::string_view v) { c.init.from = std::string(v); },
+               [](const Config& c) { return c.init.from; }});
+  k.push_back(int_key("init.snapshot", "index", {Range::closed, -1.0},
+                      "the snapshot of an init.from run file to start from; -1 = the last",
+                      SHEARCELL_FIELD(init.snapshot)));
   return k;
 }
 

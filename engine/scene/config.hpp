@@ -96,6 +96,14 @@ struct Config {
     bool operator==(const Output&) const = default;
   } output;
 
+  // The initial state (SPEC §5): packed from the seed, or another run's (engine/app/initial_from_run.hpp).
+  struct Init {
+    std::string from;   // a run directory (its newest usable checkpoint), a checkpoint file or a
+                        // run file (its snapshot `snapshot`); empty = a new packing
+    int snapshot = -1;  // the run file's snapshot index; -1 = the last
+    bool operator==(const Init&) const = default;
+  } init;
+
   // Derived quantities.
   double wall_period() const;  // T_w = 2 pi / bottom.angular_frequency
 
