@@ -1,0 +1,56 @@
+// The inelastic-collapse guard (SPEC §3 "Stability", docs/walls.md): a run that collapses stops
+// with one line naming the particle and exit status 3 instead of hanging; the TC model (run.tc)
+// removes that collapse and the same run goes on.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <string>
+
+#include "checkpoints/checkpoint_file.hpp"
+#include "checkpoints/run_file.hpp"
+#include "engine/app/state_io.hpp"
+#include "tests/support/programs.hpp"
+
+namespace fs = std::filesystem;
+
+namespace shearcell {
+namespace {
+
+using testing::run_command;
+using testing::shearcell_bin;
+
+// The typical cell with 100 glued particles and very inelastic, very rough side walls: a free
+// particle wedged between a side wall and a glued sphere riding along it is plowed forward in a
+// two-contact cycle of vanishing gap (docs/walls.md), within ~1e5 events of the start.
+const std::string kCollapsing =
+    " --set top.glued=100 --set side.epsilon=0.1 --set side.mu=0.9 --set run.checkpoint_wall=0"
+    " --set output.log_walls=none";
+
+TEST(CollapseGuard, ACollapsingRunStopsWithOneLineAndStatusThree) {
+  const fs::path out = testing::scratch_path("collapse", "without-tc");
+  const auto r = run_command(shearcell_bin() + " run " + testing::empty_config_file("collapse") + kCollapsing +
+                             " --set run.duration=0.05 --out " + out.string());
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_NE(r.output.find("inelastic collapse: particle "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("at ever shorter intervals"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("run.tc"), std::string::npos) << "the message names the remedy: " << r.output;
+  // What was written stays a valid run at its last checkpoint (here the start).
+  const RunFileReader reader(out / "run.h5");
+  EXPECT_EQ(reader.header().t_end, 0.0);
+  EXPECT_EQ(load_engine_state(CheckpointStore(out).load_newest_valid().data).time, 0.0);
+}
+
+TEST(CollapseGuard, TheTcModelLetsTheSameRunGoOn) {
+  const fs::path out = testing::scratch_path("collapse", "with-tc");
+  const auto r = run_command(shearcell_bin() + " run " + testing::empty_config_file("collapse") + kCollapsing +
+                             " --set run.tc=1e-6 --set run.duration=0.02 --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const EngineState s = load_engine_state(CheckpointStore(out).load_newest_valid().data);
+  EXPECT_EQ(s.time, 0.02);
+  EXPECT_GT(s.totals.glued_collisions, 0u);
+}
+
+}  // namespace
+}  // namespace shearcell
