@@ -256,7 +256,7 @@ def pdf_panel(P: Plot, ax, res, key, component="normal", fit="lsq", marker="o", 
     x = _centres(g["edges"][()])
     dens = g["density"][()]
     m = dens > 0
-    ax.semilogy(x[m], dens[m], marker, ms=3, ls="none", color=color,
+    ax.semilogy(x[m], dens[m], marker, ms=3, color=color,
                 mfc=color if filled else "white", label=label)
     P.data.put(f"{key}/{component}/x", x, "1")
     P.data.put(f"{key}/{component}/density", dens, "1")

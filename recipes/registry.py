@@ -108,6 +108,7 @@ class Scene:
     ini: str                       # relative to recipes/
     sets: tuple                    # ((key, value-string), ...) sorted by key
     duration: float                # s
+    start: str = ""                # scene id whose newest checkpoint is the initial state (init.from)
 
     def value(self, key: str) -> str:
         """The resolved value of a config key (overrides, then the INI, then built-in default)."""
@@ -131,6 +132,8 @@ class Scene:
         for p in ini_files(os.path.join(HERE, self.ini)):
             h.update(open(p, "rb").read())
         h.update(repr(self.sets).encode())
+        if self.start:
+            h.update(("start:" + self.start).encode())
         return h.hexdigest()[:16]
 
 
@@ -209,8 +212,10 @@ class Registry:
         return os.path.join(self.results, self.scale, "figures", label)
 
     # -- building blocks used by the recipe builders
-    def scene(self, ini: str, duration: float, **sets) -> Scene:
-        """Register (or reuse) the scene INI + overrides; keys are given as top__omega=10."""
+    def scene(self, ini: str, duration: float, start: "Scene | None" = None, **sets) -> Scene:
+        """Register (or reuse) the scene INI + overrides; keys are given as top__omega=10. With
+        `start`, the run starts from that scene's final state (init.from; a change of cell.nu
+        compresses it, docs/config.md)."""
         base = read_ini(os.path.join(HERE, ini))
         kept = []
         for k, v in sets.items():
@@ -222,9 +227,11 @@ class Registry:
         sid = ini[:-4].replace("/", "-")
         for key, v in kept:
             sid += "_" + ALIASES.get(key, key.replace(".", "-")) + v
+        if start is not None:
+            sid += "_from-" + start.id
         s = self.scenes.get(sid)
         if s is None:
-            s = self.scenes[sid] = Scene(sid, ini, tuple(kept), float(duration))
+            s = self.scenes[sid] = Scene(sid, ini, tuple(kept), float(duration), start.id if start else "")
         else:
             s.duration = max(s.duration, float(duration))
         return s
@@ -280,7 +287,8 @@ class Registry:
         """All --set overrides of a simulation: the scene's plus the scale's output settings."""
         window = self.profile_window(scene)
         dt = min(scene.wall_period / 10, window)
-        return list(scene.sets) + [
+        start = [("init.from", self.run_dir(scene.start))] if scene.start else []
+        return list(scene.sets) + start + [
             ("output.profile_window", fmt(window)),
             ("output.profile_dt", fmt(dt)),
             ("run.checkpoint_wall", fmt(self.conf["checkpoint_wall"])),
@@ -532,17 +540,23 @@ def _bagnold01(R, fig):
 def _cv(R, fig):
     p = fig.params
     first = None
+    typical = None
     for item in p["nu"]:
         # an entry is a volume fraction, or {nu: ..., V: ..., strain: ...} overriding the sweep
         # (the dense cell costs several times more per simulated second)
         q = dict(p, **item) if isinstance(item, dict) else dict(p, nu=item)
         nu = q["nu"]
-        first = nu if first is None else first
+        if first is None:
+            # the other volume fractions start from the typical configuration (V = 10 at the
+            # first nu) with the cell's height adjusted, as the paper's nu = 50 % state
+            first = nu
+            typical = R.scene("gb/a.ini", R.strain_duration(q, 10), top__omega=10, cell__nu=nu)
         group = f"nu={fmt(nu)}"
         fig.groups[group] = []
         scenes = []
         for V in q["V"]:
-            s = R.scene("gb/a.ini", R.strain_duration(q, V), top__omega=V, cell__nu=nu)
+            s = R.scene("gb/a.ini", R.strain_duration(q, V), start=None if nu == first else typical,
+                        top__omega=V, cell__nu=nu)
             fig.groups[group].append(Entry(f"V={fmt(V)}", s.id, f"V = {fmt(V)} rad/s"))
             scenes.append(s)
             if nu == first:

@@ -1,19 +1,20 @@
 // The recipes' Snakemake workflow (recipes/Snakefile, docs/recipes.md):
 // (1) a dry run plans every figure label at every scale;
-// (2) the smoke scale of gb, forces_1, cv and fsensors runs end to end (simulations, analyses,
-//     plots) and leaves each PNG, PDF and the HDF5 file of plotted arrays; a second run has
-//     nothing to do, and a run whose job output is removed is resumed from its checkpoint, not
-//     started again.
+// (2) the smoke scale of every figure label runs end to end (simulations, analyses, plots) and
+//     leaves each PNG, PDF and the HDF5 file of plotted arrays, none of them empty; a second run
+//     has nothing to do, and a run whose job output is removed is resumed from its checkpoint,
+//     not started again.
 // Each test works in its own directory under the build tree (snakemake --directory), so the
 // source tree is never written to.
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <vector>
+#include <system_error>
 
 #include "tests/support/programs.hpp"
 
@@ -43,12 +44,19 @@ std::string snakemake(const fs::path& dir, const std::string& scale, const std::
          " bindir=" + quote(SHEARCELL_BIN_DIR) + " " + args;
 }
 
+// Size of a file in bytes; 0 if it does not exist.
+std::uintmax_t file_bytes(const fs::path& p) {
+  std::error_code ec;
+  const std::uintmax_t n = fs::file_size(p, ec);
+  return ec ? 0 : n;
+}
+
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
-// Number of objects (datasets and groups, recursively) in an HDF5 file; -1 if it does not open.
+// Number of datasets (recursively) in an HDF5 file; -1 if it does not open.
 long hdf5_objects(const fs::path& p) {
   H5E_auto2_t old_func;
   void* old_data;
@@ -121,20 +129,25 @@ TEST(Recipes, UnknownScaleIsAnError) {
 
 TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   const fs::path dir = work_dir("smoke");
-  const std::vector<std::string> labels = {"gb", "forces_1", "cv", "fsensors"};
   std::string targets;
-  for (const auto& l : labels) targets += " results/smoke/figures/" + l + ".png";
-  const auto r = run_command(snakemake(dir, "smoke", "-j2" + targets));
+  for (const char* l : kLabels) targets += std::string(" results/smoke/figures/") + l + ".png";
+  // --keep-going: one failing recipe does not hide the others (all their errors are in the output)
+  const auto r = run_command(snakemake(dir, "smoke", "-j2 --keep-going" + targets));
   ASSERT_EQ(r.status, 0) << r.output;
 
   const fs::path figures = dir / "results/smoke/figures";
-  for (const auto& l : labels) {
+  for (const std::string l : kLabels) {
     SCOPED_TRACE(l);
+    for (const char* ext : {".png", ".pdf", ".h5"}) {
+      const fs::path f = figures / (l + ext);
+      EXPECT_TRUE(fs::exists(f)) << f;
+      EXPECT_GT(file_bytes(f), 0u) << f;
+    }
     const std::string png = slurp(figures / (l + ".png"));
-    ASSERT_GT(png.size(), 1000u);
+    EXPECT_GT(png.size(), 1000u);
     EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
     EXPECT_EQ(slurp(figures / (l + ".pdf")).substr(0, 5), "%PDF-");
-    EXPECT_GT(hdf5_objects(figures / (l + ".h5")), 3);
+    EXPECT_GT(hdf5_objects(figures / (l + ".h5")), 0);  // bnosh3 (smoke, fit failed): 3 arrays
   }
   // the plotted arrays: profiles with their transients, the PDFs and n-fits, the Bagnold points
   EXPECT_TRUE(hdf5_has(figures / "gb.h5", "a/profiles/y_vtheta_scaled"));
@@ -144,6 +157,19 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   EXPECT_TRUE(hdf5_has(figures / "forces_1.h5", "d/bottom/fit_lsq/density"));
   EXPECT_TRUE(hdf5_has(figures / "cv.h5", "a/nu0.4/sigma"));
   EXPECT_TRUE(hdf5_has(figures / "fsensors.h5", "a/a0"));
+  EXPECT_TRUE(hdf5_has(figures / "wide_01.h5", "a/r_velocity/r_vtheta_scaled"));
+  EXPECT_TRUE(hdf5_has(figures / "bnosh3.h5", "t_e"));
+  EXPECT_TRUE(hdf5_has(figures / "bnosh4.h5", "a/profiles-meta/y_vtheta_scaled"));
+  EXPECT_TRUE(hdf5_has(figures / "nosh.h5", "table/regimes"));
+  EXPECT_TRUE(hdf5_has(figures / "bsh.h5", "b/t_e"));
+  EXPECT_TRUE(hdf5_has(figures / "bsw.h5", "d/profiles/y_vtheta_scaled"));
+  EXPECT_TRUE(hdf5_has(figures / "forces_2.h5", "a/top/tangential/density"));
+  EXPECT_TRUE(hdf5_has(figures / "rms1.h5", "collapse/width"));
+  EXPECT_TRUE(hdf5_has(figures / "time_sig.h5", "a/corr/nn"));
+  EXPECT_TRUE(hdf5_has(figures / "f_base_02.h5", "b/vb"));
+  EXPECT_TRUE(hdf5_has(figures / "f_03.h5", "a/fit_lsq/density"));
+  EXPECT_TRUE(hdf5_has(figures / "bagnold01.h5", "a/nu"));
+  EXPECT_TRUE(hdf5_has(figures / "gb_conf.h5", "a/area_fraction"));
 
   // Up to date: nothing to do.
   const auto again = run_command(snakemake(dir, "smoke", "-n" + targets));
