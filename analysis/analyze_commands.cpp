@@ -692,6 +692,9 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
   if (!(frac > 0.0 && frac <= 1.0)) throw InputError("--steady-fraction = " + fmt(frac) + ": must be in (0, 1]");
   c.check_outputs();
   std::vector<double> x, y, y_err;
+  // transition, te: runs without a transition (NoTransition; for t_c also t_c <= 0, a rise from the
+  // start) are left out of the fit and reported: the paper's sweeps cross mu_c and reach t_c ~ 0.
+  std::vector<std::pair<std::string, std::string>> excluded;
   for (const auto& run : runs) {
     x.push_back(abscissa(*run, xkey));
     const double t0 = run->header().t_start, t1 = run->header().t_end;
@@ -715,7 +718,20 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
       TangentSpec spec = tangent_spec(o);
       spec.steady_fraction = frac;
       const EnergySeries s = energy_series(*run);
-      const TangentResult r = tangent_method(s.t, s.e, spec);
+      TangentResult r;
+      std::string why;
+      try {
+        r = tangent_method(s.t, s.e, spec);
+        if (kind == "transition" && !(r.t_c > 0.0)) why = "t_c = " + fmt(r.t_c) + " s <= 0: the energy rises from the start";
+      } catch (const NoTransition& e) {
+        why = e.what();
+      }
+      if (!why.empty()) {
+        std::cerr << "shearcell-analyze: fit " << kind << ": leaving out " << run->path() << " (" << why << ")\n";
+        excluded.emplace_back(run->path(), why);
+        x.pop_back();
+        continue;
+      }
       y.push_back(kind == "transition" ? r.t_c : r.t_e);
       y_err.push_back(std::nan(""));
     } else {
@@ -756,6 +772,7 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
   auto w = c.writer();
   c.summary.add("kind", kind);
   c.summary.add("runs", static_cast<int>(runs.size()));
+  if (kind == "transition" || kind == "te") c.summary.add("excluded", static_cast<int>(excluded.size()));
   std::optional<PowerLawFit> pl;
   std::optional<TransitionFit> tf;
   std::optional<InverseFit> inv;
@@ -795,6 +812,12 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
     g.write_dataset<double>("x", x);
     g.write_dataset<double>("y", y);
     g.write_dataset<double>("y_error", y_err);
+    if (kind == "transition" || kind == "te") {
+      // The runs left out and why (one line each: "path: reason"; empty when none was).
+      std::string list;
+      for (const auto& [path, why] : excluded) list += (list.empty() ? "" : "\n") + path + ": " + why;
+      g.set_attr("excluded", list);
+    }
     g.set_attr("y", kind == "bagnold" ? "mean normal stress (eq. avs), rho_s <d>^2/s^2"
                     : kind == "transition" ? "t_c, s" : kind == "te" ? "t_e, s" : "volume fraction nu");
     if (pl) {

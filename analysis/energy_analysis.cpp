@@ -85,7 +85,7 @@ TangentResult tangent_method(std::span<const double> t, std::span<const double> 
     }
   }
   if (best == 0 || !(best_slope > 0.0))
-    throw InputError("energy: the scaled energy never increases before the steady window; no tangent");
+    throw NoTransition("energy: the scaled energy never increases before the steady window; no tangent");
   r.t_max_slope = t[best];
   r.e_max_slope = s[best];
   r.slope = best_slope;

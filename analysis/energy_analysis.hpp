@@ -13,6 +13,8 @@
 #include <span>
 #include <vector>
 
+#include "engine/core/error.hpp"
+
 namespace shearcell::analysis {
 
 struct SteadyLevel {
@@ -25,6 +27,13 @@ struct SteadyLevel {
 struct TangentSpec {
   double steady_fraction = 0.25;  // last fraction of the time span taken as steady state
   int smooth = 0;                 // moving-average width in samples (odd); 0: n/50 made odd, >= 1
+};
+
+// The tangent method finds no rise: the scaled energy never increases before the steady window
+// (a run that never leaves its initial state, e.g. mu_w below mu_c). A physical outcome of the
+// run, which the across-run fits report and leave out, not bad input.
+struct NoTransition : InputError {
+  using InputError::InputError;
 };
 
 struct TangentResult {

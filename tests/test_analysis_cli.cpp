@@ -43,7 +43,9 @@ class AnalyzeCli : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
   // A 4 s run on the typical cell: Poisson impacts on top and bottom, a sigmoid scaled energy.
-  static void write_run(const std::string& path, double omega, double mu, std::uint64_t seed, double t_end = 4.0) {
+  // rises = false: a run whose scaled energy only decays (no transition, e.g. mu_w below mu_c).
+  static void write_run(const std::string& path, double omega, double mu, std::uint64_t seed, double t_end = 4.0,
+                        bool rises = true) {
     RunHeader h;
     h.config = "[top]\nomega = " + std::to_string(omega) + "\nmu = " + std::to_string(mu) + "\n";
     h.n_particles = 2000;
@@ -71,7 +73,8 @@ class AnalyzeCli : public ::testing::Test {
     for (int i = 0; i <= 400; ++i) {
       SeriesRow s;
       s.t = t_end * i / 400.0;
-      s.scaled_energy = 0.8 / (1.0 + std::exp(-(s.t - 0.3 * t_end) / (0.05 * t_end)));
+      s.scaled_energy = rises ? 0.8 / (1.0 + std::exp(-(s.t - 0.3 * t_end) / (0.05 * t_end)))
+                              : 0.8 * std::exp(-s.t / (0.2 * t_end));
       w.append_series(s);
     }
     w.set_t_end(t_end);
@@ -189,6 +192,39 @@ TEST_F(AnalyzeCli, FitsAcrossRuns) {
   EXPECT_TRUE(std::isfinite(json_number(t.out, "a"))) << t.out;
   const Result tr = run("fit transition" + runs + " --summary json");
   EXPECT_EQ(tr.status, 0) << tr.err;
+}
+
+TEST_F(AnalyzeCli, RunsWithoutATransitionAreLeftOutOfTheFitsAndNamed) {
+  // Four runs whose planted energy rises (a logistic step: t_c = t0 - 2 w = 0.4 s, t_e = 0.8 s),
+  // one whose energy only decays: the tangent fits use the four and name the fifth.
+  std::string rising, flat = (dir_ / "flat.h5").string();
+  for (int i = 0; i < 4; ++i) {
+    const std::string p = (dir_ / ("r" + std::to_string(i) + ".h5")).string();
+    write_run(p, 5.0 * (i + 1), 0.4 + 0.1 * i, 20 + i, 2.0);
+    rising += " " + p;
+  }
+  write_run(flat, 30.0, 0.3, 30, 2.0, false);
+  for (const std::string kind : {"transition", "te"}) {
+    SCOPED_TRACE(kind);
+    const std::string out = (dir_ / (kind + "-excl.h5")).string();
+    const Result r = run("fit " + kind + rising + " " + flat + " --summary json --out " + out);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(json_number(r.out, "runs"), 5) << r.out;
+    EXPECT_EQ(json_number(r.out, "excluded"), 1) << r.out;
+    EXPECT_NE(r.err.find("leaving out " + flat), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("never increases"), std::string::npos) << r.err;
+    const h5::File f = h5::File::open_read(out);
+    EXPECT_EQ(f.root().open_group("fit").open_dataset("y").read<double>().size(), 4u);
+    EXPECT_NE(f.root().open_group("fit").attr_string("excluded").find(flat), std::string::npos);
+    // The four rising runs give the planted t_c and t_e.
+    for (const double y : f.root().open_group("fit").open_dataset("y").read<double>())
+      EXPECT_NEAR(y, kind == std::string("transition") ? 0.4 : 0.8, 0.03);
+  }
+  // Fewer than three runs left: the fit cannot be made, and says so.
+  const std::string two = (dir_ / "r0.h5").string() + " " + (dir_ / "r1.h5").string();
+  const Result few = run("fit transition " + two + " " + flat + " --summary json");
+  EXPECT_EQ(few.status, 2) << few.err;
+  EXPECT_NE(few.err.find("need at least 3"), std::string::npos) << few.err;
 }
 
 TEST_F(AnalyzeCli, BadInputsGiveOneLineAndStatus2) {
