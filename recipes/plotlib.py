@@ -310,7 +310,7 @@ def fit_text(P: Plot, name, fmt_fn):
     return fmt_fn(f) if f is not None else "fit failed: " + P.fit_error(name)[:60]
 
 
-def sweep_panels(P: Plot, ax, entries, stress_analysis="stress-bottom-square1.09-dt0.04Tw"):
+def sweep_panels(P: Plot, ax, entries, stress_analysis="stress-bottom-wall-dt0.04Tw"):
     """Panels (b)-(d) of the shear-rate sweeps (cv, bagnold01): velocity profiles, bottom-wall
     stress PDFs and scaled energies, one colour per run."""
     for i, e in enumerate(entries):

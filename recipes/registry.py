@@ -532,7 +532,9 @@ def _bagnold01(R, fig):
     for s in scenes:
         R.profiles(fig, s)
         R.energy(fig, s)
-        R.stress(fig, s, "bottom", dt_tw=0.04)
+        # (c): the whole bottom wall's stress every dtau = T_w/25, whose double peak about the
+        # prescribed stress the paper explains by the controller's alternating wall velocity
+        R.stress(fig, s, "bottom", sensors="wall", dt_tw=0.04)
     R.fit(fig, "bagnold01-cp", "cp", scenes, "--steady-fraction", R.conf["steady_fraction"])
 
 
@@ -562,7 +564,7 @@ def _cv(R, fig):
             if nu == first:
                 R.profiles(fig, s)
                 R.energy(fig, s)
-                R.stress(fig, s, "bottom", dt_tw=0.04)
+                R.stress(fig, s, "bottom", sensors="wall", dt_tw=0.04)  # as bagnold01 (c), to compare
         R.fit(fig, f"cv-bagnold-nu{fmt(nu)}", "bagnold", scenes, "--wall", "bottom",
               "--steady-fraction", R.conf["steady_fraction"])
 
