@@ -111,6 +111,24 @@ TEST_F(Restart, StopAndResumeAtSeveralPointsIsBitIdentical) {
 
 // kill -9 at random moments (fixed seed), then resume until done: nothing is lost but the work
 // since the last checkpoint, and the result is the straight run's.
+TEST(WallClockCheckpoints, NeverChangeTheRun) {
+  // Checkpoints every 50 ms of wall-clock time (and none by simulated time), at whatever events the
+  // clock falls on, against none: the same wall log and final state.
+  const std::string settings = " --set run.seed=9 --set run.duration=1.5 --set run.checkpoint_every=0"
+                               " --set run.checkpoint_keep=1000 --set output.log_walls=bottom";
+  const fs::path plain = scratch("wall-clock-off"), ticking = scratch("wall-clock-on");
+  auto r = run_command(shearcell_bin() + " run " + empty_config() + settings + " --set run.checkpoint_wall=0 --out " +
+                       plain.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_command(shearcell_bin() + " run " + empty_config() + settings + " --set run.checkpoint_wall=0.05 --out " +
+                  ticking.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(CheckpointStore(plain, 1000).list().size(), 2u) << "the start and the end";
+  EXPECT_GE(CheckpointStore(ticking, 1000).list().size(), 3u) << "and wall-clock ones";
+  expect_same_log(plain, ticking);
+  expect_same_state(final_state(plain), final_state(ticking));
+}
+
 TEST_F(Restart, SigkillAtRandomMomentsThenResumeIsBitIdentical) {
   std::mt19937_64 rng(20261213);
   // Kill moments within half the straight run's duration here, so most attempts are killed on a
@@ -251,8 +269,15 @@ INSTANTIATE_TEST_SUITE_P(Features, RestartFeatures,
                          ::testing::Values("--set top.glued=100 --set bottom.mode=oscillating --set bottom.omega=-2",
                                            "--set top.glued=60 --set bottom.mode=stress --set bottom.dtau=0.005"));
 
-TEST(Observation, AllObserversOnExecutesTheSameEventsAsAllOff) {
-  const Config c = parse_config_text("", {"run.seed=13", "output.snapshot_dt=0.05", "output.profile_dt=0.005"});
+class Observation : public ::testing::TestWithParam<const char*> {};
+
+// Every observer of a run (wall log, series, profiles, snapshots) on or off: the same events and
+// state, in the default cell and with glued particles over an oscillating bottom.
+TEST_P(Observation, AllObserversOnExecutesTheSameEventsAsAllOff) {
+  std::vector<std::string> sets = {"run.seed=13", "output.snapshot_dt=0.05", "output.profile_dt=0.005"};
+  if (GetParam()[0]) sets.push_back(GetParam());
+  if (std::string(GetParam()).find("glued") != std::string::npos) sets.push_back("bottom.mode=oscillating");
+  const Config c = parse_config_text("", sets);
   Simulation quiet(c), watched(c);
   const fs::path file = scratch("observed") / "run.h5";
   fs::create_directories(file.parent_path());
@@ -260,21 +285,27 @@ TEST(Observation, AllObserversOnExecutesTheSameEventsAsAllOff) {
   RunLayout layout;
   layout.y_edges = profile_y_edges(s, 10);
   layout.r_edges = profile_r_edges(s, 4);
+  for (const Particle& p : watched.particles()) layout.diameters.push_back(2.0 * p.radius);
   RunFileWriter writer = RunFileWriter::create(file, RunHeader{}, layout);
   auto bottom = [](double) { return 0.0; };
   WallLogObserver log(writer, {true, true, true, true});
   SeriesObserver series(writer, s, watched.totals(), c.output.series_dt, bottom);
   ProfileObserver profiles(writer, s, profile_y_edges(s, 10), profile_r_edges(s, 4), 0.05, 0.005, bottom);
+  SnapshotObserver snapshots(writer, c.output.snapshot_dt);
   watched.add_observer(&log);
   watched.add_observer(&series);
   watched.add_observer(&profiles);
+  watched.add_observer(&snapshots);
   quiet.run_until(0.3);
   watched.run_until(0.3);
   writer.close();
   EXPECT_EQ(quiet.totals().events, watched.totals().events);
   expect_same_state(quiet.state(), watched.state());
   EXPECT_GT(RunFileReader(file).lengths().walls, 1000u);
+  EXPECT_EQ(RunFileReader(file).lengths().snapshots, 5u);  // t = 0.05 ... 0.25
 }
+
+INSTANTIATE_TEST_SUITE_P(Scenes, Observation, ::testing::Values("", "top.glued=100"));
 
 TEST(Profiles, VolumeFractionsSumToTheParticlesVolume) {
   const Config c = parse_config_text("", {"run.seed=17"});

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -38,9 +39,10 @@ extern "C" void on_stop_signal(int) {
 // Wakes the event loop once a second for the progress line and wall-clock checkpoints.
 class Ticker {
  public:
-  Ticker() : thread_([this] {
+  // Interrupts every `ticks` x 50 ms (the progress line: every second).
+  explicit Ticker(int ticks) : thread_([this, ticks] {
       while (!done_.load()) {
-        for (int k = 0; k < 20 && !done_.load(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        for (int k = 0; k < ticks && !done_.load(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
         g_interrupt.store(true);
       }
     }) {}
@@ -154,7 +156,11 @@ class Run {
     const double t0 = sim_.time();
     const std::uint64_t e0 = sim_.totals().events;
     std::unique_ptr<Ticker> ticker;
-    if (tty || config_.run.checkpoint_wall > 0.0) ticker = std::make_unique<Ticker>();
+    if (tty || config_.run.checkpoint_wall > 0.0) {
+      // Every second, or a quarter of a shorter wall-clock checkpoint interval (at least 50 ms).
+      const double wall = config_.run.checkpoint_wall > 0.0 ? config_.run.checkpoint_wall : 1.0;
+      ticker = std::make_unique<Ticker>(std::clamp(static_cast<int>(wall / 4.0 / 0.05), 1, 20));
+    }
     while (true) {
       const double segment_end = std::min(t_end, next_ckpt);
       const StopReason why = sim_.run_until(segment_end, &g_interrupt);
