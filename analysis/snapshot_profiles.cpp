@@ -106,9 +106,44 @@ struct SampleFamily {
   }
 };
 
+// One snapshot's joint (y bin, shell) sums: weight, weight x v_theta, weight x v_theta/(Omega rho),
+// centres.
+struct SampleJoint {
+  std::vector<double> w, vt, vs, count;
+  explicit SampleJoint(std::size_t n) : w(n), vt(n), vs(n), count(n) {}
+};
+
 struct SampleBins {
   SampleFamily y, r;
-  SampleBins(std::size_t ny, std::size_t nr) : y(ny), r(nr) {}
+  SampleJoint yr;
+  SampleBins(std::size_t ny, std::size_t nr) : y(ny), r(nr), yr(ny * nr) {}
+};
+
+// The steady range's joint sums over its snapshots.
+struct JointSums {
+  std::vector<double> w, vt, vs, count;
+  std::int64_t samples = 0;
+  explicit JointSums(std::size_t n) : w(n), vt(n), vs(n), count(n) {}
+  void add(const SampleJoint& s) {
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      w[i] += s.w[i];
+      vt[i] += s.vt[i];
+      vs[i] += s.vs[i];
+      count[i] += s.count[i];
+    }
+    ++samples;
+  }
+  ProfileResult::Joint result() const {
+    ProfileResult::Joint j;
+    const double nan = std::nan(""), n = static_cast<double>(samples);
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      j.vtheta.push_back(w[i] > 0.0 ? vt[i] / w[i] : nan);
+      j.vtheta_scaled.push_back(w[i] > 0.0 ? vs[i] / w[i] : nan);
+      j.weight.push_back(samples > 0 ? w[i] / n : nan);
+      j.count.push_back(samples > 0 ? count[i] / n : nan);
+    }
+    return j;
+  }
 };
 
 struct PoolSums {
@@ -224,6 +259,7 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   const auto bin_snapshot = [&](std::size_t k) {
     for (SampleFamily* f : {&sb.y, &sb.r})
       for (auto* v : {&f->vol, &f->vt, &f->vs, &f->dsum, &f->count}) std::fill(v->begin(), v->end(), 0.0);
+    for (auto* v : {&sb.yr.w, &sb.yr.vt, &sb.yr.vs, &sb.yr.count}) std::fill(v->begin(), v->end(), 0.0);
     const Snapshot s = rd.snapshot(k);
     const std::size_t n = std::min(diam.size(), s.r.size() / 3);
     for (std::size_t i = 0; i < n; ++i) {
@@ -242,6 +278,18 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
         sb.r.vt[b.ir] += b.volume * vt;
         sb.r.vs[b.ir] += b.volume * vs;
       }
+      // Joint weights: slab share x shell share of the sphere's volume (in the shells).
+      double in_shells = 0.0;
+      for (const BinVolume& b : in_r) in_shells += b.volume;
+      if (in_shells > 0.0)
+        for (const BinVolume& by : in_y)
+          for (const BinVolume& br : in_r) {
+            const double w = by.volume * (br.volume / in_shells);
+            const std::size_t j = static_cast<std::size_t>(by.iy) * nr + static_cast<std::size_t>(br.ir);
+            sb.yr.w[j] += w;
+            sb.yr.vt[j] += w * vt;
+            sb.yr.vs[j] += w * vs;
+          }
       const int iy = grid.y_bin(c.y());
       if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
         sb.y.dsum[iy] += diam[i];
@@ -252,6 +300,8 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
         sb.r.dsum[ir] += diam[i];
         sb.r.count[ir] += 1.0;
       }
+      if (iy >= 0 && static_cast<std::size_t>(iy) < ny && ir >= 0 && static_cast<std::size_t>(ir) < nr)
+        sb.yr.count[static_cast<std::size_t>(iy) * nr + static_cast<std::size_t>(ir)] += 1.0;
     }
     const double yb = bottom(times[k]);
     for (std::size_t i = 0; i < ny; ++i) {
@@ -263,6 +313,7 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
                      std::max(0.0, H - yb);
   };
 
+  JointSums joint(ny * nr);
   if (spec.window > 0.0) {
     // Windows as the online profiles: sample t belongs to window floor(t / T).
     const double T = spec.window;
@@ -289,12 +340,14 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
       if (!(from >= t0 - eps && to <= t1 + eps)) continue;  // a partial window: not binned
       bin_snapshot(k);
       pool.add(sb, times[k]);
+      if (times[k] >= spec.t_from - eps && times[k] < spec.t_to - eps) joint.add(sb.yr);
     }
     close();
     if (res.windows.empty())
       throw InputError(run.path() + ": no whole window of --window " + fmt(T) + " s with a snapshot in the run [" +
                        fmt(t0) + ", " + fmt(t1) + "] s");
     average_windows(res.windows, spec, t0, t1, run.path(), res);
+    res.joint = joint.result();
     return res;
   }
 
@@ -303,7 +356,10 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   for (std::size_t k = 0; k < times.size(); ++k) {
     const double t = times[k];
     bin_snapshot(k);
-    if (t >= spec.t_from - eps && t < spec.t_to - eps) steady.add(sb, t);
+    if (t >= spec.t_from - eps && t < spec.t_to - eps) {
+      steady.add(sb, t);
+      joint.add(sb.yr);
+    }
     tr[twelfth_of(t, t0, t1)].add(sb, t);
   }
   if (steady.samples == 0)
@@ -311,6 +367,7 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   res.steady = steady.result();
   res.steady_samples = steady.samples;
   for (const auto& t : tr) res.transient.push_back(t.result());
+  res.joint = joint.result();
   return res;
 }
 
@@ -330,6 +387,14 @@ void write_profiles(h5::Group g, const ProfileResult& p) {
   s.set_attr("n_samples", static_cast<std::int64_t>(p.steady.n_samples));
   write_bins(g.require_group("steady"), "y_", p.steady.y);
   write_bins(g.require_group("steady"), "r_", p.steady.r);
+  const std::size_t ny_j = p.y_edges.size() > 1 ? p.y_edges.size() - 1 : 0, nr_j = p.r_edges.size() > 1 ? p.r_edges.size() - 1 : 0;
+  if (!p.joint.weight.empty() && p.joint.weight.size() == ny_j * nr_j) {
+    const std::vector<hsize_t> dims{ny_j, nr_j};
+    s.write_dataset<double>("yr_vtheta", p.joint.vtheta, dims);
+    s.write_dataset<double>("yr_vtheta_scaled", p.joint.vtheta_scaled, dims);
+    s.write_dataset<double>("yr_weight", p.joint.weight, dims);
+    s.write_dataset<double>("yr_count", p.joint.count, dims);
+  }
   // Transients as [12, bins] arrays; snapshot windows as [windows, bins] arrays.
   const std::size_t ny = p.y_edges.size() > 0 ? p.y_edges.size() - 1 : 0, nr = p.r_edges.size() > 0 ? p.r_edges.size() - 1 : 0;
   const auto write_table = [&](h5::Group t, const std::vector<ProfileWindow>& rows) {

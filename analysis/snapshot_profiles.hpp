@@ -23,6 +23,15 @@
 //    samples with floor(t / T) = k (within 1e-9 of a window), only windows wholly inside the
 //    run's [t_start, t_end] count, and the windows are then averaged exactly as the online ones
 //    (so with snapshot_dt = profile_dt and the same bins the two agree to rounding).
+//    Joint (y bin, shell) velocity profiles of the steady range (the paper's fig. wide_01, second
+//    row: y profiles inside each cylindrical shell), pooled over its snapshots: a sphere's weight
+//    in bin (iy, ir) is its volume in slab iy times its volume in shell ir over its volume (its
+//    slab share times its shell share; the exact volume of the intersection differs only for the
+//    spheres cut by both a plane and a cylinder), so that summed over the shells of a y bin the
+//    weights are the sphere's volume in that slab and the joint profiles average to the y profile:
+//      yr_vtheta, yr_vtheta_scaled  weighted means [ybins, rbins];
+//      yr_weight  the weights' sum per snapshot (<d>^3; summed over ir: the y bins' solid volume);
+//      yr_count   mean number of centres per snapshot in the bin.
 #include <cstdint>
 #include <vector>
 
@@ -45,6 +54,10 @@ struct ProfileResult {
   std::vector<ProfileWindow> transient;  // 12, one per twelfth of the run (n_samples 0: none)
   std::int64_t steady_samples = 0;
   std::vector<ProfileWindow> windows;    // snapshots with a window: every whole window (as /profiles)
+  // Snapshots only: the steady range's joint (y bin, shell) profiles, row-major [ybins][rbins].
+  struct Joint {
+    std::vector<double> vtheta, vtheta_scaled, weight, count;
+  } joint;
 };
 
 ProfileResult online_profiles(const RunInput& run, const ProfileSpec& spec);

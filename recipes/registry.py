@@ -109,6 +109,7 @@ class Scene:
     sets: tuple                    # ((key, value-string), ...) sorted by key
     duration: float                # s
     start: str = ""                # scene id whose newest checkpoint is the initial state (init.from)
+    snapshots: int = 0             # snapshots over the run (output.snapshot_dt = duration / this); 0: none
 
     def value(self, key: str) -> str:
         """The resolved value of a config key (overrides, then the INI, then built-in default)."""
@@ -134,6 +135,8 @@ class Scene:
         h.update(repr(self.sets).encode())
         if self.start:
             h.update(("start:" + self.start).encode())
+        if self.snapshots:
+            h.update(("snapshots:" + str(self.snapshots)).encode())
         return h.hexdigest()[:16]
 
 
@@ -288,6 +291,8 @@ class Registry:
         window = self.profile_window(scene)
         dt = min(scene.wall_period / 10, window)
         start = [("init.from", self.run_dir(scene.start))] if scene.start else []
+        if scene.snapshots:
+            start.append(("output.snapshot_dt", fmt(scene.duration / scene.snapshots)))
         return list(scene.sets) + start + [
             ("output.profile_window", fmt(window)),
             ("output.profile_dt", fmt(dt)),
@@ -334,6 +339,13 @@ def _gb(R, fig):
 @recipe("wide_01")
 def _wide(R, fig):
     four_profiles(R, fig, "wide_01")
+    # Second row: y profiles inside each of the five cylindrical shells, re-binned from snapshots
+    # (the steady range's joint (y bin, shell) profiles, docs/analysis.md).
+    for e in fig.groups["runs"]:
+        s = R.scenes[e.scene]
+        s.snapshots = max(s.snapshots, 200)
+        R.analysis(fig, s, "profiles-shells", "profiles", "--source", "snapshots", "--ybins", "10",
+                   "--rbins", "5", *R.steady())
 
 
 def _v_sweep(R, fig, ini, p, group="runs", **extra):

@@ -237,6 +237,44 @@ TEST_F(AnalysisProfiles, OtherBinCountsConserveTheParticleVolumeAndCoverEveryTwe
   }
 }
 
+// The joint (y bin, shell) velocity profiles: their weights summed over the shells are the y bins'
+// solid volume and summed over the y bins the shells' (so every sphere is split by its slab and
+// shell shares), and averaged with those weights they give the y and the radial profiles.
+TEST_F(AnalysisProfiles, JointProfilesAverageToTheYAndRadialProfiles) {
+  const std::string run = run_file("fixed");
+  const RunHeader h = RunFileReader(run).header();
+  const double base = units::pi * (h.r_outer * h.r_outer - h.r_inner * h.r_inner);
+  const std::size_t ny = 10, nr = 5;
+  const std::string out = analyze("profiles " + run + " --source snapshots --ybins 10 --rbins 5", "joint.h5");
+  const h5::File f = h5::File::open_read(out);
+  const auto get = [&](const std::string& name) { return f.dataset("profiles/steady/" + name).read<double>(); };
+  const std::vector<double> w = get("yr_weight"), vt = get("yr_vtheta"), vs = get("yr_vtheta_scaled"), n = get("yr_count");
+  const std::vector<double> ye = f.dataset("profiles/y_edges").read<double>(), re = f.dataset("profiles/r_edges").read<double>();
+  ASSERT_EQ(w.size(), ny * nr);
+  double count = 0.0;
+  for (double c : n) count += c;
+  EXPECT_NEAR(count, 2000.0, 1e-9) << "every centre in one joint bin";
+  for (const bool along_y : {true, false}) {
+    SCOPED_TRACE(along_y ? "summed over the shells" : "summed over the y bins");
+    const std::string p = along_y ? "y_" : "r_";
+    const std::vector<double> nu = get(p + "nu"), v1 = get(p + "vtheta"), s1 = get(p + "vtheta_scaled");
+    for (std::size_t a = 0; a < (along_y ? ny : nr); ++a) {
+      double ws = 0.0, wv = 0.0, wsc = 0.0;
+      for (std::size_t b = 0; b < (along_y ? nr : ny); ++b) {
+        const std::size_t j = along_y ? a * nr + b : b * nr + a;
+        if (!(w[j] > 0.0)) continue;
+        ws += w[j];
+        wv += w[j] * vt[j];
+        wsc += w[j] * vs[j];
+      }
+      const double bin = along_y ? base * (ye[a + 1] - ye[a]) : units::pi * (re[a + 1] * re[a + 1] - re[a] * re[a]) * h.y_top;
+      EXPECT_NEAR(ws, nu[a] * bin, 1e-11 * bin) << a;
+      EXPECT_NEAR(wv / ws, v1[a], 1e-11 * (1.0 + std::abs(v1[a]))) << a;
+      EXPECT_NEAR(wsc / ws, s1[a], 1e-11 * (1.0 + std::abs(s1[a]))) << a;
+    }
+  }
+}
+
 TEST_F(AnalysisProfiles, WindowOptionErrors) {
   const std::string run = run_file("fixed");
   const std::string a = std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze profiles " + run;

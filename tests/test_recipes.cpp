@@ -157,7 +157,7 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   EXPECT_TRUE(hdf5_has(figures / "forces_1.h5", "d/bottom/fit_lsq/density"));
   EXPECT_TRUE(hdf5_has(figures / "cv.h5", "a/nu0.4/sigma"));
   EXPECT_TRUE(hdf5_has(figures / "fsensors.h5", "a/a0"));
-  EXPECT_TRUE(hdf5_has(figures / "wide_01.h5", "a/r_velocity/r_vtheta_scaled"));
+  EXPECT_TRUE(hdf5_has(figures / "wide_01.h5", "a/shells/shell2_vtheta_scaled"));
   EXPECT_TRUE(hdf5_has(figures / "bnosh3.h5", "t_e"));
   EXPECT_TRUE(hdf5_has(figures / "bnosh4.h5", "a/profiles-meta/y_vtheta_scaled"));
   EXPECT_TRUE(hdf5_has(figures / "nosh.h5", "table/regimes"));
