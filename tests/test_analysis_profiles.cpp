@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -272,6 +273,34 @@ TEST_F(AnalysisProfiles, JointProfilesAverageToTheYAndRadialProfiles) {
       EXPECT_NEAR(wv / ws, v1[a], 1e-11 * (1.0 + std::abs(v1[a]))) << a;
       EXPECT_NEAR(wsc / ws, s1[a], 1e-11 * (1.0 + std::abs(s1[a]))) << a;
     }
+  }
+}
+
+// The numbers of the JSON array `key` in a one-line summary (null as NaN).
+std::vector<double> json_array(const std::string& json, const std::string& key) {
+  std::vector<double> v;
+  const auto at = json.find("\"" + key + "\": [");
+  if (at == std::string::npos) return v;
+  std::istringstream in(json.substr(at + key.size() + 5, json.find(']', at) - at - key.size() - 5));
+  for (std::string item; std::getline(in, item, ',');)
+    v.push_back(item.find("null") != std::string::npos ? std::nan("") : std::stod(item));
+  return v;
+}
+
+// SPEC §10: the profiles' summary gives the bins: their edges and the steady profile bin by bin,
+// the numbers of the result file.
+TEST_F(AnalysisProfiles, TheSummaryGivesTheBins) {
+  const std::string run = run_file("fixed"), out = (dir_ / "summary.h5").string();
+  const auto r = shearcell::testing::run_command(std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze profiles " + run +
+                                                 " --source snapshots --summary json --out " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const h5::File f = h5::File::open_read(out);
+  for (const std::string name : {"y_edges", "r_edges"})
+    EXPECT_EQ(json_array(r.output, name), f.dataset("profiles/" + name).read<double>()) << name;
+  for (const std::string name : {"y_nu", "y_vtheta_scaled", "y_count", "r_nu", "r_vtheta", "r_d"}) {
+    const std::vector<double> a = json_array(r.output, name), b = f.dataset("profiles/steady/" + name).read<double>();
+    ASSERT_EQ(a.size(), b.size()) << name;
+    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << name << " " << i;  // %.17g round trip
   }
 }
 
