@@ -130,6 +130,32 @@ TEST(InitFromRun, TheNewestCheckpointWithTheWallsPositionAsTheBottom) {
   EXPECT_GE(glued_gap(s, bc.top.omega, 0.0), 0.0);
 }
 
+TEST(InitFromRun, AStressControlledSourcesWallIsWhereItsControllerLeftIt) {
+  // The stress-controlled wall of the source has moved into the cell (a target stress it cannot
+  // reach, a fast wall: vmax = 5 <d>/s); a fixed bottom of the same height at 0: the heights above
+  // the wall are stretched from the controller's position (no overlaps to relax).
+  const fs::path a = run("stress-source", "--set run.seed=5 --set run.duration=0.05 --set bottom.mode=stress "
+                                          "--set bottom.vmax=5 --set bottom.stress=5000");
+  const EngineState src = load_engine_state(checkpoint(a, true));
+  const Config sc = stored_config(a);
+  const ControllerState& k = src.controller;
+  ASSERT_GT(k.steps, 1);
+  const double yb0 = k.y + k.v * (src.time - (k.origin + static_cast<double>(k.steps - 1) * sc.bottom.dtau));
+  ASSERT_GT(yb0, 0.1) << "the wall has moved into the cell";
+  const fs::path b = run("stress-fixed", "--set run.seed=5 --set run.duration=0.01 --set init.from=" + a.string());
+  const EngineState s = first_state(b);
+  const Scene scene = scene_of(stored_config(b), s.particles);
+  const double scale = scene.y_top / (scene.y_top - yb0);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < s.particles.size(); ++i) {
+    const Vec3 at = src.particles[i].position_at(src.time);
+    worst = std::max({worst, std::abs(s.particles[i].r.x() - at.x()), std::abs(s.particles[i].r.z() - at.z()),
+                      std::abs(s.particles[i].r.y() - (at.y() - yb0) * scale)});
+  }
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_GE(minimum_gap(scene, s.particles), 0.0);
+}
+
 TEST(InitFromRun, ACheckpointWithTheSameCellIsTheSourceStateBitForBit) {
   // A fixed-bottom source and a fixed-bottom run of the same height: nothing is mapped.
   const fs::path a = run("fixed-source", "--set run.seed=4 --set run.duration=0.03");
