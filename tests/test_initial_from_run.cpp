@@ -135,7 +135,7 @@ TEST(InitFromRun, AStressControlledSourcesWallIsWhereItsControllerLeftIt) {
   // reach, a fast wall: vmax = 5 <d>/s); a fixed bottom of the same height at 0: the heights above
   // the wall are stretched from the controller's position (no overlaps to relax).
   const fs::path a = run("stress-source", "--set run.seed=5 --set run.duration=0.05 --set bottom.mode=stress "
-                                          "--set bottom.vmax=5 --set bottom.stress=5000");
+                                          "--set bottom.vmax=5 --set bottom.stress=5000 --set output.snapshot_dt=0.025");
   const EngineState src = load_engine_state(checkpoint(a, true));
   const Config sc = stored_config(a);
   const ControllerState& k = src.controller;
@@ -154,6 +154,22 @@ TEST(InitFromRun, AStressControlledSourcesWallIsWhereItsControllerLeftIt) {
   }
   EXPECT_LT(worst, 1e-4);
   EXPECT_GE(minimum_gap(scene, s.particles), 0.0);
+
+  // From its first snapshot (t = 0.025 s): the wall from the controller log's last step before it.
+  const RunFileReader reader(a / "run.h5");
+  const Snapshot snap = reader.snapshot(0);
+  double yb = 0.0;
+  for (const ControllerRow& row : reader.controller())
+    if (row.t <= snap.t) yb = row.yb + row.vb * (snap.t - row.t);
+  ASSERT_GT(yb, 0.05);
+  const fs::path c = run("stress-snapshot", "--set run.seed=5 --set run.duration=0.01 --set init.snapshot=0 "
+                                            "--set init.from=" + (a / "run.h5").string());
+  const EngineState t = first_state(c);
+  const double stretch = scene.y_top / (scene.y_top - yb);
+  worst = 0.0;
+  for (std::size_t i = 0; i < t.particles.size(); ++i)
+    worst = std::max(worst, std::abs(t.particles[i].r.y() - (snap.r[3 * i + 1] - yb) * stretch));
+  EXPECT_LT(worst, 1e-4);
 }
 
 TEST(InitFromRun, ACheckpointWithTheSameCellIsTheSourceStateBitForBit) {
