@@ -787,10 +787,16 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
   std::optional<TransitionFit> tf;
   std::optional<InverseFit> inv;
   if (kind == "bagnold") pl = fit_power_law(x, y);
-  if (kind == "transition") tf = fit_transition(x, y);
-  if (kind == "te") {
-    inv = fit_inverse(x, y);
-    if (x.size() >= 3) pl = fit_power_law(x, y);
+  try {
+    if (kind == "transition") tf = fit_transition(x, y);
+    if (kind == "te") {
+      inv = fit_inverse(x, y);
+      if (x.size() >= 3) pl = fit_power_law(x, y);
+    }
+  } catch (const InputError& e) {
+    if (excluded.empty()) throw;
+    throw InputError(std::string(e.what()) + " (" + std::to_string(excluded.size()) + " of " +
+                     std::to_string(runs.size()) + " runs left out without a transition)");
   }
   if (kind == "cp" && x.size() >= 3) pl = fit_power_law(x, y);
   if (pl) {

@@ -225,6 +225,7 @@ TEST_F(AnalyzeCli, RunsWithoutATransitionAreLeftOutOfTheFitsAndNamed) {
   const Result few = run("fit transition " + two + " " + flat + " --summary json");
   EXPECT_EQ(few.status, 2) << few.err;
   EXPECT_NE(few.err.find("need at least 3"), std::string::npos) << few.err;
+  EXPECT_NE(few.err.find("1 of 3 runs left out without a transition"), std::string::npos) << few.err;
 }
 
 TEST_F(AnalyzeCli, BadInputsGiveOneLineAndStatus2) {
