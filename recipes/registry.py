@@ -498,6 +498,11 @@ def _time_sig(R, fig):
         R.analysis(fig, s, "corr-bottom", "corr", "--wall", "bottom", "--sensors", "square:1.09",
                    "--dt", "=0.1*Tw", "--max-lag", f"=min({lag}, 0.45*(T-T0)*{R.conf['steady_fraction']})",
                    *R.steady())
+        if k == "b":
+            # the inset of (b): the correlations on a ten times longer time scale
+            R.analysis(fig, s, "corr-bottom-long", "corr", "--wall", "bottom", "--sensors", "square:1.09",
+                       "--dt", "=0.1*Tw", "--max-lag",
+                       f"=min({10 * lag}, 0.45*(T-T0)*{R.conf['steady_fraction']})", *R.steady())
 
 
 def _cp_scene(R, duration, V=10):

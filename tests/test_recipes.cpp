@@ -166,6 +166,7 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   EXPECT_TRUE(hdf5_has(figures / "forces_2.h5", "a/top/tangential/density"));
   EXPECT_TRUE(hdf5_has(figures / "rms1.h5", "collapse/width"));
   EXPECT_TRUE(hdf5_has(figures / "time_sig.h5", "a/corr/nn"));
+  EXPECT_TRUE(hdf5_has(figures / "time_sig.h5", "b/corr_long/nn"));  // the inset of (b)
   EXPECT_TRUE(hdf5_has(figures / "f_base_02.h5", "b/vb"));
   EXPECT_TRUE(hdf5_has(figures / "f_03.h5", "a/fit_lsq/density"));
   EXPECT_TRUE(hdf5_has(figures / "bagnold01.h5", "a/nu"));

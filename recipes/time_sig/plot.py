@@ -2,7 +2,8 @@
 """time_sig: bottom-wall stress signals of one square sensor (the one with most contacts) over an
 interval of up to 2 s of the steady window: normal sigma_n/<sigma_n> (top row) and tangential
 sigma_t/<sigma_t> (middle); bottom row: auto-correlation <s_n(t0) s_n(t0+t)> and
-cross-correlation <s_n(t0) s_t(t0+t)> averaged over t0 and sensors (uncorrelated value 1)."""
+cross-correlation <s_n(t0) s_t(t0+t)> averaged over t0 and sensors (uncorrelated value 1), with
+the paper's inset in (b): the same on a ten times longer time scale."""
 import os
 import sys
 
@@ -42,5 +43,19 @@ for i, e in enumerate(P.entries()):
     P.data.put(f"{e.key}/corr/lag", lag, "s")
     P.data.put(f"{e.key}/corr/nn", nn, "1")
     P.data.put(f"{e.key}/corr/nt", nt, "1")
+    if e.key == "b":
+        # The inset of (b): the correlation functions on a ten times longer time scale.
+        c = P.result(e.scene, "corr-bottom-long")["corr"]
+        lag, nn, nt = c["lag"][()], c["nn"][()], c["nt"][()]
+        ins = a.inset_axes([0.45, 0.45, 0.5, 0.45])
+        ins.plot(lag, nn, "-", lw=0.7, color="k")
+        ins.plot(lag, nt, "--", lw=0.7, color="tab:red")
+        ins.axhline(1, color="0.5", lw=0.4)
+        ins.set_yscale("log")
+        ins.tick_params(labelsize=5)
+        ins.set_title("longer lags", fontsize=5.5)
+        P.data.put(f"{e.key}/corr_long/lag", lag, "s")
+        P.data.put(f"{e.key}/corr_long/nn", nn, "1")
+        P.data.put(f"{e.key}/corr_long/nt", nt, "1")
 ax[2, 0].legend(loc="upper right")
 P.save(fig)
