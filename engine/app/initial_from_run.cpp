@@ -163,12 +163,19 @@ void relax_stage(const Scene& scene, const std::vector<double>& d, std::vector<V
 
 StateFromRun state_from_run(const Config& config) {
   const std::string label = "init.from = " + config.init.from;
+  // Every message names the source (a file's own errors, and the source's stored configuration
+  // if this program cannot read it).
+  const auto named = [&](const std::exception& e) {
+    const std::string what = e.what();
+    return what.rfind(label, 0) == 0 ? what : label + ": " + what;
+  };
   Source src;
   try {
     src = read_source(config, label);
   } catch (const FileError& e) {
-    const std::string what = e.what();
-    throw FileError(what.rfind(label, 0) == 0 ? what : label + ": " + what);
+    throw FileError(named(e));
+  } catch (const InputError& e) {
+    throw InputError(named(e));
   }
   const Scene source_scene = make_scene(src.config, src.d);
   const Scene scene = make_scene(config, src.d);
