@@ -36,7 +36,8 @@ extern "C" void on_stop_signal(int) {
   g_interrupt.store(true);
 }
 
-// Wakes the event loop once a second for the progress line and wall-clock checkpoints.
+// Wakes the event loop for the progress line (once a second) and wall-clock checkpoints (a quarter
+// of a shorter interval).
 class Ticker {
  public:
   // Interrupts every `ticks` x 50 ms (the progress line: every second).
