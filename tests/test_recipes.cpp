@@ -168,6 +168,7 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   EXPECT_TRUE(hdf5_has(figures / "time_sig.h5", "a/corr/nn"));
   EXPECT_TRUE(hdf5_has(figures / "time_sig.h5", "b/corr_long/nn"));  // the inset of (b)
   EXPECT_TRUE(hdf5_has(figures / "f_base_02.h5", "b/vb"));
+  EXPECT_TRUE(hdf5_has(figures / "f_base_02.h5", "c/up/density"));  // the CP stresses by wall phase
   EXPECT_TRUE(hdf5_has(figures / "f_03.h5", "a/fit_lsq/density"));
   EXPECT_TRUE(hdf5_has(figures / "bagnold01.h5", "a/nu"));
   EXPECT_TRUE(hdf5_has(figures / "gb_conf.h5", "a/area_fraction"));
