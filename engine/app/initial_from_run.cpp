@@ -43,10 +43,6 @@ std::string show(double x) {
   return os.str();
 }
 
-double oscillating_bottom(const Config& c, double t) {
-  return c.bottom.amplitude * std::sin(reduced_phase(c.bottom.angular_frequency, t, c.bottom.phase));
-}
-
 bool is_checkpoint_file(const fs::path& file) {
   const h5::File f = h5::File::open_read(file);
   return f.root().has_attr("kind") && f.root().attr_string("kind") == "shearcell checkpoint";
@@ -65,10 +61,10 @@ Source from_checkpoint(const fs::path& file, const CheckpointData& data) {
     s.w.push_back(p.w);
   }
   s.glued = state.glued;
-  if (s.config.bottom.mode == BottomMode::oscillating) s.bottom = oscillating_bottom(s.config, s.time);
+  const Scene scene = make_scene(s.config, s.d);
+  s.bottom = scene.bottom_at(s.time);
   if (s.config.bottom.mode == BottomMode::stress) {
     const ControllerState& k = state.controller;
-    const Scene scene = make_scene(s.config, s.d);
     s.bottom = k.steps == 0 ? k.y : k.y + k.v * (s.time - (k.origin + static_cast<double>(k.steps - 1) * scene.dtau));
   }
   return s;
@@ -101,7 +97,7 @@ Source from_run_file(const fs::path& file, int snapshot, const std::string& labe
   }
   const GluedParticles g = reader.glued();
   for (std::size_t k = 0; k < g.d.size(); ++k) s.glued.push_back({Vec3(g.x[k], g.y[k], g.z[k]), 0.5 * g.d[k]});
-  if (s.config.bottom.mode == BottomMode::oscillating) s.bottom = oscillating_bottom(s.config, s.time);
+  s.bottom = make_scene(s.config, s.d).bottom_at(s.time);
   if (s.config.bottom.mode == BottomMode::stress) {
     // The wall moves at the velocity set by the last controller step at or before the snapshot.
     for (const ControllerRow& row : reader.controller())

@@ -57,12 +57,6 @@ class Ticker {
   std::thread thread_;
 };
 
-double bottom_at(const Scene& s, double t) {
-  // The same reduced phase as the engine's wall (a plain omega t + phase loses digits at large t).
-  return s.bottom_mode == BottomMode::oscillating
-             ? s.amplitude * std::sin(reduced_phase(s.angular_frequency, t, s.phase))
-             : 0.0;
-}
 
 RunHeader make_header(const Config& c, const std::string& config_text, const Simulation& sim) {
   const Scene& s = sim.scene();
@@ -110,7 +104,7 @@ class Run {
                              st.steps > 0 ? st.y : 0.0, st.v, 0.0});
     }
     ControllerObserver* ctl = controller_.get();
-    auto bottom = [&s, ctl](double t) { return ctl ? ctl->position(t) : bottom_at(s, t); };
+    auto bottom = [&s, ctl](double t) { return ctl ? ctl->position(t) : s.bottom_at(t); };
     // Observers are added in a fixed order: a checkpoint stores their sampling indices in it.
     if (s.geometry == Geometry::couette) {
       wall_log_ = std::make_unique<WallLogObserver>(writer_, config_.output.log_walls);

@@ -22,6 +22,10 @@ double solid_volume(const std::vector<double>& diameters) {
   return v;
 }
 
+double Scene::bottom_at(double t) const {
+  return bottom_mode == BottomMode::oscillating ? amplitude * std::sin(reduced_phase(angular_frequency, t, phase)) : 0.0;
+}
+
 Scene make_scene(const Config& c, const std::vector<double>& diameters) {
   Scene s;
   s.geometry = c.cell.geometry;
@@ -51,8 +55,7 @@ Scene make_scene(const Config& c, const std::vector<double>& diameters) {
       s.stress_vmax = c.bottom.vmax;
       s.dtau = c.bottom.dtau;
     }
-    if (c.bottom.mode == BottomMode::oscillating)
-      s.y_bottom_start = s.amplitude * std::sin(reduced_phase(s.angular_frequency, c.run.start_time, s.phase));
+    if (c.bottom.mode == BottomMode::oscillating) s.y_bottom_start = s.bottom_at(c.run.start_time);
     s.glued = c.top.glued;
   }
   s.root_tolerance = c.run.root_tolerance;

@@ -33,6 +33,10 @@ struct Scene {
 
   double annulus_area() const;      // pi (R_o^2 - R_i^2)
   double characteristic_speed() const;  // |Omega_top| (R_i + R_o)/2, for the scaled energy
+  // The height of a fixed (0) or oscillating bottom wall at time t, with the engine's reduced
+  // phase (a plain omega t + phase loses digits at large t); a stress-controlled wall's position
+  // is its controller's.
+  double bottom_at(double t) const;
 };
 
 // Volume of the free particles, sum of (pi/6) d^3.
