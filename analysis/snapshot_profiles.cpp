@@ -9,6 +9,7 @@
 #include "analysis/run_input.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
+#include "engine/dynamics/contact_functions.hpp"
 #include "engine/geometry/profile_grid.hpp"
 
 namespace shearcell::analysis {
@@ -238,14 +239,10 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   std::vector<ControllerRow> ctl;
   if (h.bottom_mode == "stress") ctl = rd.controller();
   const auto bottom = [&](double t) {
-    if (h.bottom_mode == "oscillating") return h.bottom_amplitude * std::sin(h.bottom_angular_frequency * t + h.bottom_phase);
-    if (h.bottom_mode == "stress" && !ctl.empty()) {
-      auto it = std::upper_bound(ctl.begin(), ctl.end(), t, [](double v, const ControllerRow& r) { return v < r.t; });
-      if (it == ctl.begin()) return ctl.front().yb;
-      --it;
-      return it->yb + it->vb * (t - it->t);
-    }
-    return 0.0;
+    // The engine's oscillation law (its reduced phase), or the controller's log.
+    if (h.bottom_mode == "oscillating")
+      return h.bottom_amplitude * std::sin(reduced_phase(h.bottom_angular_frequency, t, h.bottom_phase));
+    return controller_bottom_at(ctl, t);
   };
   const double t0 = h.t_start, t1 = h.t_end;
   const double eps = 1e-9 * std::max(1.0, std::abs(t1));

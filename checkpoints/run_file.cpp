@@ -16,6 +16,14 @@
 
 namespace shearcell {
 
+double controller_bottom_at(std::span<const ControllerRow> rows, double t) {
+  if (rows.empty()) return 0.0;
+  auto it = std::upper_bound(rows.begin(), rows.end(), t, [](double v, const ControllerRow& r) { return v < r.t; });
+  if (it == rows.begin()) return rows.front().yb;
+  --it;
+  return it->yb + it->vb * (t - it->t);
+}
+
 // ------------------------------------------------------------------------------- WallColumns
 
 void WallColumns::push_back(const WallRecord& r) {

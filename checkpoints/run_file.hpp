@@ -101,6 +101,11 @@ struct ControllerRow {
   bool operator==(const ControllerRow&) const = default;
 };
 
+// The stress-controlled bottom wall's height at time t from its log (rows in time order): the
+// last step at or before t and the wall's velocity since it; before the first step the first
+// row's height, with no rows 0 (the wall's rest position).
+double controller_bottom_at(std::span<const ControllerRow> rows, double t);
+
 // Per-bin means of one profile family (y bins or radial shells) over one window.
 struct ProfileBins {
   std::vector<double> nu, vtheta, vtheta_scaled, d, count;

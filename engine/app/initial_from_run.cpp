@@ -98,11 +98,7 @@ Source from_run_file(const fs::path& file, int snapshot, const std::string& labe
   const GluedParticles g = reader.glued();
   for (std::size_t k = 0; k < g.d.size(); ++k) s.glued.push_back({Vec3(g.x[k], g.y[k], g.z[k]), 0.5 * g.d[k]});
   s.bottom = make_scene(s.config, s.d).bottom_at(s.time);
-  if (s.config.bottom.mode == BottomMode::stress) {
-    // The wall moves at the velocity set by the last controller step at or before the snapshot.
-    for (const ControllerRow& row : reader.controller())
-      if (row.t <= s.time) s.bottom = row.yb + row.vb * (s.time - row.t);
-  }
+  if (s.config.bottom.mode == BottomMode::stress) s.bottom = controller_bottom_at(reader.controller(), s.time);
   return s;
 }
 
