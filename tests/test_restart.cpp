@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "checkpoints/checkpoint_file.hpp"
@@ -275,8 +276,8 @@ class Observation : public ::testing::TestWithParam<const char*> {};
 // state, in the default cell and with glued particles over an oscillating bottom.
 TEST_P(Observation, AllObserversOnExecutesTheSameEventsAsAllOff) {
   std::vector<std::string> sets = {"run.seed=13", "output.snapshot_dt=0.05", "output.profile_dt=0.005"};
-  if (GetParam()[0]) sets.push_back(GetParam());
-  if (std::string(GetParam()).find("glued") != std::string::npos) sets.push_back("bottom.mode=oscillating");
+  std::istringstream scene(GetParam());  // the scene's overrides, separated by spaces
+  for (std::string set; scene >> set;) sets.push_back(set);
   const Config c = parse_config_text("", sets);
   Simulation quiet(c), watched(c);
   const fs::path file = scratch("observed") / "run.h5";
@@ -305,7 +306,7 @@ TEST_P(Observation, AllObserversOnExecutesTheSameEventsAsAllOff) {
   EXPECT_EQ(RunFileReader(file).lengths().snapshots, 5u);  // t = 0.05 ... 0.25
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, Observation, ::testing::Values("", "top.glued=100"));
+INSTANTIATE_TEST_SUITE_P(Scenes, Observation, ::testing::Values("", "top.glued=100 bottom.mode=oscillating"));
 
 TEST(Profiles, VolumeFractionsSumToTheParticlesVolume) {
   const Config c = parse_config_text("", {"run.seed=17"});
