@@ -297,6 +297,7 @@ TEST(InitFromRun, SourcesThatDoNotFitGetOneLine) {
       {"--set init.from=" + empty_dir.string(), 4, "no run here"},
       {"--set init.from=" + foreign.string(), 4, "not an HDF5 file"},
       {"--set init.from=" + file + " --set init.snapshot=7", 2, "init.snapshot = 7"},
+      {"--set init.from=" + source().string() + " --set init.snapshot=1", 2, "applies to a run file"},
       {"--set init.from=" + (bare / "run.h5").string(), 2, "no snapshots"},
       {"--set init.from=" + source().string() + " --set particles.n=1999", 2, "set it to 2000"},
       {"--set init.from=" + source().string() + " --set cell.r_outer=13", 2, "only the height may change"},

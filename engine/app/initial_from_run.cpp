@@ -105,13 +105,24 @@ Source from_run_file(const fs::path& file, int snapshot, const std::string& labe
 Source read_source(const Config& config, const std::string& label) {
   const fs::path from(config.init.from);
   std::error_code ec;
+  // A snapshot index names a run file's snapshot: with a run directory or a checkpoint it would be
+  // ignored, so it is refused.
+  const auto no_snapshot_index = [&] {
+    if (config.init.snapshot >= 0)
+      throw InputError(label + ": init.snapshot = " + std::to_string(config.init.snapshot) +
+                       " applies to a run file (DIR/run.h5), not to a run directory or checkpoint");
+  };
   if (fs::is_directory(from, ec)) {
+    no_snapshot_index();
     if (!fs::exists(from / "run.h5", ec)) throw FileError(label + ": no run here (no run.h5)");
     const LoadedCheckpoint ck = CheckpointStore(from).load_newest_valid();
     return from_checkpoint(ck.entry.path, ck.data);
   }
   if (!fs::exists(from, ec)) throw FileError(label + ": no such run directory or file");
-  if (is_checkpoint_file(from)) return from_checkpoint(from, read_checkpoint_file(from));
+  if (is_checkpoint_file(from)) {
+    no_snapshot_index();
+    return from_checkpoint(from, read_checkpoint_file(from));
+  }
   return from_run_file(from, config.init.snapshot, label);
 }
 
