@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <system_error>
 
@@ -131,6 +132,7 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   const fs::path dir = work_dir("smoke");
   std::string targets;
   for (const char* l : kLabels) targets += std::string(" results/smoke/figures/") + l + ".png";
+  targets += " results/smoke/validation.md";
   // --keep-going: one failing recipe does not hide the others (all their errors are in the output)
   const auto r = run_command(snakemake(dir, "smoke", "-j2 --keep-going" + targets));
   ASSERT_EQ(r.status, 0) << r.output;
@@ -172,6 +174,33 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   EXPECT_TRUE(hdf5_has(figures / "f_03.h5", "a/fit_lsq/density"));
   EXPECT_TRUE(hdf5_has(figures / "bagnold01.h5", "a/nu"));
   EXPECT_TRUE(hdf5_has(figures / "gb_conf.h5", "a/area_fraction"));
+
+  // The validation table (recipes/validate.py): one row per claim of the paper, each with a
+  // verdict. Smoke runs are too short for the verdicts to mean anything, but every value the smoke
+  // figures hold must be found: a row may be "n/a" only for a failed fit, a non-finite value
+  // (no transition in a 0.2 s run) or an averaging time the scale does not have, never for a file
+  // the script looked for in the wrong place.
+  {
+    const std::string table = slurp(dir / "results/smoke/validation.md");
+    std::istringstream lines(table);
+    int rows = 0, na = 0;
+    for (std::string line; std::getline(lines, line);) {
+      if (line.rfind("| ", 0) != 0 || line.rfind("| id ", 0) == 0) continue;
+      ++rows;
+      const bool verdict = line.ends_with("| agrees |") || line.ends_with("| differs |") ||
+                           line.ends_with("| inconclusive |") || line.ends_with("| reported |") ||
+                           line.ends_with("| n/a |");
+      EXPECT_TRUE(verdict) << line;
+      if (line.ends_with("| n/a |")) {
+        ++na;
+        EXPECT_EQ(line.find("is missing"), std::string::npos) << line;
+        EXPECT_EQ(line.find("no entry"), std::string::npos) << line;
+      }
+    }
+    EXPECT_GE(rows, 25) << table;
+    EXPECT_LE(na, rows / 2) << table;
+    EXPECT_TRUE(fs::exists(dir / "results/smoke/validation.md.json"));
+  }
 
   // Up to date: nothing to do.
   const auto again = run_command(snakemake(dir, "smoke", "-n" + targets));
