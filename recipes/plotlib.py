@@ -224,7 +224,9 @@ def energy_panel(P: Plot, ax, entry, key=None, tangent=False, label=None, color=
         P.data.put(f"{key}/t_e", te, "s")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("scaled energy")
-    ax.set_ylim(bottom=0)
+    # from 0, and high enough for every curve drawn so far (set_ylim freezes the top at the first
+    # curve's, which clipped the higher ones of a panel with several)
+    ax.set_ylim(0, max(ax.get_ylim()[1], 1.05 * float(np.nanmax(np.append(e, 0.0)))))
     if inset:
         # the last ~5 oscillation periods: the modulation by the oscillating bottom wall
         Tw = P.scene(entry.scene).wall_period

@@ -52,7 +52,7 @@ quick:   # minutes per recipe on a laptop core: qualitatively right, noisy
     wide_01:   {duration: 10}
     bnosh1:    {V: [2, 10, 35], strain: 250, min_duration: 3, max_duration: 125}
     bnosh3:    {V: [2, 5, 10, 20, 35], strain: 250, min_duration: 3, max_duration: 125}
-    bnosh4:    {mu: [0.5, 0.6, 0.7, 0.9], duration: 60, meta_window: [4, 8]}
+    bnosh4:    {mu: [0.45, 0.5, 0.6, 0.7, 0.9], duration: 60, meta_window: [4, 8]}
     bnosh5:    {mu: [0.5, 0.6, 0.7, 0.9]}
     mu0.45:    {V: [5, 10, 20], mu_bottom: [0.25, 0.45, 0.9], duration: 90}
     nosh:      {epsilon: [0.6, 0.9], beta0: [0.0, 0.5, 0.9], mu: [0.1, 0.3, 0.5, 0.9], duration: 20}

@@ -29,7 +29,6 @@ sys.path.insert(0, HERE)
 import registry  # noqa: E402
 
 
-
 class Missing(Exception):
     """A value that cannot be computed from the results at hand (file missing, fit failed)."""
 
@@ -86,6 +85,8 @@ class Checks:
                           else "agrees" if ok else "differs")
             except Missing as e:
                 ours, status = f"n/a: {e}", "n/a"
+            except KeyError as e:  # a dataset or attribute the figure does not hold (h5py's message)
+                ours, status = f"n/a: not in the results: {e}", "n/a"
             self.rows.append(dict(id=cid, figure=figure, what=what, paper=paper, source=source,
                                   criterion=criterion, ours=ours, status=status))
             return fn
@@ -302,7 +303,7 @@ def build(C: Checks):
         return ours, abs(mc - 0.33) <= max(0.1, 2 * e)
 
     @C.check("bnosh4-tc", "bnosh4", "transition times t_c against μ_w",
-             "a/(μ_w − 0.33)² with a = 1.07 s: 37, 15, 7.8, 3.3 s at μ_w = 0.5, 0.6, 0.7, 0.9",
+             "a/(μ_w − 0.33)² with a = 1.07 s: 74, 37, 15, 7.8, 3.3 s at μ_w = 0.45, 0.5, 0.6, 0.7, 0.9",
              "Sec. III C, Fig. bnosh4 (d)", "each within a factor 2 of the paper's curve, and t_c decreasing with μ_w")
     def _():
         with C.figure("bnosh4") as f:

@@ -179,7 +179,7 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   // verdict. Smoke runs are too short for the verdicts to mean anything, but every value the smoke
   // figures hold must be found: a row may be "n/a" only for a failed fit, a non-finite value
   // (no transition in a 0.2 s run) or an averaging time the scale does not have, never for a file
-  // the script looked for in the wrong place.
+  // or a dataset the script looked for in the wrong place.
   {
     const std::string table = slurp(dir / "results/smoke/validation.md");
     std::istringstream lines(table);
@@ -195,6 +195,7 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
         ++na;
         EXPECT_EQ(line.find("is missing"), std::string::npos) << line;
         EXPECT_EQ(line.find("no entry"), std::string::npos) << line;
+        EXPECT_EQ(line.find("not in the results"), std::string::npos) << line;
       }
     }
     EXPECT_GE(rows, 25) << table;
