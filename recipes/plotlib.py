@@ -284,8 +284,12 @@ def pdf_panel(P: Plot, ax, res, key, component="normal", fit="lsq", marker="o", 
                       rf"$\langle\sigma_{sym}\rangle$ = {mean:.3g} " + STRESS_UNIT)
     ax.set_ylabel(r"$P_{nz}(\tilde\sigma)$")
     if m.any():
-        lo = dens[m].min()
-        ax.set_ylim(lo / 3, dens[m].max() * 3)
+        # the range of every PDF drawn on this panel so far (the last one's alone hid the others'
+        # tails below the axis while the x range still ran out to them)
+        lo = min(float(dens[m].min()), getattr(ax, "_pdf_lo", math.inf))
+        hi = max(float(dens[m].max()), getattr(ax, "_pdf_hi", 0.0))
+        ax._pdf_lo, ax._pdf_hi = lo, hi
+        ax.set_ylim(lo / 3, hi * 3)
     return mean
 
 
