@@ -263,7 +263,6 @@ def build(C: Checks):
         ok = bool(np.all(np.diff(v) > -0.05)) and v[-1] >= 0.8 and v[0] >= 0.2
         return f"{key}: " + " ".join(f"{x:.2f}" for x in v), ok
 
-    # ---------------------------------------------------------------- elastic side walls (bnosh*)
     @C.check("bnosh1-profiles", "bnosh1", "scaled velocity profiles with elastic, smooth side walls at different V",
              "almost identical for V = 0.1–35 rad/s", "Sec. III C, after Fig. bnosh3",
              "largest difference between the runs' scaled profiles ≤ 0.1 in every bin")
@@ -316,6 +315,18 @@ def build(C: Checks):
         ref = 1.07 / (mu - 0.33) ** 2
         ok &= bool(np.all((tc / ref >= 0.5) & (tc / ref <= 2.0)))
         return ", ".join(f"{fmt(t, 2)} s (μ_w {m:g})" for m, t in zip(mu, tc)), ok
+
+    @C.check("bnosh5-dte", "bnosh5", "δt_e = t_e − t_c of the delayed dynamics at V = 10 rad/s",
+             "≈ 18 ± 4 s in all four cases of Fig. bnosh5", "Sec. III C, after Fig. mu0.45",
+             "each within 18 ± 4 s widened by a factor 1.5 (ours is one tangent per run): 9.3–33 s")
+    def _():
+        out, ok = [], True
+        for e in C.R.figures["bnosh5"].groups["runs"]:
+            d = C.summary("bnosh5", e.key, "energy")
+            dte = C.value(d, "t_e") - C.value(d, "t_c")
+            ok &= (14 / 1.5) <= dte <= 22 * 1.5
+            out.append(f"{fmt(dte, 2)} s ({e.key.replace('mu=', 'μ_w ')})")
+        return ", ".join(out), ok
 
     @C.check("mu045-tc", "mu0.45", "transition time at μ_w = 0.45 for V = 5, 10, 20 rad/s",
              "t_c ≈ 80 s for all three (weakly V-dependent)", "Sec. III C, Fig. mu0.45 (a)",
