@@ -407,6 +407,25 @@ def build(C: Checks):
         ok = all(x[0] < np.nanmean(x[1:]) for x in r.values())
         return ", ".join(f"{k} {100 * x[0]:.0f} % vs {100 * np.nanmean(x[1:]):.0f} %" for k, x in r.items()), ok
 
+    @C.check("wide-shells", "wide_01", "velocity profiles inside cylindrical shells 2–5 against the whole cell",
+             "changes of the profiles' shape small, if not negligible", "Sec. III B, Fig. wide_01 second row",
+             "largest |shell − whole| of the scaled v_θ ≤ 0.1 over shells 2–5 and all bins, in each of (a)–(d)")
+    def _():
+        with C.figure("wide_01") as w:
+            d = {k: max(float(np.nanmax(np.abs(w[f"{k}/shells/shell{i}_vtheta_scaled"][()] -
+                                               w[f"{k}/shells/whole_vtheta_scaled"][()]))) for i in range(2, 6))
+                 for k in "abcd"}
+        return ", ".join(f"{k} {fmt(d[k], 2)}" for k in "abcd"), all(v <= 0.1 for v in d.values())
+
+    @C.check("wide-teq", "wide_01", "equilibrating times of the wide cell against the typical cell",
+             "similar for all four boundary conditions except (b), whose is hugely longer", "Sec. III B",
+             "t_e(wide)/t_e(typical) within 0.5–2 for (a), (c), (d) and above 2 for (b)")
+    def _():
+        r = {k: C.value(C.summary("wide_01", k, "energy"), "t_e") / C.value(C.summary("gb", k, "energy"), "t_e")
+             for k in "abcd"}
+        ok = all(0.5 <= r[k] <= 2 for k in "acd") and r["b"] > 2
+        return ", ".join(f"{k} {r[k]:.2f}" for k in "abcd"), ok
+
     # ---------------------------------------------------------------- widths against sensor size
     def widths(dt_tw):
         e = C.entry("rms1", "a")
