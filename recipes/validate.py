@@ -8,8 +8,8 @@ runs) and writes one Markdown table (and the same rows as JSON beside it, OUT.js
 number or trend the paper states in its text, where it says it, the criterion applied, our value
 and whether it agrees. Run it after `snakemake ... --config scale=S` (the Snakefile's
 `results/S/validation.md` target does both). It never fails because a value disagrees: the
-report says so. A value that could not be computed (a missing file, a failed fit) is "n/a" with
-the reason. Exit status 2 only for bad arguments.
+report says so. A value that could not be computed (a missing or damaged file, a failed fit) is
+"n/a" with the reason, for that row only. Exit status 2, with one line, only for bad arguments.
 
 The paper gives most of its numbers without errors; each criterion below says what is accepted
 and why. At the smoke scale the runs last a fraction of a second and the rows are meaningless
@@ -50,23 +50,36 @@ class Checks:
         return self._json(path)
 
     def fit(self, name):
-        d = self._json(self.R.fit_file(name) + ".json")
-        if "kind" not in d:
-            raise Missing(f"fit {name} failed (see {self.R.fit_file(name)}: attribute 'failed')")
-        return d
+        """The fit's summary; Missing with the fit's own reason when it failed (the result file's
+        `failed` attribute, as the figures read it, plotlib.Plot.fit)."""
+        path = self.R.fit_file(name)
+        if not os.path.exists(path):
+            raise Missing(f"{path} is missing")
+        with h5py.File(path, "r") as f:
+            failed = f.attrs.get("failed")
+        if failed is not None:
+            failed = failed.decode() if isinstance(failed, bytes) else str(failed)
+            raise Missing(f"fit {name} failed: {failed}")
+        return self._json(path + ".json")
 
     @staticmethod
     def _json(path):
         if not os.path.exists(path):
             raise Missing(f"{path} is missing")
-        with open(path) as f:
-            return json.load(f)
+        try:
+            with open(path) as f:
+                return json.load(f)
+        except ValueError as e:
+            raise ValueError(f"{path}: not JSON ({e})") from e
 
     def figure(self, label):
         path = self.R.figure_prefix(label) + ".h5"
         if not os.path.exists(path):
             raise Missing(f"{path} is missing")
-        return h5py.File(path, "r")
+        try:
+            return h5py.File(path, "r")
+        except OSError as e:
+            raise OSError(f"{path}: {e}") from e
 
     def value(self, d, key):
         v = d.get(key)
@@ -87,6 +100,8 @@ class Checks:
                 ours, status = f"n/a: {e}", "n/a"
             except KeyError as e:  # a dataset or attribute the figure does not hold (h5py's message)
                 ours, status = f"n/a: not in the results: {e}", "n/a"
+            except (OSError, ValueError) as e:  # a damaged HDF5 or JSON file: this row only
+                ours, status = f"n/a: cannot read the results: {e}", "n/a"
             self.rows.append(dict(id=cid, figure=figure, what=what, paper=paper, source=source,
                                   criterion=criterion, ours=ours, status=status))
             return fn
@@ -571,8 +586,14 @@ def write(C: Checks, scale, out):
     return n
 
 
+class OneLineParser(argparse.ArgumentParser):
+    def error(self, message):  # one line naming what was wrong, exit status 2 (as the programs)
+        print(f"validate.py: {message}", file=sys.stderr)
+        sys.exit(2)
+
+
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = OneLineParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scale", required=True, choices=registry.SCALES)
     ap.add_argument("--results", default="results", help="the workflow's results directory")
     ap.add_argument("--out", required=True, help="the Markdown report (OUT.json beside it)")

@@ -196,6 +196,7 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
         EXPECT_EQ(line.find("is missing"), std::string::npos) << line;
         EXPECT_EQ(line.find("no entry"), std::string::npos) << line;
         EXPECT_EQ(line.find("not in the results"), std::string::npos) << line;
+        EXPECT_EQ(line.find("cannot read"), std::string::npos) << line;
       }
     }
     EXPECT_GE(rows, 25) << table;
