@@ -75,9 +75,40 @@ TangentResult tangent_method(std::span<const double> t, std::span<const double> 
   // Slope over the smoothing half-width h: a central difference of the smoothed series whose
   // baseline matches the smoothing, so the noise left after smoothing is not amplified.
   const std::size_t h = std::max<std::size_t>(1, static_cast<std::size_t>(w / 2));
+  // The rise the tangent belongs to: from the smoothed minimum before the steady window (after
+  // an initial transient's fall, or at the end of a metastable state) to where the smoothed curve
+  // first reaches the steady level. A steeper fluctuation on the plateau after that is not the
+  // rise (the paper's tangent is "at the point where the energy increase rate is maximum" of the
+  // transition); if the curve never reaches the level before the steady window, the search runs
+  // to the window as before.
+  std::size_t end = h;
+  while (end + h < t.size() && t[end] < r.steady.t_from) ++end;
+  std::size_t lowest = h;
+  for (std::size_t i = h; i < end; ++i)
+    if (s[i] < s[lowest]) lowest = i;
+  for (std::size_t i = lowest; i < end; ++i)
+    if (s[i] >= r.steady.mean) {
+      end = std::min(end, i + 1);
+      break;
+    }
+  // A rise no larger than the smoothed curve's own fluctuation on the plateau (three standard
+  // deviations over the steady window) is noise: a cell whose energy only falls to its level has
+  // no transition.
+  double sum = 0.0, sum2 = 0.0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t[i] >= r.steady.t_from) {
+      sum += s[i];
+      sum2 += s[i] * s[i];
+      ++count;
+    }
+  const double spread = count > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / count) / (count - 1))) : 0.0;
+  if (!(r.steady.mean - s[lowest] > 3.0 * spread))
+    throw NoTransition("energy: the scaled energy never increases above its plateau's fluctuations before the "
+                       "steady window; no tangent");
   std::size_t best = 0;
   double best_slope = -1e300;
-  for (std::size_t i = h; i + h < t.size() && t[i] < r.steady.t_from; ++i) {
+  for (std::size_t i = std::max(h, lowest); i < end; ++i) {
     const double slope = (s[i + h] - s[i - h]) / (t[i + h] - t[i - h]);
     if (slope > best_slope) {
       best_slope = slope;

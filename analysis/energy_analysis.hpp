@@ -30,7 +30,8 @@ struct TangentSpec {
 };
 
 // The tangent method finds no rise: the scaled energy never increases before the steady window
-// (a run that never leaves its initial state, e.g. mu_w below mu_c). A physical outcome of the
+// (a run that never leaves its initial state, e.g. mu_w below mu_c), or only by less than its
+// plateau's fluctuations (a run whose energy just falls to its level). A physical outcome of the
 // run, which the across-run fits report and leave out, not bad input.
 struct NoTransition : InputError {
   using InputError::InputError;

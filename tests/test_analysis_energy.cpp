@@ -48,6 +48,44 @@ TEST(AnalysisEnergy, TangentOfANoisySigmoid) {
   EXPECT_NEAR(r.steady.error, 0.01 / std::sqrt(5000.0), 0.3 * 0.01 / std::sqrt(5000.0));
 }
 
+// A fluctuation on the plateau steeper than the rise (a Gaussian bump at t = 120 s, before the
+// steady window, with slopes up to 0.2/(0.5 e^0.5) = 0.24 against the rise's L/(4 tau) = 0.075)
+// is not the transition: the tangent stays the sigmoid's. (Searching the whole span before the
+// steady window, as the method did, it took the bump: t_c = 112.8 s.)
+TEST(AnalysisEnergy, TangentIgnoresASteeperFluctuationOnThePlateau) {
+  Series s = sigmoid(1.5, 60.0, 5.0, 200.0, 0.01, 0.0, 1);
+  for (std::size_t i = 0; i < s.t.size(); ++i)
+    s.e[i] += 0.2 * std::exp(-0.5 * std::pow((s.t[i] - 120.0) / 0.5, 2));
+  const TangentResult r = tangent_method(s.t, s.e, {.steady_fraction = 0.25, .smooth = 11});
+  EXPECT_NEAR(r.t_max_slope, 60.0, 0.011);
+  EXPECT_NEAR(r.t_c, 50.0, 0.01);
+  EXPECT_NEAR(r.t_e, 70.0, 0.01);
+}
+
+// A start far above the steady level (the initial velocities' energy falling away, as in every
+// run from a packing) does not move the tangent of the rise that follows.
+TEST(AnalysisEnergy, TangentAfterAnInitialFall) {
+  Series s = sigmoid(1.5, 60.0, 5.0, 200.0, 0.01, 0.0, 1);
+  for (std::size_t i = 0; i < s.t.size(); ++i) s.e[i] += 4.0 * std::exp(-s.t[i] / 2.0);
+  const TangentResult r = tangent_method(s.t, s.e, {.steady_fraction = 0.25, .smooth = 11});
+  EXPECT_NEAR(r.t_c, 50.0, 0.01);
+  EXPECT_NEAR(r.t_e, 70.0, 0.01);
+}
+
+// A cell whose energy only falls to its level (the very frictional side walls of bsw (c)) has no
+// rise: its lowest dip on the plateau is noise, and the method says so instead of drawing a
+// tangent through the noise.
+TEST(AnalysisEnergy, AFallToANoisyPlateauHasNoTransition) {
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> g(0.0, 0.01);
+  std::vector<double> t, e;
+  for (double x = 0.0; x <= 200.0; x += 0.01) {
+    t.push_back(x);
+    e.push_back(1.0 + 4.0 * std::exp(-x / 2.0) + g(rng));
+  }
+  EXPECT_THROW(tangent_method(t, e, {.steady_fraction = 0.25, .smooth = 201}), NoTransition);
+}
+
 TEST(AnalysisEnergy, BlockingErrorSeesCorrelations) {
   // AR(1) with phi = 0.9: the naive error underestimates by sqrt((1+phi)/(1-phi)) = 4.36.
   std::mt19937_64 rng(3);
