@@ -139,6 +139,17 @@ def _bins(edges):
     return np.arange(1, len(edges))
 
 
+def _from_zero(ax, axis, values):
+    """Start the x or y range at 0 and keep it wide enough for everything drawn so far: set_xlim /
+    set_ylim with one end given freeze the other at the first curve's, which clipped the curves of
+    a panel drawn after it."""
+    top = 1.05 * float(np.nanmax(np.append(np.asarray(values, float), 0.0)))
+    if axis == "x":
+        ax.set_xlim(0, max(ax.get_xlim()[1], top))
+    else:
+        ax.set_ylim(0, max(ax.get_ylim()[1], top))
+
+
 def profile_panel(P: Plot, ax, entry, analysis="profiles", field="y", transients=True,
                   key=None, velocity=True, density=True, style=None):
     """Steady v_theta/(Omega_top rho) (triangles) and nu (circles) vs bin number, transient
@@ -150,7 +161,7 @@ def profile_panel(P: Plot, ax, entry, analysis="profiles", field="y", transients
     st = res["profiles/steady"]
     style = style or {}
     c = style.get("color", "k")
-    qty = []
+    qty, drawn = [], []
     if velocity:
         qty.append(("vtheta_scaled", "^", "-", r"$v_\theta/(\Omega_{top}\rho)$"))
     if density:
@@ -163,6 +174,7 @@ def profile_panel(P: Plot, ax, entry, analysis="profiles", field="y", transients
                     ax.plot(row, n, ls=":", lw=0.6, color="0.6")
             P.data.put(f"{key}/transient_{field}_{name}", tr, "1")
         v = st[f"{field}_{name}"][()]
+        drawn.append(v)
         ax.plot(v, n, marker=marker, ls=ls, ms=3.5, color=c, lw=1,
                 mfc=c if name != "nu" else "white", label=style.get("label", lab))
         P.data.put(f"{key}/{field}_{name}", v, "1")
@@ -171,7 +183,7 @@ def profile_panel(P: Plot, ax, entry, analysis="profiles", field="y", transients
     ax.set_ylabel(f"{field} bin number")
     ax.set_xlabel(r"$v_\theta/(\Omega_{top}\rho)$, $\nu$" if velocity and density else
                   (r"$v_\theta/(\Omega_{top}\rho)$" if velocity else r"$\nu$"))
-    ax.set_xlim(left=0)
+    _from_zero(ax, "x", np.concatenate(drawn) if drawn else [])
     ax.set_yticks(n[:: max(1, len(n) // 5)])
     return st
 
@@ -224,9 +236,7 @@ def energy_panel(P: Plot, ax, entry, key=None, tangent=False, label=None, color=
         P.data.put(f"{key}/t_e", te, "s")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("scaled energy")
-    # from 0, and high enough for every curve drawn so far (set_ylim freezes the top at the first
-    # curve's, which clipped the higher ones of a panel with several)
-    ax.set_ylim(0, max(ax.get_ylim()[1], 1.05 * float(np.nanmax(np.append(e, 0.0)))))
+    _from_zero(ax, "y", e)
     if inset:
         # the last ~5 oscillation periods: the modulation by the oscillating bottom wall
         Tw = P.scene(entry.scene).wall_period

@@ -390,6 +390,35 @@ def build(C: Checks):
         keys, te = te_trend("omega")
         return ", ".join(f"{fmt(t, 2)} s ({k.replace('w=', 'ω=')})" for k, t in zip(keys, te)), te[-1] < te[0]
 
+    def bsh_profiles(group):
+        keys = [e.key for e in C.R.figures["bsh"].groups[group]]
+        panel = "a" if group == "A" else "c"
+        with C.figure("bsh") as f:
+            return keys, {k: (f[f"{panel}/{k}/y_vtheta_scaled"][()], f[f"{panel}/{k}/y_nu"][()]) for k in keys}
+
+    @C.check("bsh-A-profiles", "bsh", "velocity and volume fraction profiles against the amplitude A",
+             "slip at the bottom wall grows with A; the volume fraction's peak moves away from the "
+             "oscillating wall as A increases", "Sec. III D, Fig. bsh (a)",
+             "scaled v_θ of bin 1 and the densest bin's number at the largest A above those at the smallest")
+    def _():
+        keys, p = bsh_profiles("A")
+        lo, hi = p[keys[0]], p[keys[-1]]
+        slip = (float(lo[0][0]), float(hi[0][0]))
+        peak = (int(np.nanargmax(lo[1])) + 1, int(np.nanargmax(hi[1])) + 1)
+        return (f"bin-1 v {slip[0]:.2f} → {slip[1]:.2f}, densest bin {peak[0]} → {peak[1]} "
+                f"({keys[0]} → {keys[-1]})"), slip[1] > slip[0] and peak[1] > peak[0]
+
+    @C.check("bsh-f-profiles", "bsh", "velocity and volume fraction profiles against the frequency",
+             "velocity throughout the system increases with f; the volume fraction profiles change very little",
+             "Sec. III D, Fig. bsh (c)",
+             "mean scaled v_θ at the highest f above that at the lowest; ν profiles within 0.05 of each other in every bin")
+    def _():
+        keys, p = bsh_profiles("omega")
+        v = [float(np.nanmean(p[k][0])) for k in keys]
+        nus = np.array([p[k][1] for k in keys])
+        spread = float(np.nanmax(nus.max(axis=0) - nus.min(axis=0)))
+        return (f"mean v {v[0]:.2f} → {v[-1]:.2f}, ν spread {spread:.3f}"), v[-1] > v[0] and spread <= 0.05
+
     @C.check("bsw-walls", "bsw", "side-wall properties and the velocity profile (oscillating bottom, no glued)",
              "(b) elastic, smooth: almost all particles move with the shearing velocity; (c) very frictional: "
              "shear almost completely resisted; (a) and (d) alike (μ_s matters, not ε_s)", "Sec. III D, Fig. bsw",
