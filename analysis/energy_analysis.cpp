@@ -83,6 +83,10 @@ TangentResult tangent_method(std::span<const double> t, std::span<const double> 
   // to the window as before.
   std::size_t end = h;
   while (end + h < t.size() && t[end] < r.steady.t_from) ++end;
+  // No sample has a full slope window before the steady window (a smoothing as wide as the series).
+  if (end <= h)
+    throw NoTransition("energy: the scaled energy never increases before the steady window (no sample with a "
+                       "full slope window of " + std::to_string(2 * h + 1) + " samples before it); no tangent");
   std::size_t lowest = h;
   for (std::size_t i = h; i < end; ++i)
     if (s[i] < s[lowest]) lowest = i;
@@ -94,15 +98,13 @@ TangentResult tangent_method(std::span<const double> t, std::span<const double> 
   // A rise no larger than the smoothed curve's own fluctuation on the plateau (three standard
   // deviations over the steady window) is noise: a cell whose energy only falls to its level has
   // no transition.
-  double sum = 0.0, sum2 = 0.0;
-  std::size_t count = 0;
-  for (std::size_t i = 0; i < t.size(); ++i)
-    if (t[i] >= r.steady.t_from) {
-      sum += s[i];
-      sum2 += s[i] * s[i];
-      ++count;
-    }
-  const double spread = count > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / count) / (count - 1))) : 0.0;
+  // (The steady window is steady_level's: its last n_samples samples.)
+  const std::span<const double> plateau = std::span<const double>(s).last(r.steady.n_samples);
+  double mean = 0.0, var = 0.0;
+  for (double v : plateau) mean += v;
+  mean /= static_cast<double>(plateau.size());
+  for (double v : plateau) var += (v - mean) * (v - mean);
+  const double spread = plateau.size() > 1 ? std::sqrt(var / static_cast<double>(plateau.size() - 1)) : 0.0;
   if (!(r.steady.mean - s[lowest] > 3.0 * spread))
     throw NoTransition("energy: the scaled energy never increases above its plateau's fluctuations before the "
                        "steady window; no tangent");

@@ -9,7 +9,8 @@ number or trend the paper states in its text, where it says it, the criterion ap
 and whether it agrees. Run it after `snakemake ... --config scale=S` (the Snakefile's
 `results/S/validation.md` target does both). It never fails because a value disagrees: the
 report says so. A value that could not be computed (a missing or damaged file, a failed fit) is
-"n/a" with the reason, for that row only. Exit status 2, with one line, only for bad arguments.
+"n/a" with the reason, for that row only. Exit status 2, with one line, for bad arguments; 4 when
+the table cannot be written (nothing half-written is left).
 
 The paper gives most of its numbers without errors; each criterion below says what is accepted
 and why. At the smoke scale the runs last a fraction of a second and the rows are meaningless
@@ -605,13 +606,21 @@ def write(C: Checks, scale, out):
     for r in C.rows:
         cells = [r[k].replace("|", "\\|") for k in ("id", "figure", "what", "paper", "source", "criterion", "ours")]
         lines.append("| " + " | ".join(cells) + f" | {r['status']} |")
-    tmp = out + ".tmp"
-    with open(tmp, "w") as f:
-        f.write("\n".join(lines) + "\n")
-    with open(out + ".json.tmp", "w") as f:
-        json.dump({"scale": scale, "counts": n, "rows": C.rows}, f, indent=1, ensure_ascii=False)
-    os.replace(out + ".json.tmp", out + ".json")
-    os.replace(tmp, out)
+    # Both files written beside their names, then renamed: a failed write leaves no half table.
+    tmp, tmp_json = out + ".tmp", out + ".json.tmp"
+    try:
+        with open(tmp, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        with open(tmp_json, "w") as f:
+            json.dump({"scale": scale, "counts": n, "rows": C.rows}, f, indent=1, ensure_ascii=False)
+        os.replace(tmp_json, out + ".json")
+        os.replace(tmp, out)
+    except OSError as e:
+        for p in (tmp, tmp_json):
+            if os.path.exists(p):
+                os.remove(p)
+        print(f"validate.py: {out}: cannot write the table ({e.strerror or e})", file=sys.stderr)
+        sys.exit(4)
     return n
 
 

@@ -86,6 +86,14 @@ TEST(AnalysisEnergy, AFallToANoisyPlateauHasNoTransition) {
   EXPECT_THROW(tangent_method(t, e, {.steady_fraction = 0.25, .smooth = 201}), NoTransition);
 }
 
+// A smoothing wider than the series leaves no sample with a full slope window: no transition,
+// and no read past the series' end (the search's minimum was taken at the half-width).
+TEST(AnalysisEnergy, ASmoothingWiderThanTheSeriesHasNoTransition) {
+  const Series s = sigmoid(1.5, 6.0, 0.5, 20.0, 0.2, 0.0, 1);  // 101 samples
+  EXPECT_THROW(tangent_method(s.t, s.e, {.steady_fraction = 0.25, .smooth = 1001}), NoTransition);
+  EXPECT_THROW(tangent_method(s.t, s.e, {.steady_fraction = 0.25, .smooth = 151}), NoTransition);
+}
+
 TEST(AnalysisEnergy, BlockingErrorSeesCorrelations) {
   // AR(1) with phi = 0.9: the naive error underestimates by sqrt((1+phi)/(1-phi)) = 4.36.
   std::mt19937_64 rng(3);
