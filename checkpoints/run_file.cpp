@@ -177,11 +177,15 @@ struct Table {
     for (const auto& c : columns) n = std::min(n, c.rows());
     return n;
   }
-  void truncate(std::uint64_t n) {
+  // FileError if a column is shorter than n (nothing is changed then).
+  void check_holds(std::uint64_t n) const {
     for (const auto& c : columns)
       if (c.rows() < n)
         throw FileError(c.where() + ": has " + std::to_string(c.rows()) + " rows, fewer than the " +
                         std::to_string(n) + " the checkpoint expects (run file older than the checkpoint?)");
+  }
+  void truncate(std::uint64_t n) {
+    check_holds(n);
     for (auto& c : columns) c.resize(n);
     on_disk = n;
   }
@@ -602,18 +606,22 @@ RunLengths RunFileWriter::flush() {
 void RunFileWriter::truncate_to(const RunLengths& l) {
   if (!impl_) closed();
   Impl& m = *impl_;
+  Tables& t = m.tables;
+  // Every table is checked before anything is cut or dropped: a refused truncation leaves the
+  // file, and what is buffered, as they were.
+  const std::pair<Table*, std::uint64_t> cuts[] = {
+      {&t.walls, l.walls},           {&t.series, l.series},
+      {&t.controller, l.controller}, {&t.windows, l.profiles},
+      {&t.y_bins, l.profiles},       {&t.r_bins, l.profiles},  // no columns without bins
+      {&t.snapshots, l.snapshots}};
+  for (const auto& [table, n] : cuts) table->check_holds(n);
   m.wall_buf.clear();
   m.series_buf.clear();
   m.controller_buf.clear();
   m.window_buf.clear();
-  Tables& t = m.tables;
-  t.walls.truncate(l.walls);
-  t.series.truncate(l.series);
-  t.controller.truncate(l.controller);
-  t.windows.truncate(l.profiles);
-  if (t.ybins) t.y_bins.truncate(l.profiles);
-  if (t.rbins) t.r_bins.truncate(l.profiles);
-  t.snapshots.truncate(l.snapshots);
+  for (const auto& [table, n] : cuts) table->truncate(n);
+  if (!t.ybins) t.y_bins.on_disk = 0;
+  if (!t.rbins) t.r_bins.on_disk = 0;
 }
 
 void RunFileWriter::rename(const std::filesystem::path& to) {

@@ -90,6 +90,8 @@ std::vector<Row> shearcell_rows() {
       {"shearcell resume", "resume v99", 4, "v99/run.h5: run file format version 99"},
       {"shearcell resume", "resume ck99", 4, "format version 99"},
       {"shearcell resume", "resume ckptdir", 4, "ckptdir/run.h5: not a shearcell run file"},
+      {"shearcell resume", "resume otherrun", 4, "otherrun/run.h5: its configuration is not the one checkpoint ckpt-"},
+      {"shearcell resume", "resume otherbins", 4, "otherbins/run.h5: it has 0 profile y bins, the configuration gives"},
       {"shearcell resume", "resume run run", 2, "too many positional"},
       {"shearcell resume", "resume run --frobnicate", 2, "'--frobnicate'"},
       {"shearcell resume", "resume run --out {OUT}", 2, "'--out'"},
@@ -457,6 +459,17 @@ class BadInput : public ::testing::Test {
       h5::File f = h5::File::open_write(e.path());
       f.root().set_attr("format_version", 99);
       f.close();
+    }
+    {
+      // A run file from another run (its configuration differs), and one whose profile bins are
+      // not the configuration's (damaged: the y-bin datasets gone).
+      h5::File f = h5::File::open_write(run_copy("otherrun") / "run.h5");
+      f.root().set_attr("config", f.root().attr_string("config") + "# another run\n");
+      f.close();
+      h5::File g = h5::File::open_write(run_copy("otherbins") / "run.h5");
+      h5::Group profiles = g.group("/profiles");
+      for (const char* name : {"y_nu", "y_vtheta", "y_vtheta_scaled", "y_d", "y_count"}) profiles.remove(name);
+      g.close();
     }
     fs::copy_file(d / "checkpoint.h5", run_copy("ckptdir") / "run.h5", fs::copy_options::overwrite_existing);
     fs::copy_file(d / "text.h5", run_copy("textdir") / "run.h5", fs::copy_options::overwrite_existing);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "tests/support/programs.hpp"
 
@@ -101,6 +102,40 @@ TEST(Cli, TruncatedRunFileIsReportedInOneLine) {
     EXPECT_EQ(lines(r.output), 1) << r.output;
     EXPECT_NE(r.output.find("run.h5"), std::string::npos) << r.output;
   }
+}
+
+std::string file_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// A run.h5 copied in from another run (here: another bin layout) is refused before the resume cuts
+// it to the checkpoint's lengths: one line naming the file, exit 4, the file byte for byte as it
+// was. (It used to be cut and appended to, then stop at its first profile window with "internal
+// error".) The same run file with its own checkpoints resumes.
+TEST(Cli, ARunFileFromAnotherRunIsNotResumed) {
+  const std::string empty = write_file("empty4.ini", "");
+  const std::string common = " --set run.duration=0.02 --set run.checkpoint_every=0.01";
+  const fs::path a = scratch("mine"), b = scratch("theirs");
+  auto r = run_command(shearcell_bin() + " run " + empty + common + " --set output.ybins=3 --out " + a.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_command(shearcell_bin() + " run " + empty + common + " --set output.ybins=5 --out " + b.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path mine = scratch("mine-run.h5");
+  fs::copy_file(a / "run.h5", mine);
+  fs::copy_file(b / "run.h5", a / "run.h5", fs::copy_options::overwrite_existing);
+  const std::string before = file_bytes(a / "run.h5");
+  r = run_command(shearcell_bin() + " resume " + a.string() + " --until 0.04");
+  EXPECT_EQ(r.status, 4) << r.output;
+  EXPECT_EQ(lines(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find((a / "run.h5").string() + ": its configuration is not the one checkpoint ckpt-"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(file_bytes(a / "run.h5"), before);
+
+  fs::copy_file(mine, a / "run.h5", fs::copy_options::overwrite_existing);
+  r = run_command(shearcell_bin() + " resume " + a.string() + " --until 0.04");
+  EXPECT_EQ(r.status, 0) << r.output;
 }
 
 TEST(Cli, HelpAndKeysDescribeTheInterface) {

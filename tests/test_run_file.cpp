@@ -299,6 +299,28 @@ TEST(RunFile, TruncatingToMoreThanTheFileHoldsIsAnError) {
                      "than the checkpoint?)");
 }
 
+// A resume whose checkpoint is newer than the run file is refused before anything is cut: the
+// wall log (cut first) keeps every record a refusal of a later table would otherwise have dropped,
+// and so do the records still buffered.
+TEST(RunFile, ARefusedTruncationCutsNothing) {
+  const fs::path p = test_dir() / "run.h5";
+  {
+    RunFileWriter w = RunFileWriter::create(p, header(), layout());
+    append_all(w, {}, {100, 10, 4, 2, 1});
+    w.close();
+  }
+  {
+    RunFileWriter w = RunFileWriter::open_append(p);
+    append_all(w, {100, 10, 4, 2, 1}, {7, 0, 0, 0, 0});  // buffered, not yet written
+    for (const RunLengths& too_long : {RunLengths{50, 10, 4, 2, 2}, RunLengths{50, 11, 4, 2, 1},
+                                       RunLengths{50, 10, 5, 2, 1}, RunLengths{50, 10, 4, 3, 1}})
+      EXPECT_NE(file_error([&] { w.truncate_to(too_long); }).find("the checkpoint expects"), std::string::npos);
+    EXPECT_EQ(w.lengths(), (RunLengths{107, 10, 4, 2, 1}));
+    w.close();
+  }
+  expect_contents(RunFileReader(p), {107, 10, 4, 2, 1});
+}
+
 TEST(RunFile, ChunkedWallReadingEqualsWholeReading) {
   const fs::path p = test_dir() / "run.h5";
   const std::uint64_t n = 150001;

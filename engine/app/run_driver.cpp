@@ -232,6 +232,27 @@ RunLayout make_layout(const Config& c, const Simulation& sim) {
   return layout;
 }
 
+// Before a resume changes anything in DIR/run.h5: the file must be this run's, with the layout its
+// configuration gives (a run.h5 copied from another run, or damaged, would otherwise be cut to the
+// checkpoint's lengths and fail at its first profile window or snapshot). `from`: what the
+// configuration came from, for the message.
+void check_run_file_matches(const fs::path& file, const RunFileWriter& writer, const std::string& config_text,
+                            const std::string& from, const Config& c, const Simulation& sim) {
+  const auto refuse = [&](const std::string& what) {
+    throw FileError(file.string() + ": " + what + " (a run file from another run, or damaged?): not resumed");
+  };
+  if (writer.header().config != config_text) refuse("its configuration is not the one " + from + " holds");
+  const RunLayout layout = make_layout(c, sim);
+  const auto bins = [](const std::vector<double>& edges) { return edges.size() >= 2 ? int(edges.size()) - 1 : 0; };
+  const auto count = [&](const char* what, int in_file, int expected) {
+    if (in_file != expected)
+      refuse("it has " + std::to_string(in_file) + " " + what + ", the configuration gives " + std::to_string(expected));
+  };
+  count("profile y bins", writer.ybins(), bins(layout.y_edges));
+  count("profile shells", writer.rbins(), bins(layout.r_edges));
+  count("particles per snapshot", writer.snapshot_particles(), static_cast<int>(layout.diameters.size()));
+}
+
 double end_time(const Config& c, const RunOptions& o) {
   if (o.until && !std::isfinite(*o.until))
     throw InputError("--until " + std::to_string(*o.until) + ": must be a finite time in s");
@@ -316,6 +337,7 @@ int resume_run(const RunOptions& o) {
   if (!loaded) {
     Simulation sim = new_simulation(stored);
     RunFileWriter writer = RunFileWriter::open_append(file);
+    check_run_file_matches(file, writer, header.config, "its own header", stored, sim);
     writer.truncate_to(RunLengths{});
     Run run(dir, stored, header.config, std::move(sim), std::move(writer));
     run.checkpoint();
@@ -327,8 +349,6 @@ int resume_run(const RunOptions& o) {
     std::cerr << "shearcell: resuming from " << loaded->entry.path.filename().string() << " (t = " << loaded->data.t
               << " s)\n";
   const Config config = parse_config_text(loaded->data.config, {});
-  RunFileWriter writer = RunFileWriter::open_append(file);
-  writer.truncate_to(loaded->data.run_lengths);
   EngineState state = load_engine_state(loaded->data);
   // The particle arrays are consumed: freed before the engine is built, not held for the run.
   for (const char* name : {"particles.r", "particles.v", "particles.w", "particles.t", "particles.radius",
@@ -337,6 +357,10 @@ int resume_run(const RunOptions& o) {
   std::vector<std::uint64_t>().swap(loaded->data.u64["particles.counter"]);
   std::vector<std::int64_t>().swap(loaded->data.i64["particles.cell"]);
   Simulation sim(config, std::move(state));
+  RunFileWriter writer = RunFileWriter::open_append(file);
+  check_run_file_matches(file, writer, loaded->data.config,
+                         "checkpoint " + loaded->entry.path.filename().string(), config, sim);
+  writer.truncate_to(loaded->data.run_lengths);
   Run run(dir, config, loaded->data.config, std::move(sim), std::move(writer));
   run.restore_observers(loaded->data);
   loaded.reset();
