@@ -117,7 +117,7 @@ target_link_libraries(soak PRIVATE shearcell_engine)
 
 # --- fuzz targets (SHEARCELL_FUZZ; scripts/fuzz.sh builds and runs them)
 if(SHEARCELL_FUZZ)
-  foreach(name fuzz_config fuzz_run_file fuzz_checkpoint)
+  foreach(name fuzz_config fuzz_run_file fuzz_run_append fuzz_checkpoint)
     add_executable(${name} fuzz/${name}.cpp)
     target_link_libraries(${name} PRIVATE shearcell_engine)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)

@@ -465,6 +465,14 @@ template <class T> std::vector<T> Dataset::read(std::uint64_t i0, std::uint64_t 
 
 void Dataset::resize(std::uint64_t n) {
   if (!extendable_) fail("cannot resize (not an extendable dataset)");
+  // Shrinking visits every chunk of the rows cut: a damaged shape claiming far more rows than the
+  // file holds (2^62 in a few kB) would keep HDF5 at it for ever. Those rows cannot be in the file.
+  const std::uint64_t now = rows();
+  if (n < now) {
+    Id type(H5Dget_type(id()));
+    const std::size_t element = type.valid() ? std::max<std::size_t>(H5Tget_size(type.get()), 1) : 1;
+    check_read_size(n, now, element);
+  }
   std::vector<hsize_t> dims(row_dims_.size() + 1);
   dims[0] = n;
   std::copy(row_dims_.begin(), row_dims_.end(), dims.begin() + 1);

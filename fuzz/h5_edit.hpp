@@ -152,8 +152,11 @@ inline void resize(hid_t file, const std::string& path, FuzzedDataProvider& in) 
   if (rank > 0) {
     std::vector<hsize_t> dims(rank);
     H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+    const hsize_t was = dims[0];
     dims[0] = pick_extent(in);
-    H5Dset_extent(ds, dims.data());
+    // Shrinking visits every chunk of the rows cut: from a huge extent (an earlier edit) libhdf5
+    // would take for ever, so that edit does not happen.
+    if (dims[0] >= was || was <= (hsize_t{1} << 20)) H5Dset_extent(ds, dims.data());
   }
   H5Sclose(space);
   H5Dclose(ds);

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Build the libFuzzer targets (clang, ASan + UBSan, build-fuzz/) and run each for a fixed budget.
 #
-#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default: 120 s; all three targets)
+#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default: 120 s; all four targets)
 #
 # Targets: fuzz_config (INI text + includes + --set), fuzz_run_file (run.h5 reader),
+# fuzz_run_append (run.h5 writer as resume uses it: open_append, truncate_to, appends, read back),
 # fuzz_checkpoint (checkpoint reader, engine state, resume's Simulation). Seed corpora: the
 # recipes' .ini files, and a real run.h5 and its checkpoints from a short run of the fuzz build's
 # own shearcell (plus "SCED" inputs, which switch the file targets to structure-aware edits; see
@@ -15,7 +16,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 budget=${1:-120}
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(fuzz_config fuzz_run_file fuzz_checkpoint)
+((${#targets[@]})) || targets=(fuzz_config fuzz_run_file fuzz_run_append fuzz_checkpoint)
 
 # --- packages: the project's own, plus clang and its runtime (libFuzzer, sanitizers).
 "$root/scripts/setup.sh" clang-14 libclang-rt-14-dev hdf5-tools >/dev/null
@@ -42,7 +43,7 @@ seeds="$build/fuzz-seeds"
 if [[ ! -f "$seeds/.done" ]]; then
   echo "fuzz: making seed corpora in $seeds"
   rm -rf "$seeds"
-  mkdir -p "$seeds"/{fuzz_config,fuzz_run_file,fuzz_checkpoint,runs}
+  mkdir -p "$seeds"/{fuzz_config,fuzz_run_file,fuzz_run_append,fuzz_checkpoint,runs}
   find "$root/recipes" -name '*.ini' | sort | while read -r f; do
     cp "$f" "$seeds/fuzz_config/$(echo "${f#"$root"/recipes/}" | tr / _)"
   done
@@ -61,8 +62,10 @@ if [[ ! -f "$seeds/.done" ]]; then
     h5repack -f NONE -l CONTI "$seeds/runs/$run/run.h5" "$seeds/fuzz_run_file/$run-run-contiguous.h5"
     for c in "$seeds/runs/$run"/checkpoints/ckpt-*.h5; do cp "$c" "$seeds/fuzz_checkpoint/$run-$(basename "$c")"; done
   done
+  # The writer's target starts from the reader's files (raw run files, as the writer left them).
+  cp "$seeds"/fuzz_run_file/*-run.h5 "$seeds/fuzz_run_append/"
   # Structure-aware inputs: "SCED" + bytes that choose the edits.
-  for t in fuzz_run_file fuzz_checkpoint; do
+  for t in fuzz_run_file fuzz_run_append fuzz_checkpoint; do
     for i in 1 2 3 4 5 6 7 8; do
       { printf 'SCED'; head -c $((32 * i)) /dev/urandom; } >"$seeds/$t/edits-$i"
     done

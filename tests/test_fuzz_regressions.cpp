@@ -232,6 +232,30 @@ TEST(FuzzRegressions, HugeWallLogIsRefusedBeforeAllocating) {
   EXPECT_NE(m.find("/log/walls/t: claims 1099511627776 rows"), std::string::npos) << m;
 }
 
+// A run-file column extended (its chunks unallocated) to 2^62 rows while the rest of its table
+// holds three (fuzz_run_append): resume's open_append cuts every column to its table's shortest,
+// and HDF5 visits every chunk of the rows cut — 7e13 of the writer's 64 Ki-row chunks, a resume
+// that never ended. Such rows cannot be in the file; the writer refuses the file, the reader
+// (which counts the shortest column) still reads it.
+TEST(FuzzRegressions, AColumnClaimingFarMoreRowsThanTheFileHoldsIsNotCut) {
+  const fs::path path = test_dir() / "run.h5";
+  write_small_run(path);
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    const hid_t ds = H5Dopen2(f, "/series/ke_rot", H5P_DEFAULT);
+    ASSERT_GE(ds, 0);
+    const hsize_t rows = hsize_t{1} << 62;
+    EXPECT_GE(H5Dset_extent(ds, &rows), 0);
+    H5Dclose(ds);
+    H5Fclose(f);
+  }
+  EXPECT_EQ(RunFileReader(path).series().size(), 3u);
+  const std::string m = error_of<FileError>([&] { (void)RunFileWriter::open_append(path); });
+  EXPECT_NE(m.find("/series/ke_rot: claims 4611686018427387901 rows"), std::string::npos) << m;
+  EXPECT_EQ(RunFileReader(path).series().size(), 3u);
+}
+
 // An include (or the configuration file itself) that is a device: reading /dev/zero never ended
 // (memory grew until the process was killed); a terminal would block. Found by review while
 // setting up the config target's includes, not by the fuzzer.
