@@ -29,7 +29,10 @@ CC=$clangc CXX=$clangxx cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithD
   -DSHEARCELL_BUILD_BENCH=OFF >/dev/null
 cmake --build "$build" -j"$(nproc)" --target shearcell "${targets[@]}"
 
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:max_malloc_fill_size=0:quarantine_size_mb=16:malloc_context_size=10}
+# allocator_may_return_null: a size libhdf5 reads from a damaged file and asks malloc for (2^56 B)
+# fails as under a normal allocator, and libhdf5 reports the error; our own allocations are
+# guarded before they are made (a std::bad_alloc escaping would still be a finding).
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:max_malloc_fill_size=0:quarantine_size_mb=16:malloc_context_size=10:allocator_may_return_null=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export SHEARCELL_NO_FSYNC=1
 # libhdf5 leaks a few hundred bytes on some malformed files (allocations with no frame of ours in

@@ -99,6 +99,7 @@ std::vector<Row> shearcell_rows() {
       {"shearcell resume", "resume run --until abc", 2, "'abc'"},
       {"shearcell resume", "resume run --until nan", 2, "--until nan"},
       {"shearcell resume", "resume run --until -inf", 2, "--until -inf"},
+      {"shearcell resume", "resume run --until 1e20", 2, "--until 1e+20: beyond the"},
       // info
       {"shearcell info", "info", 2, "missing DIR or FILE"},
       {"shearcell info", "info missing.h5", 4, "missing.h5: cannot open (no such file)"},

@@ -388,6 +388,15 @@ TEST(Config, BadInputsThrowOneLineErrorsNamingKeyAndValue) {
       {"[cell]\ngeometry = periodic\n[bottom]\nmode = stress\n", {}, {"bottom.mode", "stress", "periodic"}},
       {"[output]\nprofile_dt = 0.6\n", {}, {"output.profile_dt", "0.6", "output.profile_window = 0.5"}},
       {"[output]\nprofile_window = 0.001\n", {}, {"output.profile_window", "0.001", "T_w/10"}},
+      // Derived values that are no usable numbers (fuzz_config: a frequency of 1e308 gave
+      // bottom.vmax = inf, which the configuration could not write back), and sampling intervals
+      // too short to count over the run (k dt, exact up to 2^52 intervals).
+      {"", {"bottom.angular_frequency=1e308"}, {"bottom.angular_frequency", "1e308", "bottom.dtau", "usable"}},
+      {"", {"bottom.dtau=1e-320"}, {"bottom.dtau", "1e-320", "smallest normal double"}},
+      {"", {"output.series_dt=1e-310"}, {"output.series_dt", "1e-310", "smallest normal double"}},
+      {"", {"bottom.angular_frequency=1e300"}, {"bottom.angular_frequency", "1e300", "output.series_dt", "2^52"}},
+      {"", {"output.snapshot_dt=1e-16"}, {"output.snapshot_dt", "1e-16", "run.duration = 1 s", "2^52"}},
+      {"", {"bottom.mode=stress", "bottom.dtau=1e-16"}, {"bottom.dtau", "1e-16", "2^52"}},
   };
   for (const BadInput& bad : cases) {
     std::ostringstream input;

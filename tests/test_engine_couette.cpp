@@ -1,6 +1,7 @@
 // The engine in the Couette cell: rough inelastic particles, rotating top wall, fixed bottom.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 
@@ -32,6 +33,34 @@ class Inspector : public Observer {
   const Scene& scene_;
   double dt_;
 };
+
+// Samples far more often than events happen (every 1e-9 s), counting them.
+class Counter : public Observer {
+ public:
+  explicit Counter(double dt) : dt_(dt) {}
+  double sample_interval() const override { return dt_; }
+  void sample(double, const SampleView&) override { ++samples; }
+  long samples = 0;
+
+ private:
+  double dt_;
+};
+
+// A stop request (SIGINT/SIGTERM, the progress ticker) is seen within 256 steps of any kind: it
+// used to be looked at only after events, so a run whose observers sampled every 1e-12 s went on
+// sampling for minutes after SIGTERM (with 256 events ~1e-3 s apart here: ~1e6 samples first).
+TEST(EngineCouette, AStopRequestIsSeenBetweenSamples) {
+  const Config c = parse_config_text("", {"run.seed=3"});
+  Simulation sim(c);
+  sim.run_events(1000);
+  Counter counter(1e-9);
+  sim.add_observer(&counter);
+  const double t0 = sim.time();
+  const std::atomic<bool> stop{true};
+  EXPECT_EQ(sim.run_until(t0 + 1.0, &stop), StopReason::stop_requested);
+  EXPECT_LE(counter.samples, 256);
+  EXPECT_LT(sim.time(), t0 + 1e-6);
+}
 
 // What observers are handed is, particle by particle, what stream_to makes of a copy, bit for bit
 // (SampleView replaced a streamed copy of the whole array; the run's outputs must not change).

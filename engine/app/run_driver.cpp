@@ -11,6 +11,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <thread>
 
 #include "checkpoints/checkpoint_file.hpp"
@@ -256,6 +257,12 @@ void check_run_file_matches(const fs::path& file, const RunFileWriter& writer, c
 double end_time(const Config& c, const RunOptions& o) {
   if (o.until && !std::isfinite(*o.until))
     throw InputError("--until " + std::to_string(*o.until) + ": must be a finite time in s");
+  if (o.until && *o.until > c.latest_time()) {
+    std::ostringstream msg;
+    msg << "--until " << *o.until << ": beyond the " << c.latest_time()
+        << " s this run's sampling intervals can count (2^52 of the shortest)";
+    throw InputError(msg.str());
+  }
   return o.until ? *o.until : c.run.start_time + c.run.duration;
 }
 

@@ -46,6 +46,13 @@ std::string_view wall_name(WallId w) { return wall_names[static_cast<int>(w)]; }
 
 double Config::wall_period() const { return 2.0 * units::pi / bottom.angular_frequency; }
 
+double Config::latest_time() const {
+  double dt = std::min(output.series_dt, output.profile_dt);
+  if (output.snapshot_dt > 0.0) dt = std::min(dt, output.snapshot_dt);
+  if (bottom.mode == BottomMode::stress) dt = std::min(dt, bottom.dtau);
+  return std::ldexp(dt, 52);
+}
+
 namespace {
 
 // ---------------------------------------------------------------------------------------------
@@ -709,12 +716,68 @@ class Checker {
   const Settings& settings_;
 };
 
-void resolve_derived(Config& c) {
+// Which of the keys whose 0 means "derived" were derived (resolve_derived).
+struct Derived {
+  bool dtau, vmax, series_dt, profile_dt;
+};
+
+Derived resolve_derived(Config& c) {
   const double tw = c.wall_period();
-  if (c.bottom.dtau == 0.0) c.bottom.dtau = tw / 25.0;
-  if (c.bottom.vmax == 0.0) c.bottom.vmax = units::mean_diameter / c.bottom.dtau / 1000.0;
-  if (c.output.series_dt == 0.0) c.output.series_dt = tw / 10.0;
-  if (c.output.profile_dt == 0.0) c.output.profile_dt = tw / 10.0;
+  const Derived d{c.bottom.dtau == 0.0, c.bottom.vmax == 0.0, c.output.series_dt == 0.0, c.output.profile_dt == 0.0};
+  if (d.dtau) c.bottom.dtau = tw / 25.0;
+  if (d.vmax) c.bottom.vmax = units::mean_diameter / c.bottom.dtau / 1000.0;
+  if (d.series_dt) c.output.series_dt = tw / 10.0;
+  if (d.profile_dt) c.output.profile_dt = tw / 10.0;
+  return d;
+}
+
+// The derived values must be usable numbers, and a run must be able to count its sampling
+// intervals: a frequency near the largest double gives a period whose intervals fall below the
+// smallest normal double (or to 0) and a bottom.vmax of inf, which the configuration could not
+// even write back; a run counts sample (and controller) times as k dt with a whole k, exact only
+// up to 2^52 intervals (Config::latest_time). A message names the key the value came from, or the
+// key itself when it was given.
+void check_derived(const Config& c, const Derived& derived, const Checker& chk) {
+  const bool stress = c.bottom.mode == BottomMode::stress;
+  const struct {
+    const char* key;
+    const char* unit;
+    double value;
+    bool was_derived;
+    bool counted;  // an interval the run counts in whole numbers
+    const char* derivation;
+    const char* source;  // the key a derived value comes from
+    double source_value;
+    const char* source_unit;
+  } values[] = {
+      {"bottom.dtau", "s", c.bottom.dtau, derived.dtau, stress, "T_w/25", "bottom.angular_frequency",
+       c.bottom.angular_frequency, "rad/s"},
+      {"bottom.vmax", "<d>/s", c.bottom.vmax, derived.vmax, false, "<d>/(1000 bottom.dtau)",
+       derived.dtau ? "bottom.angular_frequency" : "bottom.dtau", derived.dtau ? c.bottom.angular_frequency : c.bottom.dtau,
+       derived.dtau ? "rad/s" : "s"},
+      {"output.series_dt", "s", c.output.series_dt, derived.series_dt, true, "T_w/10", "bottom.angular_frequency",
+       c.bottom.angular_frequency, "rad/s"},
+      {"output.profile_dt", "s", c.output.profile_dt, derived.profile_dt, true, "T_w/10", "bottom.angular_frequency",
+       c.bottom.angular_frequency, "rad/s"},
+      {"output.snapshot_dt", "s", c.output.snapshot_dt, false, c.output.snapshot_dt > 0.0, "", "", 0.0, ""},
+  };
+  const double end = c.run.start_time + c.run.duration;
+  for (const auto& v : values) {
+    std::string problem;
+    if (v.value == 0.0 && !v.counted)
+      continue;  // snapshots off
+    else if (!(std::isfinite(v.value) && v.value >= std::numeric_limits<double>::min()))
+      problem = "not a usable value (below the smallest normal double, 2.2e-308, or not finite)";
+    else if (v.counted && !(end <= std::ldexp(v.value, 52)))
+      problem = "too short for run.start_time + run.duration = " + format_short(end) + " s (more than 2^52 intervals)";
+    else
+      continue;
+    if (!v.was_derived) chk.fail(v.key, chk.value_of(v.key, format_double(v.value)), problem, v.unit);
+    chk.fail(v.source, chk.value_of(v.source, format_double(v.source_value)),
+             std::string("gives ") + v.key + " = " + format_short(v.value) + " (" + v.derivation + "), " + problem +
+                 ": choose another " + v.source + " or set " + v.key,
+             v.source_unit);
+  }
 }
 
 void check_cross(const Config& c, const Checker& chk) {
@@ -793,8 +856,10 @@ Config build(const Settings& settings) {
                        where(it->second.origin));
     }
   }
-  resolve_derived(c);
-  check_cross(c, Checker(settings));
+  const Derived derived = resolve_derived(c);
+  const Checker chk(settings);
+  check_derived(c, derived, chk);
+  check_cross(c, chk);
   return c;
 }
 

@@ -106,6 +106,10 @@ struct Config {
 
   // Derived quantities.
   double wall_period() const;  // T_w = 2 pi / bottom.angular_frequency
+  // The latest time a run may reach: sample and controller times are k dt with a whole k, exact
+  // in a double up to 2^52 intervals of the shortest of series_dt, profile_dt, snapshot_dt (when
+  // on) and, with a stress-controlled bottom, bottom.dtau.
+  double latest_time() const;
 
   // Field by field (exact doubles): what the to_ini round trip and restart checks compare.
   bool operator==(const Config&) const = default;

@@ -168,9 +168,13 @@ class Engine final : public EngineBase {
     }
   }
 
+  // `stop` is looked at every 256 steps of any kind (events, samples, controller steps): a run
+  // whose observers sample far more often than events happen still stops when asked. Returning
+  // between two steps changes nothing the next call does.
   StopReason run_until(double t_end, const std::atomic<bool>* stop) override {
     rebuild_if_released();
     std::uint64_t n = 0;
+    const auto asked = [&] { return stop && (++n & 255) == 0 && stop->load(std::memory_order_relaxed); };
     while (true) {
       const Event& e = queue_.top();
       const double tg = next_sample_time();
@@ -178,18 +182,19 @@ class Engine final : public EngineBase {
         const double tc = next_controller_time();
         if (tc <= e.t && tc <= tg && tc <= t_end) {
           controller_step();
+          if (asked()) return StopReason::stop_requested;
           continue;
         }
       }
       if (e.t <= tg && e.t <= t_end) {
         process(e);
-        if (stop && (++n & 255) == 0 && stop->load(std::memory_order_relaxed))
-          return StopReason::stop_requested;
+        if (asked()) return StopReason::stop_requested;
         continue;
       }
       if (tg <= t_end) {
         time = std::max(time, tg);
         fire_samples(tg);
+        if (asked()) return StopReason::stop_requested;
         continue;
       }
       time = std::max(time, t_end);
