@@ -232,6 +232,27 @@ TEST(FuzzRegressions, HugeWallLogIsRefusedBeforeAllocating) {
   EXPECT_NE(m.find("/log/walls/t: claims 1099511627776 rows"), std::string::npos) << m;
 }
 
+// A glued sphere of radius 7e307 in a checkpoint with a valid checksum (fuzz_checkpoint): finite,
+// positive, and larger than any glued sphere the configuration draws (at most particles.d_max / 2),
+// which the glued-contact search assumes; its predictions were NaN and the root finder threw
+// std::invalid_argument ("internal error"). Now the state is refused with one line.
+TEST(FuzzRegressions, AGluedSphereLargerThanTheConfigurationDrawsIsRefused) {
+  for (const double radius : {7.3e307, 0.5000001}) {
+    CheckpointData d = ring_checkpoint();
+    d.f64["glued"][3] = radius;
+    const fs::path path = test_dir() / "ckpt.h5";
+    write_checkpoint_file(path, d);
+    const std::string m = error_of<FileError>([&] { resume_from(path); });
+    EXPECT_NE(m.find("state: glued particle 0 has radius"), std::string::npos) << m;
+    EXPECT_NE(m.find("particles.d_max/2 = 0.5"), std::string::npos) << m;
+  }
+  resume_from([&] {
+    const fs::path path = test_dir() / "ckpt.h5";
+    write_checkpoint_file(path, ring_checkpoint());
+    return path;
+  }());
+}
+
 // A run-file column extended (its chunks unallocated) to 2^62 rows while the rest of its table
 // holds three (fuzz_run_append): resume's open_append cuts every column to its table's shortest,
 // and HDF5 visits every chunk of the rows cut — 7e13 of the writer's 64 Ki-row chunks, a resume

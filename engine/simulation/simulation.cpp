@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <sstream>
 #include <string_view>
 
 #include "engine/core/error.hpp"
@@ -103,6 +104,19 @@ std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
   if (static_cast<int>(state.glued.size()) != scene.glued)
     throw InputError("top.glued = " + std::to_string(scene.glued) + ": the state to continue holds " +
                      std::to_string(state.glued.size()) + " glued particles");
+  // Glued spheres are drawn with the free particles' diameters; the engine's glued-contact search
+  // assumes none larger (a damaged checkpoint with a valid checksum held a radius of 7e307, which
+  // made the contact predictions NaN).
+  for (std::size_t g = 0; g < state.glued.size(); ++g) {
+    const double a = state.glued[g].radius;
+    if (!(a > 0.0 && a <= 0.5 * scene.d_max)) {
+      std::ostringstream m;
+      m.precision(17);
+      m << "state: glued particle " << g << " has radius " << a << ", not in (0, particles.d_max/2 = "
+        << 0.5 * scene.d_max << "]";
+      throw FileError(m.str());
+    }
+  }
   switch (scene.bottom_mode) {
     case BottomMode::fixed: return make_couette<FixedBottomWall>(scene, std::move(state));
     case BottomMode::oscillating: return make_couette<OscillatingBottomWall>(scene, std::move(state));
