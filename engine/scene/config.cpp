@@ -764,9 +764,9 @@ void check_derived(const Config& c, const Derived& derived, const Checker& chk) 
   const double end = c.run.start_time + c.run.duration;
   for (const auto& v : values) {
     std::string problem;
-    if (v.value == 0.0 && !v.counted)
+    if (v.value == 0.0 && std::string_view(v.key) == "output.snapshot_dt")
       continue;  // snapshots off
-    else if (!(std::isfinite(v.value) && v.value >= std::numeric_limits<double>::min()))
+    if (!(std::isfinite(v.value) && v.value >= std::numeric_limits<double>::min()))
       problem = "not a usable value (below the smallest normal double, 2.2e-308, or not finite)";
     else if (v.counted && !(end <= std::ldexp(v.value, 52)))
       problem = "too short for run.start_time + run.duration = " + format_short(end) + " s (more than 2^52 intervals)";
