@@ -612,7 +612,7 @@ void RunFileWriter::truncate_to(const RunLengths& l) {
   const std::pair<Table*, std::uint64_t> cuts[] = {
       {&t.walls, l.walls},           {&t.series, l.series},
       {&t.controller, l.controller}, {&t.windows, l.profiles},
-      {&t.y_bins, l.profiles},       {&t.r_bins, l.profiles},  // no columns without bins
+      {&t.y_bins, t.ybins ? l.profiles : 0}, {&t.r_bins, t.rbins ? l.profiles : 0},
       {&t.snapshots, l.snapshots}};
   for (const auto& [table, n] : cuts) table->check_holds(n);
   m.wall_buf.clear();
@@ -620,8 +620,6 @@ void RunFileWriter::truncate_to(const RunLengths& l) {
   m.controller_buf.clear();
   m.window_buf.clear();
   for (const auto& [table, n] : cuts) table->truncate(n);
-  if (!t.ybins) t.y_bins.on_disk = 0;
-  if (!t.rbins) t.r_bins.on_disk = 0;
 }
 
 void RunFileWriter::rename(const std::filesystem::path& to) {
