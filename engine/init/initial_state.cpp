@@ -271,26 +271,39 @@ class Packer {
         }
       }
     }
+    // The neighbour cells from the cell's coordinates (z outermost, x innermost, each axis from
+    // c - 1 to c + 1), not from a table of them (~120 B per cell, more than the particles'
+    // arrays at N = 10^6).
+    int q[3][3], shift[3][3], nq[3];
     for (std::size_t i = 0; i < n_; ++i) {
-      for (const std::int32_t* c = grid_.neighbours_begin(cell_[i]); c != grid_.neighbours_end(cell_[i]); ++c)
-        for (std::int32_t j = grid_.head(*c); j >= 0; j = grid_.next(j)) {
-          if (static_cast<std::size_t>(j) <= i) continue;
-          const Vec3 d = separation(pos_[i], pos_[j]);
-          const double sigma = inflate * (radius_[i] + radius_[j]);
-          const double r2 = d.squaredNorm();
-          if (r2 >= sigma * sigma) {
-            worst = std::max(worst, sigma - std::sqrt(r2));  // <= 0: apart
-            continue;
-          }
-          const double r = std::sqrt(r2);
-          const double ov = sigma - r;
-          worst = std::max(worst, ov);
-          const Vec3 push = r > 0.0 ? Vec3(d / r * ov) : Vec3(ov, 0.0, 0.0);
-          f[i] += push;
-          f[j] -= push;
-        }
+      const std::array<int, 3> ci = grid_.coords(cell_[i]);
+      for (int a = 0; a < 3; ++a) nq[a] = grid_.neighbour_axis(a, ci[a], q[a], shift[a]);
+      for (int kz = 0; kz < nq[2]; ++kz)
+        for (int ky = 0; ky < nq[1]; ++ky)
+          for (int kx = 0; kx < nq[0]; ++kx)
+            accumulate_cell(i, grid_.index(q[0][kx], q[1][ky], q[2][kz]), f, inflate, worst);
     }
     return worst;
+  }
+
+  // The overlap forces between sphere i and the spheres j > i of one cell.
+  void accumulate_cell(std::size_t i, std::int32_t cell, std::vector<Vec3>& f, double inflate, double& worst) const {
+    for (std::int32_t j = grid_.head(cell); j >= 0; j = grid_.next(j)) {
+      if (static_cast<std::size_t>(j) <= i) continue;
+      const Vec3 d = separation(pos_[i], pos_[j]);
+      const double sigma = inflate * (radius_[i] + radius_[j]);
+      const double r2 = d.squaredNorm();
+      if (r2 >= sigma * sigma) {
+        worst = std::max(worst, sigma - std::sqrt(r2));  // <= 0: apart
+        continue;
+      }
+      const double r = std::sqrt(r2);
+      const double ov = sigma - r;
+      worst = std::max(worst, ov);
+      const Vec3 push = r > 0.0 ? Vec3(d / r * ov) : Vec3(ov, 0.0, 0.0);
+      f[i] += push;
+      f[j] -= push;
+    }
   }
 
   const Scene& s_;

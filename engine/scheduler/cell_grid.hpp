@@ -17,12 +17,10 @@ namespace shearcell {
 class CellGrid {
  public:
   CellGrid() = default;
-  // lo/hi: the box covered; min_size: smallest allowed cell width; periodic: wrap flags.
-  // neighbour_table: store the neighbour cells of every cell (neighbours_begin/end and
-  // neighbour_shift; ~120 B per cell). The event engine computes them from the cell coordinates
-  // instead (neighbour_axis), which needs no per-cell memory.
-  CellGrid(const Vec3& lo, const Vec3& hi, double min_size, std::array<bool, 3> periodic,
-           bool neighbour_table = true)
+  // lo/hi: the box covered; min_size: smallest allowed cell width; periodic: wrap flags. A cell's
+  // neighbour cells are computed from its coordinates (neighbour_axis), which needs no per-cell
+  // memory beyond the list heads.
+  CellGrid(const Vec3& lo, const Vec3& hi, double min_size, std::array<bool, 3> periodic)
       : lo_(lo), periodic_(periodic) {
     for (int a = 0; a < 3; ++a) {
       const double extent = hi[a] - lo[a];
@@ -38,7 +36,6 @@ class CellGrid {
     }
     const std::size_t ncell = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
     head_.assign(ncell, -1);
-    if (neighbour_table) build_neighbours();
   }
 
   int dim(int axis) const { return dims_[axis]; }
@@ -85,15 +82,6 @@ class CellGrid {
     return n;
   }
 
-  // Neighbour cells (including itself) of a cell; duplicates removed (grids built with the table).
-  const std::int32_t* neighbours_begin(std::int32_t cell) const { return &nbr_[nbr_start_[cell]]; }
-  const std::int32_t* neighbours_end(std::int32_t cell) const { return &nbr_[nbr_start_[cell + 1]]; }
-  // For periodic grids: the periodic image (-1, 0 or +1 box lengths per axis) to add to the
-  // position of a particle in the neighbour cell at `neighbours_begin(cell) + k`.
-  const std::array<std::int8_t, 3>& neighbour_shift(std::int32_t cell, std::ptrdiff_t k) const {
-    return nbr_shift_[nbr_start_[cell] + k];
-  }
-
   // Intrusive doubly linked lists of particle ids per cell.
   void resize_particles(std::size_t n) {
     next_.assign(n, -1);
@@ -120,52 +108,12 @@ class CellGrid {
   std::int32_t next(std::int32_t id) const { return next_[id]; }
 
  private:
-  void build_neighbours() {
-    nbr_start_.assign(head_.size() + 1, 0);
-    nbr_.clear();
-    nbr_shift_.clear();
-    for (std::int32_t c = 0; c < static_cast<std::int32_t>(head_.size()); ++c) {
-      nbr_start_[c] = static_cast<std::int32_t>(nbr_.size());
-      const auto [cx, cy, cz] = coords(c);
-      const std::size_t first = nbr_.size();
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            std::array<int, 3> q{cx + dx, cy + dy, cz + dz};
-            std::array<std::int8_t, 3> shift{0, 0, 0};
-            bool inside = true;
-            for (int a = 0; a < 3; ++a) {
-              if (q[a] < 0 || q[a] >= dims_[a]) {
-                if (periodic_[a]) {
-                  // Wrapped below zero: the neighbour sits one box length down, and vice versa.
-                  shift[a] = q[a] < 0 ? -1 : 1;
-                  q[a] = (q[a] + dims_[a]) % dims_[a];
-                } else {
-                  inside = false;
-                }
-              }
-            }
-            if (!inside) continue;
-            const std::int32_t id = index(q[0], q[1], q[2]);
-            bool dup = false;
-            for (std::size_t k = first; k < nbr_.size(); ++k) dup = dup || nbr_[k] == id;
-            if (!dup) {
-              nbr_.push_back(id);
-              nbr_shift_.push_back(shift);
-            }
-          }
-    }
-    nbr_start_[head_.size()] = static_cast<std::int32_t>(nbr_.size());
-  }
-
   Vec3 lo_ = Vec3::Zero();
   std::array<int, 3> dims_{1, 1, 1};
   std::array<double, 3> size_{1, 1, 1};
   std::array<double, 3> extent_{1, 1, 1};
   std::array<bool, 3> periodic_{false, false, false};
   std::vector<std::int32_t> head_, next_, prev_;
-  std::vector<std::int32_t> nbr_start_, nbr_;
-  std::vector<std::array<std::int8_t, 3>> nbr_shift_;
 };
 
 }  // namespace shearcell

@@ -93,13 +93,13 @@ class Engine final : public EngineBase {
     gather_ = large_box(particles.size());
     if constexpr (Shells && Periodic) {
       shell_ = shell_width(scene, gather_);
-      grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max + 2.0 * shell_, {true, true, true}, false);
+      grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max + 2.0 * shell_, {true, true, true});
       // The upper faces where the cell engine's grid has them (dims * (box / dims), not always
       // box itself): the wraps, and with them the trajectory, are the cell engine's bit for bit.
-      const CellGrid cells(Vec3::Zero(), box_, scene.d_max, {true, true, true}, false);
+      const CellGrid cells(Vec3::Zero(), box_, scene.d_max, {true, true, true});
       for (int a = 0; a < 3; ++a) face_[a] = cells.upper(a, cells.dim(a) - 1);
     } else if constexpr (Periodic) {
-      grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max, {true, true, true}, false);
+      grid_ = CellGrid(Vec3::Zero(), box_, scene.d_max, {true, true, true});
     } else {
       const double margin = scene.d_max;
       // Room below the rest position for the lowest wall position: the oscillation's trough, or
@@ -110,8 +110,8 @@ class Engine final : public EngineBase {
       const Vec3 lo(-scene.r_outer - margin, y_lo, -scene.r_outer - margin);
       const Vec3 hi(scene.r_outer + margin, scene.y_top + margin, scene.r_outer + margin);
       if constexpr (Shells) shell_ = couette_shell_width(scene, gather_);
-      if constexpr (kWindowCells) window_ = CellGrid(lo, hi, scene.d_max, {false, false, false}, false);
-      grid_ = CellGrid(lo, hi, scene.d_max + 2.0 * shell_, {false, false, false}, false);
+      if constexpr (kWindowCells) window_ = CellGrid(lo, hi, scene.d_max, {false, false, false});
+      grid_ = CellGrid(lo, hi, scene.d_max + 2.0 * shell_, {false, false, false});
       top_ = TopWall{scene.y_top, scene.top_omega};
       inner_ = InnerCylinder{scene.r_inner};
       outer_ = OuterCylinder{scene.r_outer};
