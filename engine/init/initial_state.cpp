@@ -206,13 +206,6 @@ class Packer {
     return vol / container_volume();
   }
 
-  Vec3 separation(const Vec3& a, const Vec3& b) const {
-    Vec3 d = a - b;
-    if (periodic_)
-      for (int k = 0; k < 3; ++k) d[k] -= s_.box[k] * std::round(d[k] / s_.box[k]);
-    return d;
-  }
-
   void wrap_or_clamp(Vec3& p, std::size_t i) const {
     if (periodic_) {
       for (int k = 0; k < 3; ++k) p[k] -= s_.box[k] * std::floor(p[k] / s_.box[k]);
@@ -234,7 +227,8 @@ class Packer {
     }
   }
 
-  // Overlap forces of the inflated spheres; returns the largest overlap (<= 0: none).
+  // Overlap forces of the inflated spheres; returns the largest overlap where one is > 0, else a
+  // value <= 0 (the walls' gaps enter it, the pairs' do not).
   double forces(std::vector<Vec3>& f, double inflate) {
     grid_.clear();
     for (std::size_t i = 0; i < n_; ++i) {
@@ -280,23 +274,37 @@ class Packer {
       for (int a = 0; a < 3; ++a) nq[a] = grid_.neighbour_axis(a, ci[a], q[a], shift[a]);
       for (int kz = 0; kz < nq[2]; ++kz)
         for (int ky = 0; ky < nq[1]; ++ky)
-          for (int kx = 0; kx < nq[0]; ++kx)
-            accumulate_cell(i, grid_.index(q[0][kx], q[1][ky], q[2][kz]), f, inflate, worst);
+          for (int kx = 0; kx < nq[0]; ++kx) {
+            const std::array<double, 3> image{static_cast<double>(shift[0][kx]), static_cast<double>(shift[1][ky]),
+                                              static_cast<double>(shift[2][kz])};
+            accumulate_cell(i, grid_.index(q[0][kx], q[1][ky], q[2][kz]), image, f, inflate, worst);
+          }
     }
     return worst;
   }
 
-  // The overlap forces between sphere i and the spheres j > i of one cell.
-  void accumulate_cell(std::size_t i, std::int32_t cell, std::vector<Vec3>& f, double inflate, double& worst) const {
+  // The overlap forces between sphere i and the spheres j > i of one neighbour cell, whose
+  // particles are taken at `image` box lengths (-1, 0 or +1 per axis; 0 in a closed cell). On a
+  // periodic axis of four or more cells, each wider than d_max, that image is the minimum image
+  // for every pair closer than its (inflated) contact distance, so the separation is the
+  // minimum image's bit for bit: d - box * image is what d - box * round(d / box) computes there.
+  // A pair farther apart may get the other image, and adds nothing either way. On an axis of
+  // three cells the other image of a pair two cells apart can be within the inflated contact
+  // distance, so there the minimum image is computed.
+  void accumulate_cell(std::size_t i, std::int32_t cell, const std::array<double, 3>& image, std::vector<Vec3>& f,
+                       double inflate, double& worst) const {
+    // forces() inserts the particles in ascending order at the lists' heads, so a list runs
+    // down: the first j <= i ends the pairs with j > i.
     for (std::int32_t j = grid_.head(cell); j >= 0; j = grid_.next(j)) {
-      if (static_cast<std::size_t>(j) <= i) continue;
-      const Vec3 d = separation(pos_[i], pos_[j]);
+      if (static_cast<std::size_t>(j) <= i) break;
+      Vec3 d = pos_[i] - pos_[j];
+      if (periodic_)
+        for (int k = 0; k < 3; ++k) d[k] -= s_.box[k] * (grid_.dim(k) >= 4 ? image[k] : std::round(d[k] / s_.box[k]));
       const double sigma = inflate * (radius_[i] + radius_[j]);
       const double r2 = d.squaredNorm();
-      if (r2 >= sigma * sigma) {
-        worst = std::max(worst, sigma - std::sqrt(r2));  // <= 0: apart
-        continue;
-      }
+      // A pair apart: its overlap (<= 0) is never the largest that decides anything (the stop
+      // asks whether the largest is below half the margin, > 0), so it is not computed.
+      if (r2 >= sigma * sigma) continue;
       const double r = std::sqrt(r2);
       const double ov = sigma - r;
       worst = std::max(worst, ov);
