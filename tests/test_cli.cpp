@@ -90,6 +90,24 @@ TEST(Cli, AnExistingRunIsNeverOverwritten) {
   EXPECT_EQ(fs::file_size(dir / "run.h5"), size);
 }
 
+// A packing close to jamming (the default cell at nu = 0.53: ~1.8 neighbours per sphere within
+// 1e-5 <d>) is said in one warning line before the run, which goes on; the typical cell's is not.
+TEST(Cli, ANearlyJammedPackingIsSaidOnceAndTheRunGoesOn) {
+  const std::string empty = write_file("empty-jam.ini", "");
+  const fs::path dense = scratch("jam53"), typical = scratch("jam40");
+  auto r = run_command(shearcell_bin() + " run " + empty + " --set cell.nu=0.53 --set run.duration=1e-6 --out " +
+                       dense.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(lines(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("warning: the packed initial state at a volume fraction of 0.53 is nearly jammed"),
+            std::string::npos)
+      << r.output;
+  EXPECT_TRUE(fs::exists(dense / "run.h5"));
+  r = run_command(shearcell_bin() + " run " + empty + " --set run.duration=1e-6 --out " + typical.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
+}
+
 TEST(Cli, TruncatedRunFileIsReportedInOneLine) {
   const std::string empty = write_file("empty3.ini", "");
   const fs::path dir = scratch("truncated");

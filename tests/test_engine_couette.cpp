@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "engine/core/error.hpp"
+#include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
 #include "tests/support/brute_force.hpp"
@@ -156,6 +157,25 @@ TEST(EngineCouette, DenseInitialPackingFiftyFivePercent) {
   double v = 0;
   for (const Particle& p : ps) v += 4.0 / 3.0 * M_PI * p.radius * p.radius * p.radius;
   EXPECT_NEAR(v / (sim.scene().annulus_area() * sim.scene().height), 0.55, 1e-12);
+}
+
+// near_contacts_per_sphere (the start's jamming warning) against every pair counted directly, in
+// packings of the default cell on both sides of where the warning begins.
+TEST(EngineCouette, NearContactsAreEveryPairCloserThanTheGap) {
+  for (const char* nu : {"cell.nu=0.50", "cell.nu=0.53"}) {
+    const Config c = parse_config_text("", {nu});
+    Simulation sim(c);
+    const std::vector<Particle> ps = sim.streamed_particles();
+    for (const double gap : {1e-5, 1e-3, 0.05}) {
+      std::size_t pairs = 0;
+      for (std::size_t i = 0; i < ps.size(); ++i)
+        for (std::size_t j = i + 1; j < ps.size(); ++j)
+          pairs += (ps[i].r - ps[j].r).norm() - ps[i].radius - ps[j].radius < gap ? 1 : 0;
+      EXPECT_DOUBLE_EQ(near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), gap),
+                       2.0 * static_cast<double>(pairs) / static_cast<double>(ps.size()))
+          << nu << ", gap " << gap;
+    }
+  }
 }
 
 TEST(EngineCouette, InfeasiblePackingIsRefusedWithAClearMessage) {

@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
+#include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
 #include "tests/support/brute_force.hpp"
@@ -121,6 +123,30 @@ TEST(EnginePeriodic, InitialPackingReachesSixtyPercent) {
   EXPECT_LT(testing::worst_pair_overlap(sim.scene(), ps), 0.0);
   sim.run_events(200000);
   EXPECT_LT(testing::worst_pair_overlap(sim.scene(), sim.streamed_particles()), 1e-10);
+}
+
+// near_contacts_per_sphere against every pair counted directly under the minimum image: the cell
+// search in a box of many cells, and the pair-by-pair search in one too small for three cells
+// of reach per side.
+TEST(EnginePeriodic, NearContactsAreEveryPairCloserThanTheGap) {
+  for (const auto& [n, nu] : {std::pair{2000, 0.60}, std::pair{40, 0.50}}) {
+    const Config c = periodic_config(n, nu, 5, {"particles.d_min=0.9", "particles.d_max=1.1"});
+    Simulation sim(c);
+    const std::vector<Particle> ps = sim.streamed_particles();
+    const Vec3 box = sim.scene().box;
+    for (const double gap : {1e-5, 1e-2, 0.2}) {
+      std::size_t pairs = 0;
+      for (std::size_t i = 0; i < ps.size(); ++i)
+        for (std::size_t j = i + 1; j < ps.size(); ++j) {
+          Vec3 d = ps[i].r - ps[j].r;
+          for (int k = 0; k < 3; ++k) d[k] -= box[k] * std::round(d[k] / box[k]);
+          pairs += d.norm() - ps[i].radius - ps[j].radius < gap ? 1 : 0;
+        }
+      EXPECT_DOUBLE_EQ(near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), gap),
+                       2.0 * static_cast<double>(pairs) / static_cast<double>(ps.size()))
+          << "N = " << n << ", gap " << gap;
+    }
+  }
 }
 
 }  // namespace

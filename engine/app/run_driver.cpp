@@ -19,7 +19,9 @@
 #include "engine/app/initial_from_run.hpp"
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/units.hpp"
 #include "engine/dynamics/contact_functions.hpp"
+#include "engine/init/initial_state.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/simulation/simulation.hpp"
 
@@ -280,8 +282,35 @@ namespace {
 
 // A new run's simulation: packed from the seed, or from another run's state (init.from), whose
 // configuration then names the file read (what the run file records).
+// A packing close to jamming starts the run in cages a few 1e-6 <d> wide: in the default cell
+// at nu = 0.53 and above it advanced by less than 1e-4 s of simulated time in 100 s (at 0.50:
+// 0.02 s in 0.25 s). Said once, before the run begins; the run goes on as asked.
+constexpr double kNearGap = 1e-5;           // <d>
+constexpr double kNearContactsWarning = 0.25;  // per sphere (0.08 at nu = 0.50, 0.45 at 0.52)
+
+void warn_if_nearly_jammed(const Simulation& sim) {
+  const double z = near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), kNearGap);
+  if (!(z > kNearContactsWarning)) return;
+  std::ostringstream m;
+  m.precision(3);
+  // The free particles' volume fraction (cell.nu, or what cell.height or cell.box give).
+  const Scene& sc = sim.scene();
+  double volume = 0.0;
+  for (const Particle& p : sim.particles()) volume += 4.0 / 3.0 * units::pi * p.radius * p.radius * p.radius;
+  const double space = sc.geometry == Geometry::periodic ? sc.box.prod() : sc.annulus_area() * (sc.y_top - sc.y_bottom_start);
+  m << "shearcell: warning: the packed initial state at a volume fraction of " << volume / space
+    << " is nearly jammed (" << z
+    << " neighbours per sphere closer than " << kNearGap
+    << " <d>): the run may advance very slowly in simulated time; see cell.nu in docs/config.md\n";
+  std::cerr << m.str();
+}
+
 Simulation new_simulation(Config& config) {
-  if (config.init.from.empty()) return Simulation(config);
+  if (config.init.from.empty()) {
+    Simulation sim(config);
+    warn_if_nearly_jammed(sim);
+    return sim;
+  }
   StateFromRun start = state_from_run(config);
   config = start.config;
   return Simulation(config, std::move(start.state));

@@ -391,6 +391,49 @@ void draw_velocities(std::vector<Particle>& particles, double temperature, Rng& 
   for (Particle& p : particles) p.v *= scale;
 }
 
+double near_contacts_per_sphere(const Scene& s, std::span<const Particle> ps, double t, double gap) {
+  if (ps.empty()) return 0.0;
+  const bool periodic = s.geometry == Geometry::periodic;
+  std::vector<Vec3> r(ps.size());
+  for (std::size_t i = 0; i < ps.size(); ++i) r[i] = ps[i].position_at(t);
+  std::size_t pairs = 0;
+  const auto near = [&](std::size_t i, std::size_t j) {
+    Vec3 d = r[i] - r[j];
+    if (periodic)
+      for (int k = 0; k < 3; ++k) d[k] -= s.box[k] * std::round(d[k] / s.box[k]);
+    const double reach = ps[i].radius + ps[j].radius + gap;
+    if (d.squaredNorm() < reach * reach) ++pairs;
+  };
+  // Cells at least as wide as the largest reach; a periodic box too small for three of them per
+  // side is searched pair by pair.
+  const double range = s.d_max + gap;
+  const Vec3 lo = periodic ? Vec3::Zero() : Vec3(-s.r_outer, s.y_bottom_start, -s.r_outer);
+  const Vec3 hi = periodic ? s.box : Vec3(s.r_outer, s.y_top, s.r_outer);
+  if (periodic && (s.box.array() < 3.0 * range).any()) {
+    for (std::size_t i = 0; i < ps.size(); ++i)
+      for (std::size_t j = i + 1; j < ps.size(); ++j) near(i, j);
+  } else {
+    CellGrid grid(lo, hi, range, {periodic, periodic, periodic});
+    grid.resize_particles(ps.size());
+    std::vector<std::int32_t> cell(ps.size());
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      cell[i] = grid.cell_of(r[i]);
+      grid.insert(static_cast<std::int32_t>(i), cell[i]);
+    }
+    int q[3][3], shift[3][3], nq[3];
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      const std::array<int, 3> ci = grid.coords(cell[i]);
+      for (int a = 0; a < 3; ++a) nq[a] = grid.neighbour_axis(a, ci[a], q[a], shift[a]);
+      for (int kz = 0; kz < nq[2]; ++kz)
+        for (int ky = 0; ky < nq[1]; ++ky)
+          for (int kx = 0; kx < nq[0]; ++kx)
+            for (std::int32_t j = grid.head(grid.index(q[0][kx], q[1][ky], q[2][kz])); j >= 0; j = grid.next(j))
+              if (static_cast<std::size_t>(j) > i) near(i, static_cast<std::size_t>(j));
+    }
+  }
+  return 2.0 * static_cast<double>(pairs) / static_cast<double>(ps.size());
+}
+
 double minimum_gap(const Scene& s, const std::vector<Particle>& ps) {
   double gap = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < ps.size(); ++i) {

@@ -2,6 +2,7 @@
 // Initial states (SPEC §5): polydisperse, random, non-overlapping, with random velocities of a
 // given granular temperature and zero total momentum.
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "engine/core/rng.hpp"
@@ -14,9 +15,11 @@ namespace shearcell {
 // Diameters uniform in [d_min, d_max] (the first draws of the run's generator).
 std::vector<double> draw_diameters(const Config& config, Rng& rng);
 
-// Non-overlapping random positions for the given diameters: a lattice with the spheres shrunk to
-// fit, then Monte-Carlo moves with growth of the spheres back to full size (a Monte-Carlo analogue
-// of Lubachevsky–Stillinger compression). Throws InputError when the packing cannot be reached.
+// Non-overlapping random positions for the given diameters: the sites of a simple cubic lattice
+// (its spacing shrunk until N fit), randomly displaced, then relaxed to zero overlap by FIRE
+// minimisation of spheres inflated by 1e-6. Throws InputError when the packing cannot be reached.
+// The relaxation ends where the last overlaps vanish, so close to jamming it leaves many spheres
+// almost touching (near_contacts_per_sphere; docs/config.md, cell.nu).
 std::vector<Particle> random_packing(const Scene& scene, const std::vector<double>& diameters, Rng& rng);
 
 // A fixed sphere the packing keeps clear of (a glued particle at the start time).
@@ -43,6 +46,11 @@ void relax_positions(const Scene& scene, const std::vector<double>& diameters, s
 
 // Gaussian velocities with <v^2>/3 = temperature and zero total momentum; zero spins.
 void draw_velocities(std::vector<Particle>& particles, double temperature, Rng& rng);
+
+// Pairs of particles whose surfaces are less than `gap` apart at time t (each particle streamed
+// there), per particle and counted for both: ~0.1 at gap = 1e-5 in a packing of the default cell
+// at nu = 0.50, ~3.5 at nu = 0.55, where the packing is nearly jammed.
+double near_contacts_per_sphere(const Scene& scene, std::span<const Particle> particles, double t, double gap);
 
 // Smallest gap between two particles or a particle and a wall (negative = overlap), brute force.
 double minimum_gap(const Scene& scene, const std::vector<Particle>& particles);
