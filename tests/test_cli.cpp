@@ -90,7 +90,7 @@ TEST(Cli, AnExistingRunIsNeverOverwritten) {
   EXPECT_EQ(fs::file_size(dir / "run.h5"), size);
 }
 
-// A packing close to jamming (the default cell at nu = 0.53: ~1.8 neighbours per sphere within
+// A packing close to jamming (the default cell at nu = 0.53: 1.8 neighbours per sphere within
 // 1e-5 <d>) is said in one warning line before the run, which goes on; the typical cell's is not.
 TEST(Cli, ANearlyJammedPackingIsSaidOnceAndTheRunGoesOn) {
   const std::string empty = write_file("empty-jam.ini", "");
@@ -102,6 +102,7 @@ TEST(Cli, ANearlyJammedPackingIsSaidOnceAndTheRunGoesOn) {
   EXPECT_NE(r.output.find("warning: the packed initial state at a volume fraction of 0.53 is nearly jammed"),
             std::string::npos)
       << r.output;
+  EXPECT_NE(r.output.find("run.tc = 1e-6"), std::string::npos) << r.output;  // the remedy, while the TC model is off
   EXPECT_TRUE(fs::exists(dense / "run.h5"));
   r = run_command(shearcell_bin() + " run " + empty + " --set run.duration=1e-6 --out " + typical.string());
   ASSERT_EQ(r.status, 0) << r.output;

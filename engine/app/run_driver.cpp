@@ -280,13 +280,14 @@ void install_stop_handlers() {
 
 namespace {
 
-// A new run's simulation: packed from the seed, or from another run's state (init.from), whose
-// configuration then names the file read (what the run file records).
-// A packing close to jamming starts the run in cages a few 1e-6 <d> wide: in the default cell
-// at nu = 0.53 and above it advanced by less than 1e-4 s of simulated time in 100 s (at 0.50:
-// 0.02 s in 0.25 s). Said once, before the run begins; the run goes on as asked.
-constexpr double kNearGap = 1e-5;           // <d>
-constexpr double kNearContactsWarning = 0.25;  // per sphere (0.08 at nu = 0.50, 0.45 at 0.52)
+// A packing close to jamming starts the run among clusters of spheres a few 1e-6 <d> apart, whose
+// dissipative collisions can all but stop simulated time: in the default cell (seed 1) at nu =
+// 0.54 and 0.55 the run did not reach 0.02 s in 60 s of CPU (3.3 and 3.5 neighbours per sphere
+// within 1e-5 <d>); at 0.53 (1.8) it took 2.9e6 events, 80 times as many as at 0.50 (0.08); with
+// the TC model (run.tc = 1e-6) the start at 0.55 reached it in 5 s. Said once, before the run
+// begins; the run goes on as asked.
+constexpr double kNearGap = 1e-5;             // <d>
+constexpr double kNearContactsWarning = 1.0;  // per sphere
 
 void warn_if_nearly_jammed(const Simulation& sim) {
   const double z = near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), kNearGap);
@@ -299,12 +300,15 @@ void warn_if_nearly_jammed(const Simulation& sim) {
   for (const Particle& p : sim.particles()) volume += 4.0 / 3.0 * units::pi * p.radius * p.radius * p.radius;
   const double space = sc.geometry == Geometry::periodic ? sc.box.prod() : sc.annulus_area() * (sc.y_top - sc.y_bottom_start);
   m << "shearcell: warning: the packed initial state at a volume fraction of " << volume / space
-    << " is nearly jammed (" << z
-    << " neighbours per sphere closer than " << kNearGap
-    << " <d>): the run may advance very slowly in simulated time; see cell.nu in docs/config.md\n";
+    << " is nearly jammed (" << z << " neighbours per sphere closer than " << kNearGap
+    << " <d>): the run may advance very slowly in simulated time"
+    << (sim.config().run.tc > 0.0 ? "" : " (the TC model, run.tc = 1e-6, lets such a start run)")
+    << "; docs/config.md, Dense packings\n";
   std::cerr << m.str();
 }
 
+// A new run's simulation: packed from the seed, or from another run's state (init.from), whose
+// configuration then names the file read (what the run file records).
 Simulation new_simulation(Config& config) {
   if (config.init.from.empty()) {
     Simulation sim(config);
