@@ -394,11 +394,12 @@ void draw_velocities(std::vector<Particle>& particles, double temperature, Rng& 
 double near_contacts_per_sphere(const Scene& s, std::span<const Particle> ps, double t, double gap) {
   if (ps.empty()) return 0.0;
   const bool periodic = s.geometry == Geometry::periodic;
-  std::vector<Vec3> r(ps.size());
-  for (std::size_t i = 0; i < ps.size(); ++i) r[i] = ps[i].position_at(t);
+  // Positions streamed where they are needed, not copied (at N = 10^6 a copy would be 24 MB at
+  // the start's memory peak).
+  const auto r = [&](std::size_t i) { return ps[i].position_at(t); };
   std::size_t pairs = 0;
   const auto near = [&](std::size_t i, std::size_t j) {
-    Vec3 d = r[i] - r[j];
+    Vec3 d = r(i) - r(j);
     if (periodic)
       for (int k = 0; k < 3; ++k) d[k] -= s.box[k] * std::round(d[k] / s.box[k]);
     const double reach = ps[i].radius + ps[j].radius + gap;
@@ -415,14 +416,10 @@ double near_contacts_per_sphere(const Scene& s, std::span<const Particle> ps, do
   } else {
     CellGrid grid(lo, hi, range, {periodic, periodic, periodic});
     grid.resize_particles(ps.size());
-    std::vector<std::int32_t> cell(ps.size());
-    for (std::size_t i = 0; i < ps.size(); ++i) {
-      cell[i] = grid.cell_of(r[i]);
-      grid.insert(static_cast<std::int32_t>(i), cell[i]);
-    }
+    for (std::size_t i = 0; i < ps.size(); ++i) grid.insert(static_cast<std::int32_t>(i), grid.cell_of(r(i)));
     int q[3][3], shift[3][3], nq[3];
     for (std::size_t i = 0; i < ps.size(); ++i) {
-      const std::array<int, 3> ci = grid.coords(cell[i]);
+      const std::array<int, 3> ci = grid.coords(grid.cell_of(r(i)));
       for (int a = 0; a < 3; ++a) nq[a] = grid.neighbour_axis(a, ci[a], q[a], shift[a]);
       for (int kz = 0; kz < nq[2]; ++kz)
         for (int ky = 0; ky < nq[1]; ++ky)
