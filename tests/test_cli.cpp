@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <utility>
 
 #include "tests/support/programs.hpp"
 
@@ -90,23 +91,26 @@ TEST(Cli, AnExistingRunIsNeverOverwritten) {
   EXPECT_EQ(fs::file_size(dir / "run.h5"), size);
 }
 
-// A packing close to jamming (the default cell at nu = 0.53: 1.8 neighbours per sphere within
-// 1e-5 <d>) is said in one warning line before the run, which goes on; the typical cell's is not.
+// A packing that stays close to jamming (a periodic box of 200 at nu = 0.62: ~5 neighbours per
+// sphere within 1e-5 <d>, which the second relaxation cannot open) is said in one warning line
+// before the run, which goes on; the typical cell's and a dense cell's that was opened are not.
 TEST(Cli, ANearlyJammedPackingIsSaidOnceAndTheRunGoesOn) {
   const std::string empty = write_file("empty-jam.ini", "");
-  const fs::path dense = scratch("jam53"), typical = scratch("jam40");
-  auto r = run_command(shearcell_bin() + " run " + empty + " --set cell.nu=0.53 --set run.duration=1e-6 --out " +
-                       dense.string());
+  const fs::path dense = scratch("jam62"), typical = scratch("jam40"), opened = scratch("jam55");
+  auto r = run_command(shearcell_bin() + " run " + empty +
+                       " --set cell.geometry=periodic --set particles.n=200 --set cell.nu=0.62 --set particles.epsilon=1"
+                       " --set particles.mu=0 --set run.duration=1e-6 --out " + dense.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(lines(r.output), 1) << r.output;
-  EXPECT_NE(r.output.find("warning: the packed initial state at a volume fraction of 0.53 is nearly jammed"),
+  EXPECT_NE(r.output.find("warning: the packed initial state at a volume fraction of 0.62 is nearly jammed"),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("run.tc = 1e-6"), std::string::npos) << r.output;  // the remedy, while the TC model is off
   EXPECT_TRUE(fs::exists(dense / "run.h5"));
-  r = run_command(shearcell_bin() + " run " + empty + " --set run.duration=1e-6 --out " + typical.string());
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
+  for (const auto& [dir, keys] : {std::pair{typical, std::string()}, std::pair{opened, std::string(" --set cell.nu=0.55")}}) {
+    r = run_command(shearcell_bin() + " run " + empty + keys + " --set run.duration=1e-6 --out " + dir.string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(r.output.find("warning"), std::string::npos) << keys << ": " << r.output;
+  }
 }
 
 TEST(Cli, TruncatedRunFileIsReportedInOneLine) {

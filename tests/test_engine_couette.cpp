@@ -178,6 +178,26 @@ TEST(EngineCouette, NearContactsAreEveryPairCloserThanTheGap) {
   }
 }
 
+// The default cell at nu = 0.55: the first relaxation leaves 3.5 neighbours per sphere within
+// 1e-5 <d> and the run stalls (1e7 events in < 5e-4 s, tests/test_stability_slow.cpp); the
+// packing relaxes it again with the spheres inflated by 1e-2, which leaves every gap >= 5e-3 of
+// a contact distance, and the cell flows.
+TEST(EngineCouette, ANearlyJammedPackingIsOpenedAndFlows) {
+  const Config c = parse_config_text("", {"cell.nu=0.55", "output.log_walls=none"});
+  Simulation sim(c);
+  const std::vector<Particle> ps = sim.streamed_particles();
+  EXPECT_LT(near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), kNearContactGap), kNearlyJammed);
+  double closest = 1e300;  // smallest gap relative to the contact distance
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    for (std::size_t j = i + 1; j < ps.size(); ++j) {
+      const double sigma = ps[i].radius + ps[j].radius;
+      closest = std::min(closest, ((ps[i].r - ps[j].r).norm() - sigma) / sigma);
+    }
+  EXPECT_GE(closest, 0.5 * 1e-2 * (1.0 - 1e-9));
+  sim.run_events(100000);
+  EXPECT_GT(sim.time(), 1e-3) << "100000 events should cover a flowing cell's millisecond";
+}
+
 TEST(EngineCouette, InfeasiblePackingIsRefusedWithAClearMessage) {
   const Config c = parse_config_text("", {"cell.nu=0.70", "particles.n=300", "cell.r_inner=3", "cell.r_outer=7"});
   try {

@@ -281,17 +281,13 @@ void install_stop_handlers() {
 namespace {
 
 // A packing close to jamming starts the run among clusters of spheres a few 1e-6 <d> apart, whose
-// dissipative collisions can all but stop simulated time: in the default cell (seed 1) at nu =
-// 0.54 and 0.55 the run did not reach 0.02 s in 60 s of CPU (3.3 and 3.5 neighbours per sphere
-// within 1e-5 <d>); at 0.53 (1.8) it took 2.9e6 events, 80 times as many as at 0.50 (0.08); with
-// the TC model (run.tc = 1e-6) the start at 0.55 reached it in 5 s. Said once, before the run
-// begins; the run goes on as asked.
-constexpr double kNearGap = 1e-5;             // <d>
-constexpr double kNearContactsWarning = 1.0;  // per sphere
-
+// dissipative collisions can all but stop simulated time (in the default cell at nu = 0.55 the
+// first packing did not reach 0.02 s in 60 s of CPU). The packing relaxes such a state again with
+// wider gaps (initial_particles); where that does not converge (far denser, or N > 40000), this
+// says so once before the run begins, and the run goes on as asked.
 void warn_if_nearly_jammed(const Simulation& sim) {
-  const double z = near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), kNearGap);
-  if (!(z > kNearContactsWarning)) return;
+  const double z = near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), kNearContactGap);
+  if (!(z > kNearlyJammed)) return;
   std::ostringstream m;
   m.precision(3);
   // The free particles' volume fraction (cell.nu, or what cell.height or cell.box give).
@@ -300,9 +296,11 @@ void warn_if_nearly_jammed(const Simulation& sim) {
   for (const Particle& p : sim.particles()) volume += 4.0 / 3.0 * units::pi * p.radius * p.radius * p.radius;
   const double space = sc.geometry == Geometry::periodic ? sc.box.prod() : sc.annulus_area() * (sc.y_top - sc.y_bottom_start);
   m << "shearcell: warning: the packed initial state at a volume fraction of " << volume / space
-    << " is nearly jammed (" << z << " neighbours per sphere closer than " << kNearGap
+    << " is nearly jammed (" << z << " neighbours per sphere closer than " << kNearContactGap
     << " <d>): the run may advance very slowly in simulated time"
-    << (sim.config().run.tc > 0.0 ? "" : " (the TC model, run.tc = 1e-6, lets such a start run)")
+    << (sc.geometry == Geometry::couette && !(sim.config().run.tc > 0.0)
+            ? " (the TC model, run.tc = 1e-6, lets such a start run)"
+            : "")
     << "; docs/config.md, Dense packings\n";
   std::cerr << m.str();
 }

@@ -23,7 +23,10 @@ std::vector<double> draw_diameters(const Config& c, Rng& rng) {
 
 namespace {
 
-// Hard-sphere Monte Carlo with spheres of radius f * a_i in the scene's container.
+constexpr double kMargin = 1e-6;      // the relaxation's inflation: gaps >= kMargin / 2 afterwards
+constexpr double kOpenMargin = 1e-2;  // the second relaxation's, for a nearly jammed packing
+
+// Randomised lattice sites relaxed to zero overlap (FIRE) in the scene's container.
 class Packer {
  public:
   Packer(const Scene& s, const std::vector<double>& d) : s_(s), n_(d.size()) {
@@ -115,15 +118,16 @@ class Packer {
   }
 
   // The deterministic part of relax (no random draws).
-  long minimise() {
-    const double margin = 1e-6;
+  // Relaxes the spheres inflated by 1 + margin until their overlaps are below half the margin;
+  // returns the steps taken, or after max_steps throws InputError (fail) or returns -1 with the
+  // positions wherever the relaxation got to.
+  long minimise(double margin = kMargin, long max_steps = 200000, bool fail = true) {
     const double inflate = 1.0 + margin;
     const double accept = 0.5 * margin * 2.0 * *std::min_element(radius_.begin(), radius_.end());
     std::vector<Vec3> vel(n_, Vec3::Zero()), force(n_);
     double dt = 0.02, alpha = 0.1;
     const double dt_max = 0.2;
     int positive = 0;
-    const long max_steps = 200000;
     double overlap = 0.0;
     for (long step = 0; step < max_steps; ++step) {
       overlap = forces(force, inflate);
@@ -155,12 +159,34 @@ class Packer {
         wrap_or_clamp(pos_[i], i);
       }
     }
+    if (!fail) return -1;
     std::ostringstream m;
     m.precision(3);
     m << "infeasible packing: cannot remove the overlaps at volume fraction " << target_fraction()
       << " (largest remaining overlap " << overlap << " <d> after " << max_steps
       << " relaxation steps); lower cell.nu or raise cell.height";
     throw InputError(m.str());
+  }
+
+  // A packing the relaxation left nearly jammed (more than kNearlyJammed neighbours per sphere
+  // within kNearContactGap, which happens in the default cell from nu ~ 0.53) is relaxed again
+  // from there with the spheres inflated by kOpenMargin, so that its near contacts become gaps of
+  // at least kOpenMargin / 2 of a contact distance: at nu = 0.55 (3.5 neighbours per sphere)
+  // such a start ran 0.02 s in 1e5 events where the first packing did not get there in 60 s of
+  // CPU; margins of 1e-3 to 5e-3 did not help. If that relaxation does not converge within
+  // 20000 steps and 4e7 sphere-steps (~2000 steps are needed at 0.55 with N = 2000; none is tried
+  // above N = 40000), the first packing stays. A packing that is not nearly jammed is untouched.
+  void open_gaps(std::vector<Particle>& out) {
+    for (std::size_t i = 0; i < out.size(); ++i) out[i].r = pos_[i];
+    if (!(near_contacts_per_sphere(s_, out, out.empty() ? 0.0 : out[0].t, kNearContactGap) > kNearlyJammed)) return;
+    const long budget = std::min(20000L, static_cast<long>(4e7 / static_cast<double>(n_)));
+    if (budget < 1000) return;
+    std::vector<Vec3> first = pos_;
+    if (minimise(kOpenMargin, budget, false) < 0) {
+      pos_ = std::move(first);
+      return;
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) out[i].r = pos_[i];
   }
 
   const std::vector<Vec3>& positions() const { return pos_; }
@@ -343,7 +369,7 @@ std::vector<Particle> random_packing(const Scene& scene, const std::vector<doubl
   const double spacing = packer.place_on_lattice(rng);
   packer.relax(rng, spacing);
   std::vector<Particle> out = make_particles(diameters);
-  for (std::size_t i = 0; i < out.size(); ++i) out[i].r = packer.positions()[i];
+  packer.open_gaps(out);
   return out;
 }
 
@@ -357,7 +383,7 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
   draw_velocities(out, temperature, rng);
   if (draw_obstacles) packer.set_obstacles(draw_obstacles(rng));
   packer.minimise();
-  for (std::size_t i = 0; i < out.size(); ++i) out[i].r = packer.positions()[i];
+  packer.open_gaps(out);
   return out;
 }
 

@@ -19,7 +19,8 @@ std::vector<double> draw_diameters(const Config& config, Rng& rng);
 // (its spacing shrunk until N fit), randomly displaced, then relaxed to zero overlap by FIRE
 // minimisation of spheres inflated by 1e-6. Throws InputError when the packing cannot be reached.
 // The relaxation ends where the last overlaps vanish, so close to jamming it leaves many spheres
-// almost touching (near_contacts_per_sphere; docs/config.md, cell.nu).
+// almost touching; such a packing is relaxed again with the spheres inflated by 1e-2 (gaps >=
+// 5e-3 of a contact distance) where that converges (docs/config.md, Dense packings).
 std::vector<Particle> random_packing(const Scene& scene, const std::vector<double>& diameters, Rng& rng);
 
 // A fixed sphere the packing keeps clear of (a glued particle at the start time).
@@ -49,8 +50,13 @@ void draw_velocities(std::vector<Particle>& particles, double temperature, Rng& 
 
 // Pairs of particles whose surfaces are less than `gap` apart at time t (each particle streamed
 // there), per particle and counted for both: ~0.1 at gap = 1e-5 in a packing of the default cell
-// at nu = 0.50, ~3.5 at nu = 0.55, where the packing is nearly jammed.
+// at nu = 0.50; 3.5 at nu = 0.55 after the first relaxation, which is nearly jammed there.
 double near_contacts_per_sphere(const Scene& scene, std::span<const Particle> particles, double t, double gap);
+// A packing with more than kNearlyJammed neighbours per sphere within kNearContactGap <d> is
+// nearly jammed: relaxed again with wider gaps (initial_particles), said by `shearcell run` if
+// it stays so.
+constexpr double kNearContactGap = 1e-5;
+constexpr double kNearlyJammed = 1.0;
 
 // Smallest gap between two particles or a particle and a wall (negative = overlap), brute force.
 double minimum_gap(const Scene& scene, const std::vector<Particle>& particles);
