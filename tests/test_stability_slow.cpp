@@ -80,8 +80,9 @@ TEST_P(Stability, TenMillionEvents) {
 INSTANTIATE_TEST_SUITE_P(
     Cell, Stability,
     ::testing::Values(
-        // Dense cell, slow shear (the packing at 0.55 relaxed twice, its gaps opened: docs/config.md,
-        // Dense packings; before that these 1e7 events covered less than 5e-4 s).
+        // Dense cell, slow shear. With these 100 glued particles (seed 31) the packing at 0.55
+        // stays nearly jammed (its second relaxation does not converge: docs/config.md, Dense
+        // packings), so these 1e7 events cover less than 5e-4 s: a stress test of near contacts.
         std::vector<std::string>{"cell.nu=0.55", "top.omega=1"},
         // Very inelastic, very rough walls. Without the TC model this one collapses within ~1e5
         // events: a free particle wedged between the outer wall and a glued sphere riding along it
