@@ -294,8 +294,7 @@ void warn_if_nearly_jammed(const Simulation& sim) {
   const Scene& sc = sim.scene();
   double volume = 0.0;
   for (const Particle& p : sim.particles()) volume += 4.0 / 3.0 * units::pi * p.radius * p.radius * p.radius;
-  const double space = sc.geometry == Geometry::periodic ? sc.box.prod() : sc.annulus_area() * (sc.y_top - sc.y_bottom_start);
-  m << "shearcell: warning: the packed initial state at a volume fraction of " << volume / space
+  m << "shearcell: warning: the packed initial state at a volume fraction of " << volume / sc.packing_volume()
     << " is nearly jammed (" << z << " neighbours per sphere closer than " << kNearContactGap
     << " <d>): the run may advance very slowly in simulated time"
     << (sc.geometry == Geometry::couette && !(sim.config().run.tc > 0.0)

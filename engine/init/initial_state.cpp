@@ -223,13 +223,10 @@ class Packer {
     return out;
   }
 
-  double container_volume() const {
-    return periodic_ ? s_.box.prod() : s_.annulus_area() * (s_.y_top - s_.y_bottom_start);
-  }
   double target_fraction() const {
     double vol = 0.0;
     for (double a : radius_) vol += 4.0 / 3.0 * units::pi * a * a * a;
-    return vol / container_volume();
+    return vol / s_.packing_volume();
   }
 
   void wrap_or_clamp(Vec3& p, std::size_t i) const {

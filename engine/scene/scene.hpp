@@ -32,6 +32,11 @@ struct Scene {
   double tc = 0.0;  // TC model time (s), 0 = off
 
   double annulus_area() const;      // pi (R_o^2 - R_i^2)
+  // The space a new run is packed in: the periodic box, or the annulus from the bottom wall's
+  // position at run.start_time to the top.
+  double packing_volume() const {
+    return geometry == Geometry::periodic ? box.prod() : annulus_area() * (y_top - y_bottom_start);
+  }
   double characteristic_speed() const;  // |Omega_top| (R_i + R_o)/2, for the scaled energy
   // The height of a fixed (0) or oscillating bottom wall at time t, with the engine's reduced
   // phase (a plain omega t + phase loses digits at large t); a stress-controlled wall's position
