@@ -18,6 +18,7 @@
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
+#include "engine/simulation/simulation.hpp"
 #include "engine/walls/glued_particles.hpp"
 #include "tests/support/programs.hpp"
 #include "tests/support/run_compare.hpp"
@@ -224,6 +225,34 @@ TEST(InitFromRun, ASnapshotCompressedToFiftyPerCent) {
   EXPECT_GT(pearson(y_new, y_image), 0.99) << "heights in the source's order";
   EXPECT_GE(minimum_gap(scene, s.particles), 0.0) << "no overlaps, every particle inside the cell";
   EXPECT_GE(glued_gap(s, bc.top.omega, 0.0), 0.0);
+}
+
+// The typical cell's packing compressed in height from nu = 0.40 to 0.55, as a change of height
+// does: the relaxation alone left 3.7 neighbours per sphere within 1e-5 <d> and the run stalled;
+// relax_positions opens such a result like a new packing, every gap >= 5e-3 of a contact distance.
+TEST(InitFromRun, ACompressionCloseToJammingIsOpened) {
+  Simulation loose(parse_config_text("", {}));
+  const std::vector<Particle> ps = loose.streamed_particles();
+  std::vector<double> d;
+  for (const Particle& p : ps) d.push_back(2.0 * p.radius);
+  const Scene dense = make_scene(parse_config_text("", {"cell.nu=0.55"}), d);
+  const double scale = dense.height / loose.scene().height;
+  std::vector<Vec3> r;
+  for (const Particle& p : ps) r.emplace_back(p.r.x(), p.r.y() * scale, p.r.z());
+  relax_positions(dense, d, r, {});
+  std::vector<Particle> out = ps;
+  double closest = 1e300;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i].r = r[i];
+    out[i].t = 0.0;
+  }
+  for (std::size_t i = 0; i < out.size(); ++i)
+    for (std::size_t j = i + 1; j < out.size(); ++j) {
+      const double sigma = out[i].radius + out[j].radius;
+      closest = std::min(closest, ((out[i].r - out[j].r).norm() - sigma) / sigma);
+    }
+  EXPECT_LT(near_contacts_per_sphere(dense, out, 0.0, kNearContactGap), kNearlyJammed);
+  EXPECT_GE(closest, 0.5 * 1e-2 * (1.0 - 1e-9));
 }
 
 TEST(InitFromRun, TheSameSourceAndSeedGiveTheSameRun) {

@@ -391,6 +391,10 @@ void relax_positions(const Scene& scene, const std::vector<double>& diameters, s
   packer.set_positions(std::move(positions));
   packer.set_obstacles(std::move(obstacles));
   packer.minimise();
+  // A compression close to jamming is opened like a new packing (init.from to nu = 0.55 from the
+  // typical cell: 3.7 neighbours per sphere within 1e-5 <d>, and the run stalled).
+  std::vector<Particle> spheres = make_particles(diameters);
+  packer.open_gaps(spheres);
   positions = packer.positions();
 }
 

@@ -40,8 +40,9 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
 
 // Removes the overlaps of spheres of the given diameters at `positions` (in place), kept clear of
 // the obstacles: the deterministic relaxation of initial_particles (no random draws), from these
-// positions instead of a lattice. Gaps afterwards >= 5e-7 of a contact distance. Throws
-// InputError when the overlaps cannot be removed (a volume fraction near jamming).
+// positions instead of a lattice, nearly jammed results relaxed again with wider gaps alike.
+// Gaps afterwards >= 5e-7 of a contact distance. Throws InputError when the overlaps cannot be
+// removed (a volume fraction near jamming).
 void relax_positions(const Scene& scene, const std::vector<double>& diameters, std::vector<Vec3>& positions,
                      std::vector<Obstacle> obstacles);
 
