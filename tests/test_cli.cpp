@@ -113,6 +113,32 @@ TEST(Cli, ANearlyJammedPackingIsSaidOnceAndTheRunGoesOn) {
   }
 }
 
+// The same for a state from another run: a small cell with glued particles (500 spheres between
+// R = 3 and 6, 30 glued) compressed from nu = 0.40 to 0.53 is left nearly jammed (~3.9
+// neighbours per sphere within 1e-5 <d>; the second relaxation does not converge there) and is
+// said once; compressed to 0.50 it is opened (no near contacts) and is not.
+TEST(Cli, ANearlyJammedStateFromAnotherRunIsSaidOnce) {
+  const std::string empty = write_file("empty-jam-from.ini", "");
+  const std::string cell =
+      " --set particles.n=500 --set cell.r_inner=3 --set cell.r_outer=6 --set top.glued=30 --set output.log_walls=none";
+  const fs::path source = scratch("jam-from-source"), dense = scratch("jam-from53"), fine = scratch("jam-from50");
+  auto r = run_command(shearcell_bin() + " run " + empty + cell + " --set run.duration=0.002 --out " + source.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
+  r = run_command(shearcell_bin() + " run " + empty + cell + " --set cell.nu=0.53 --set init.from=" + source.string() +
+                  " --until 0 --out " + dense.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(lines(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("warning: the initial state from init.from = "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("at a volume fraction of 0.53 is nearly jammed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("run.tc = 1e-6"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dense / "run.h5"));
+  r = run_command(shearcell_bin() + " run " + empty + cell + " --set cell.nu=0.50 --set init.from=" + source.string() +
+                  " --until 0 --out " + fine.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
+}
+
 TEST(Cli, TruncatedRunFileIsReportedInOneLine) {
   const std::string empty = write_file("empty3.ini", "");
   const fs::path dir = scratch("truncated");

@@ -283,8 +283,9 @@ namespace {
 // A packing close to jamming starts the run among clusters of spheres a few 1e-6 <d> apart, whose
 // dissipative collisions can all but stop simulated time (in the default cell at nu = 0.55 the
 // first packing did not reach 0.02 s in 60 s of CPU). The packing relaxes such a state again with
-// wider gaps (initial_particles); where that does not converge (far denser, or N > 40000), this
-// says so once before the run begins, and the run goes on as asked.
+// wider gaps (initial_particles, and relax_positions for a change of height of init.from); where
+// that does not converge (far denser, or N > 40000), or a state read from another run is nearly
+// jammed as it stands, this says so once before the run begins, and the run goes on as asked.
 void warn_if_nearly_jammed(const Simulation& sim) {
   const double z = near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), kNearContactGap);
   if (!(z > kNearlyJammed)) return;
@@ -294,7 +295,9 @@ void warn_if_nearly_jammed(const Simulation& sim) {
   const Scene& sc = sim.scene();
   double volume = 0.0;
   for (const Particle& p : sim.particles()) volume += 4.0 / 3.0 * units::pi * p.radius * p.radius * p.radius;
-  m << "shearcell: warning: the packed initial state at a volume fraction of " << volume / sc.packing_volume()
+  const std::string& from = sim.config().init.from;
+  m << "shearcell: warning: the " << (from.empty() ? "packed initial state" : "initial state from init.from = " + from)
+    << " at a volume fraction of " << volume / sc.packing_volume()
     << " is nearly jammed (" << z << " neighbours per sphere closer than " << kNearContactGap
     << " <d>): the run may advance very slowly in simulated time"
     << (sc.geometry == Geometry::couette && !(sim.config().run.tc > 0.0)
@@ -314,7 +317,9 @@ Simulation new_simulation(Config& config) {
   }
   StateFromRun start = state_from_run(config);
   config = start.config;
-  return Simulation(config, std::move(start.state));
+  Simulation sim(config, std::move(start.state));
+  warn_if_nearly_jammed(sim);
+  return sim;
 }
 
 }  // namespace
