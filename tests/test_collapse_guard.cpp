@@ -52,5 +52,32 @@ TEST(CollapseGuard, TheTcModelLetsTheSameRunGoOn) {
   EXPECT_GT(s.totals.glued_collisions, 0u);
 }
 
+// The other guard, the event rate: a small cell with glued particles (500 spheres between R = 3
+// and 6, 30 glued) compressed from nu = 0.40 to 0.53 starts nearly jammed, and its dissipative
+// collisions pile up without a single particle's intervals shrinking 1e5 times in a row: ~2e7
+// events within 2e-6 s, then more than 2^20 events within 1e-9 s. One line, status 3, naming the
+// remedy; the state written before stays the run's last checkpoint.
+TEST(CollapseGuard, AnExplodingEventRateStopsTheRunWithOneLineNamingTheRemedy) {
+  const std::string empty = testing::empty_config_file("collapse-rate");
+  const std::string cell =
+      " --set particles.n=500 --set cell.r_inner=3 --set cell.r_outer=6 --set top.glued=30"
+      " --set output.log_walls=none --set run.checkpoint_wall=0";
+  const fs::path source = testing::scratch_path("collapse", "rate-source");
+  const fs::path out = testing::scratch_path("collapse", "rate");
+  auto r = run_command(shearcell_bin() + " run " + empty + cell + " --set run.duration=0.002 --out " + source.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run_command(shearcell_bin() + " run " + empty + cell + " --set cell.nu=0.53 --set init.from=" + source.string() +
+                  " --set run.duration=0.01 --out " + out.string());
+  EXPECT_EQ(r.status, 3) << r.output;
+  // The nearly jammed start's warning, then the guard's line.
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
+  EXPECT_NE(r.output.find("warning: the initial state from init.from"), std::string::npos) << r.output;
+  const auto guard = r.output.find("inelastic collapse: ");
+  ASSERT_NE(guard, std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" events within ", guard), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("enable the TC model (run.tc", guard), std::string::npos) << r.output;
+  EXPECT_EQ(load_engine_state(CheckpointStore(out).load_newest_valid().data).time, 0.0);
+}
+
 }  // namespace
 }  // namespace shearcell

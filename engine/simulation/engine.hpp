@@ -1023,8 +1023,8 @@ class Engine final : public EngineBase {
         msg.precision(17);
         msg << "inelastic collapse: particle " << i << " collided " << streak_[i]
             << " times in a row at ever shorter intervals (last " << dt << " s, with "
-            << partner_name(partner) << ") at t = " << t << " s (event " << totals.events
-            << "); enable the TC model (run.tc) or raise the restitution";
+            << partner_name(partner) << ") at t = " << t << " s (event " << totals.events << ")"
+            << collapse_remedy();
         throw SimulationError(msg.str());
       }
     } else {
@@ -1059,10 +1059,19 @@ class Engine final : public EngineBase {
           << totals.events << "; last event of particle " << e.owner << ", "
           << (e.kind == EventKind::pair ? partner_name(e.partner) : std::string("not a pair"))
           << (shown ? "; most involved: " + who.str() : std::string()) << ")";
+      if constexpr (!Smooth) msg << collapse_remedy();
       throw SimulationError(msg.str());
     }
     rate_events_ = totals.events;
     rate_time_ = e.t;
+  }
+
+  // What the collapse guards' messages advise for a dissipative run.
+  std::string collapse_remedy() const {
+    if (!(scene_.tc > 0.0)) return "; enable the TC model (run.tc, e.g. 1e-6 s) or raise the restitution";
+    std::ostringstream m;
+    m << "; raise run.tc (now " << scene_.tc << " s) or the restitution";
+    return m.str();
   }
 
   static std::string partner_name(std::int32_t partner) {
