@@ -93,20 +93,23 @@ TEST(Cli, AnExistingRunIsNeverOverwritten) {
 
 // A packing that stays close to jamming (a periodic box of 200 at nu = 0.62: ~5 neighbours per
 // sphere within 1e-5 <d>, which the second relaxation cannot open) is said in one warning line
-// before the run, which goes on; the typical cell's and a dense cell's that was opened are not.
+// before a dissipative run, which goes on; not before an elastic, smooth run from the same
+// packing (which opens it itself), nor for the typical cell's or a dense cell's that was opened.
 TEST(Cli, ANearlyJammedPackingIsSaidOnceAndTheRunGoesOn) {
   const std::string empty = write_file("empty-jam.ini", "");
-  const fs::path dense = scratch("jam62"), typical = scratch("jam40"), opened = scratch("jam55");
-  auto r = run_command(shearcell_bin() + " run " + empty +
-                       " --set cell.geometry=periodic --set particles.n=200 --set cell.nu=0.62 --set particles.epsilon=1"
-                       " --set particles.mu=0 --set run.duration=1e-6 --out " + dense.string());
+  const fs::path dense = scratch("jam62"), elastic = scratch("jam62-elastic"), typical = scratch("jam40"),
+                 opened = scratch("jam55");
+  const std::string box = " --set cell.geometry=periodic --set particles.n=200 --set cell.nu=0.62";
+  auto r = run_command(shearcell_bin() + " run " + empty + box + " --set run.duration=1e-6 --out " + dense.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(lines(r.output), 1) << r.output;
   EXPECT_NE(r.output.find("warning: the packed initial state at a volume fraction of 0.62 is nearly jammed"),
             std::string::npos)
       << r.output;
   EXPECT_TRUE(fs::exists(dense / "run.h5"));
-  for (const auto& [dir, keys] : {std::pair{typical, std::string()}, std::pair{opened, std::string(" --set cell.nu=0.55")}}) {
+  for (const auto& [dir, keys] :
+       {std::pair{elastic, box + " --set particles.epsilon=1 --set particles.mu=0"}, std::pair{typical, std::string()},
+        std::pair{opened, std::string(" --set cell.nu=0.55")}}) {
     r = run_command(shearcell_bin() + " run " + empty + keys + " --set run.duration=1e-6 --out " + dir.string());
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_EQ(r.output.find("warning"), std::string::npos) << keys << ": " << r.output;

@@ -287,6 +287,15 @@ namespace {
 // that does not converge (far denser, or N > 40000), or a state read from another run is nearly
 // jammed as it stands, this says so once before the run begins, and the run goes on as asked.
 void warn_if_nearly_jammed(const Simulation& sim) {
+  // The stall is dissipative: elastic, smooth spheres between elastic, smooth walls (or in a
+  // periodic box) open such a start themselves (a periodic box of 200 at nu = 0.62, 5.2 near
+  // contacts per sphere: 0.01 s in 3.4e4 events).
+  const Scene& s = sim.scene();
+  bool dissipative = !s.particle_law.elastic_smooth();
+  if (s.geometry == Geometry::couette)
+    for (const ContactLaw* w : {&s.top_law, &s.bottom_law, &s.inner_law, &s.outer_law})
+      dissipative = dissipative || !w->elastic_smooth();
+  if (!dissipative) return;
   const double z = near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), kNearContactGap);
   if (!(z > kNearlyJammed)) return;
   std::ostringstream m;
