@@ -290,18 +290,17 @@ void warn_if_nearly_jammed(const Simulation& sim) {
   // The stall is dissipative: elastic, smooth spheres between elastic, smooth walls (or in a
   // periodic box) open such a start themselves (a periodic box of 200 at nu = 0.62, 5.2 near
   // contacts per sphere: 0.01 s in 3.4e4 events).
-  const Scene& s = sim.scene();
-  bool dissipative = !s.particle_law.elastic_smooth();
-  if (s.geometry == Geometry::couette)
-    for (const ContactLaw* w : {&s.top_law, &s.bottom_law, &s.inner_law, &s.outer_law})
+  const Scene& sc = sim.scene();
+  bool dissipative = !sc.particle_law.elastic_smooth();
+  if (sc.geometry == Geometry::couette)
+    for (const ContactLaw* w : {&sc.top_law, &sc.bottom_law, &sc.inner_law, &sc.outer_law})
       dissipative = dissipative || !w->elastic_smooth();
   if (!dissipative) return;
-  const double z = near_contacts_per_sphere(sim.scene(), sim.particles(), sim.time(), kNearContactGap);
+  const double z = near_contacts_per_sphere(sc, sim.particles(), sim.time(), kNearContactGap);
   if (!(z > kNearlyJammed)) return;
   std::ostringstream m;
   m.precision(3);
   // The free particles' volume fraction (cell.nu, or what cell.height or cell.box give).
-  const Scene& sc = sim.scene();
   double volume = 0.0;
   for (const Particle& p : sim.particles()) volume += 4.0 / 3.0 * units::pi * p.radius * p.radius * p.radius;
   const std::string& from = sim.config().init.from;
