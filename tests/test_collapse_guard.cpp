@@ -10,6 +10,8 @@
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/app/state_io.hpp"
+#include "engine/scene/config.hpp"
+#include "engine/scene/scene.hpp"
 #include "tests/support/programs.hpp"
 
 namespace fs = std::filesystem;
@@ -77,6 +79,36 @@ TEST(CollapseGuard, AnExplodingEventRateStopsTheRunWithOneLineNamingTheRemedy) {
   EXPECT_NE(r.output.find(" events within ", guard), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("enable the TC model (run.tc", guard), std::string::npos) << r.output;
   EXPECT_EQ(load_engine_state(CheckpointStore(out).load_newest_valid().data).time, 0.0);
+}
+
+// Which scenes can collapse at all (Scene::dissipates: the rate guard's remedy and the CLI's
+// nearly-jammed warning ask it): any contact with epsilon < 1 or mu > 0 makes a scene lose energy,
+// every wall of the Couette cell counted and none in the periodic box.
+TEST(CollapseGuard, ASceneDissipatesExactlyWhenOneOfItsContactsLosesEnergy) {
+  const std::vector<double> d(100, 1.0);
+  const auto scene = [&](std::vector<std::string> keys) { return make_scene(parse_config_text("", keys), d); };
+  const std::vector<std::string> elastic_particles{"particles.epsilon=1", "particles.mu=0"};
+  std::vector<std::string> all = elastic_particles;
+  for (const char* wall : {"top", "bottom", "inner", "outer"}) {
+    all.push_back(std::string(wall) + ".epsilon=1");
+    all.push_back(std::string(wall) + ".mu=0");
+  }
+  EXPECT_TRUE(scene({}).dissipates());
+  EXPECT_FALSE(scene(all).dissipates());
+  // Each contact alone: one lossy law in an otherwise elastic, smooth cell.
+  for (const char* law : {"particles", "top", "bottom", "inner", "outer"})
+    for (const char* loss : {".epsilon=0.9", ".mu=0.1"}) {
+      std::vector<std::string> keys = all;
+      keys.push_back(std::string(law) + loss);
+      EXPECT_TRUE(scene(keys).dissipates()) << law << loss;
+    }
+  // The periodic box has no walls: its wall laws (lossy by default) do not count.
+  std::vector<std::string> box = elastic_particles;
+  box.push_back("cell.geometry=periodic");
+  box.push_back("particles.n=100");
+  EXPECT_FALSE(scene(box).dissipates());
+  box.push_back("particles.mu=0.1");
+  EXPECT_TRUE(scene(box).dissipates());
 }
 
 }  // namespace

@@ -291,11 +291,7 @@ void warn_if_nearly_jammed(const Simulation& sim) {
   // periodic box) open such a start themselves (a periodic box of 200 at nu = 0.62, 5.2 near
   // contacts per sphere: 0.01 s in 3.4e4 events).
   const Scene& sc = sim.scene();
-  bool dissipative = !sc.particle_law.elastic_smooth();
-  if (sc.geometry == Geometry::couette)
-    for (const ContactLaw* w : {&sc.top_law, &sc.bottom_law, &sc.inner_law, &sc.outer_law})
-      dissipative = dissipative || !w->elastic_smooth();
-  if (!dissipative) return;
+  if (!sc.dissipates()) return;
   const double z = near_contacts_per_sphere(sc, sim.particles(), sim.time(), kNearContactGap);
   if (!(z > kNearlyJammed)) return;
   std::ostringstream m;

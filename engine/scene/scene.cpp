@@ -16,6 +16,13 @@ double Scene::characteristic_speed() const {
   return std::abs(top_omega) * 0.5 * (r_inner + r_outer);
 }
 
+bool Scene::dissipates() const {
+  if (!particle_law.elastic_smooth()) return true;
+  if (geometry == Geometry::periodic) return false;
+  return !(top_law.elastic_smooth() && bottom_law.elastic_smooth() && inner_law.elastic_smooth() &&
+           outer_law.elastic_smooth());
+}
+
 double solid_volume(const std::vector<double>& diameters) {
   double v = 0.0;
   for (double d : diameters) v += units::sphere_volume(d);

@@ -38,6 +38,10 @@ struct Scene {
     return geometry == Geometry::periodic ? box.prod() : annulus_area() * (y_top - y_bottom_start);
   }
   double characteristic_speed() const;  // |Omega_top| (R_i + R_o)/2, for the scaled energy
+  // Whether any contact loses energy: the particles' law, and in the Couette cell the walls'
+  // (glued contacts follow the particles' law). Elastic, smooth spheres in a periodic box, or
+  // between elastic, smooth walls, cannot collapse.
+  bool dissipates() const;
   // The height of a fixed (0) or oscillating bottom wall at time t, with the engine's reduced
   // phase (a plain omega t + phase loses digits at large t); a stress-controlled wall's position
   // is its controller's.

@@ -1059,14 +1059,15 @@ class Engine final : public EngineBase {
           << totals.events << "; last event of particle " << e.owner << ", "
           << (e.kind == EventKind::pair ? partner_name(e.partner) : std::string("not a pair"))
           << (shown ? "; most involved: " + who.str() : std::string()) << ")";
-      if constexpr (!Smooth) msg << collapse_remedy();
+      if (scene_.dissipates()) msg << collapse_remedy();
       throw SimulationError(msg.str());
     }
     rate_events_ = totals.events;
     rate_time_ = e.t;
   }
 
-  // What the collapse guards' messages advise for a dissipative run.
+  // What the collapse guards' messages advise for a dissipative run (the TC model acts on wall
+  // and glued contacts too, so elastic, smooth particles between dissipative walls get it).
   std::string collapse_remedy() const {
     if (!(scene_.tc > 0.0)) return "; enable the TC model (run.tc, e.g. 1e-6 s) or raise the restitution";
     std::ostringstream m;
