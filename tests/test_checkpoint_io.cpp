@@ -17,20 +17,14 @@
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/h5.hpp"
 #include "engine/core/error.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace shearcell;
 
 namespace {
 
-fs::path test_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::path(::testing::TempDir()) / "shearcell_test_checkpoint_io" /
-                 (std::string(info->test_suite_name()) + "." + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path test_dir() { return shearcell::testing::per_test_dir("shearcell_test_checkpoint_io"); }
 
 template <class F> std::string file_error(F&& f) {
   try {

@@ -19,12 +19,7 @@ namespace {
 using testing::run_command;
 using testing::shearcell_bin;
 
-fs::path scratch(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("shearcell-cli-" + std::to_string(::getpid())) / name;
-  fs::remove_all(p);
-  fs::create_directories(p.parent_path());
-  return p;
-}
+fs::path scratch(const std::string& name) { return testing::scratch_path("cli", name); }
 
 std::string write_file(const std::string& name, const std::string& text) {
   const fs::path p = scratch(name);

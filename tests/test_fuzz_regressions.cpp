@@ -19,20 +19,14 @@
 #include "engine/core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace shearcell;
 
 namespace {
 
-fs::path test_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::path(::testing::TempDir()) / "shearcell_test_fuzz_regressions" /
-                 (std::string(info->test_suite_name()) + "." + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path test_dir() { return shearcell::testing::per_test_dir("shearcell_test_fuzz_regressions"); }
 
 template <class E, class F> std::string error_of(F&& f) {
   try {

@@ -10,6 +10,7 @@
 
 #include "checkpoints/h5.hpp"
 #include "engine/core/error.hpp"
+#include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;
 using namespace shearcell;
@@ -17,13 +18,7 @@ using namespace shearcell;
 namespace {
 
 // A fresh directory per test, under the test temp dir.
-fs::path test_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::path(::testing::TempDir()) / "shearcell_test_h5" / (std::string(info->test_suite_name()) + "." + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path test_dir() { return shearcell::testing::per_test_dir("shearcell_test_h5"); }
 
 // The message of the FileError that f throws (fails the test if it throws nothing or another type).
 template <class F> std::string file_error(F&& f) {

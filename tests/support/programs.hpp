@@ -9,6 +9,8 @@
 #include <fstream>
 #include <string>
 
+#include "tests/support/scratch.hpp"
+
 namespace shearcell::testing {
 
 struct CommandResult {
@@ -28,10 +30,12 @@ inline CommandResult run_command(const std::string& cmd) {
   return r;
 }
 
-// A fresh path TMP/shearcell-<suite>-<pid>/<name> (removed if it exists; its parent made).
+// A fresh path TMP/shearcell-<suite>-<pid>/<name> (removed if it exists; its parent made, and
+// removed when the process exits with every test passed: scratch.hpp).
 inline std::filesystem::path scratch_path(const std::string& suite, const std::string& name) {
-  const std::filesystem::path p =
-      std::filesystem::temp_directory_path() / ("shearcell-" + suite + "-" + std::to_string(::getpid())) / name;
+  const std::filesystem::path root =
+      remove_at_exit(std::filesystem::temp_directory_path() / ("shearcell-" + suite + "-" + std::to_string(::getpid())));
+  const std::filesystem::path p = root / name;
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p.parent_path());
   return p;
