@@ -1,7 +1,8 @@
 // The pair kernels (engine/dynamics/pair_scan.hpp): the AVX2 and AVX-512 kernels against the scalar
 // reference bit for bit on random and edge-case candidate lists, both against an independent per-pair
 // computation with flight::pair_contact, and whole runs with either kernel against each other;
-// the shell rebuild's neighbour search (find_shells) AVX-512 against scalar and long double.
+// the shell rebuild's neighbour search (find_shells) AVX-512 against scalar and long double; the
+// gathering of runs of grid cells (gather_cell_runs) against the rows read one by one.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -265,8 +266,63 @@ TEST(PairScan, ShellSearchKernelsAgreeAndMatchTheDistances) {
   EXPECT_GT(out_of_reach, 5000);
 }
 
+// Runs of three cells gathered at once against the rows read entry by entry: every count from 0
+// to the capacity in each of the three rows (random ids, and garbage in the slots past a count),
+// up to nine runs anywhere in the rows, with and without image codes; exactly the expected
+// entries in order, and nothing written beyond the 16 slots past them.
+TEST(PairScan, CellRunsGatherExactlyTheirRowsMembersInOrder) {
+  KernelScope scope;
+  std::mt19937_64 rng(17);
+  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx512}) {
+    if (!cpu_has(kernel)) continue;
+    set_pair_kernel(kernel);
+    for (const int cap : {4, 8, 16}) {
+      ASSERT_TRUE(cell_runs_fit(cap));
+      const int cells = 40;
+      std::vector<std::int32_t> rows(static_cast<std::size_t>(cells * cap));
+      std::vector<std::uint32_t> counts(static_cast<std::size_t>(cells));
+      int checked = 0;
+      for (int c0 = 0; c0 <= cap; ++c0)
+        for (int c1 = 0; c1 <= cap; ++c1)
+          for (int c2 = 0; c2 <= cap; ++c2, ++checked) {
+            for (auto& id : rows) id = static_cast<std::int32_t>(rng() % (1u << 24));
+            for (auto& n : counts) n = static_cast<std::uint32_t>(rng() % static_cast<unsigned>(cap + 1));
+            CellRuns runs{rows.data(), counts.data(), cap, 0, static_cast<int>(1 + rng() % 9), {}, {}};
+            const bool coded = rng() % 2 == 0;
+            if (coded) runs.shift = kImageBits;
+            for (int k = 0; k < runs.n; ++k) {
+              runs.first[k] = static_cast<std::int32_t>(rng() % static_cast<unsigned>(cells - 2));
+              runs.code[k] = coded ? static_cast<std::uint32_t>(rng() % 64) : 0u;
+            }
+            // The counts under test in the first run.
+            counts[static_cast<std::size_t>(runs.first[0])] = static_cast<std::uint32_t>(c0);
+            counts[static_cast<std::size_t>(runs.first[0]) + 1] = static_cast<std::uint32_t>(c1);
+            counts[static_cast<std::size_t>(runs.first[0]) + 2] = static_cast<std::uint32_t>(c2);
+            std::vector<std::uint32_t> expected;
+            for (int k = 0; k < runs.n; ++k)
+              for (int c = runs.first[k]; c < runs.first[k] + 3; ++c)
+                for (std::uint32_t m = 0; m < counts[static_cast<std::size_t>(c)]; ++m)
+                  expected.push_back(static_cast<std::uint32_t>(rows[static_cast<std::size_t>(c * cap) + m])
+                                         << (coded ? kImageBits : 0) |
+                                     runs.code[k]);
+            constexpr std::uint32_t kGuard = 0xdeadbeefu;
+            std::vector<std::uint32_t> out(expected.size() + 16 + 8, kGuard);
+            const int n = gather_cell_runs(runs, out.data());
+            ASSERT_EQ(n, static_cast<int>(expected.size())) << cap << " " << c0 << c1 << c2;
+            ASSERT_TRUE(std::equal(expected.begin(), expected.end(), out.begin())) << cap << " " << c0 << c1 << c2;
+            for (std::size_t k = expected.size() + 16; k < out.size(); ++k) ASSERT_EQ(out[k], kGuard) << k;
+            std::vector<std::uint32_t> ref(expected.size() + 1, kGuard);
+            ASSERT_EQ(gather_cell_runs_scalar(runs, ref.data()), n);
+            ASSERT_TRUE(std::equal(expected.begin(), expected.end(), ref.begin()));
+            ASSERT_EQ(ref.back(), kGuard);
+          }
+      EXPECT_EQ(checked, (cap + 1) * (cap + 1) * (cap + 1));
+    }
+  }
+}
+
 // Whole runs with either kernel: the same trajectory, bit for bit (periodic polydisperse; the
-// Couette cell with glued particles and the oscillating bottom).
+// Couette cell with glued particles and the oscillating bottom; the periodic cell lists).
 void expect_same_run(const Config& config, std::uint64_t events) {
   if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
   KernelScope scope;
@@ -300,6 +356,10 @@ TEST(PairScan, WholeRunsAreTheSameWithEitherKernel) {
   expect_same_run(parse_config_text("", {"run.seed=9", "top.glued=100", "bottom.mode=oscillating",
                                          "bottom.amplitude=0.5"}),
                   60000);
+  // The periodic cell lists, with images (the AVX-512 kernel gathers runs of cells there).
+  set_neighbour_scheme(NeighbourScheme::cells);
+  expect_same_run(parse_config_text("", {"cell.geometry=periodic", "particles.n=200", "run.seed=3"}), 40000);
+  set_neighbour_scheme(NeighbourScheme::automatic);
 }
 
 // The comparison switches are inputs too: an unknown value is one line and exit status 2, not a

@@ -337,6 +337,48 @@ __attribute__((target("avx512f,avx512vl"))) int find_shells_avx512(const ShellCe
   }
   return n;
 }
+
+// Rows of 4 (a run is 12 entries, one masked load) or 8 (16 + 8): the real entries of each row
+// picked by a mask from the counts, compressed to the front of a register, stored whole.
+// Coded: entries (id << shift | code), else the ids as they are (shift and codes 0).
+template <int Cap, bool Coded>
+__attribute__((target("avx512f,avx512vl"))) int gather_cell_runs_avx512(const CellRuns& r, std::uint32_t* out) {
+  const __m128i shift = _mm_cvtsi32_si128(r.shift);
+  int n = 0;
+  for (int k = 0; k < r.n; ++k) {
+    const std::int32_t* rows = r.rows + static_cast<std::ptrdiff_t>(r.first[k]) * Cap;
+    const std::uint32_t* counts = r.counts + r.first[k];
+    const unsigned c0 = counts[0], c1 = counts[1], c2 = counts[2];
+    const __m512i code = _mm512_set1_epi32(static_cast<int>(r.code[k]));
+    if constexpr (Cap == 4) {
+      const __m512i a = _mm512_maskz_loadu_epi32(0x0FFF, rows);
+      const auto m = static_cast<__mmask16>(((1u << c0) - 1u) | ((1u << c1) - 1u) << 4 | ((1u << c2) - 1u) << 8);
+      const __m512i e = _mm512_maskz_compress_epi32(m, a);
+      _mm512_storeu_si512(out + n, Coded ? _mm512_or_si512(_mm512_sll_epi32(e, shift), code) : e);
+    } else if constexpr (Cap == 16) {
+      int at = n;
+      for (int row = 0; row < 3; ++row) {
+        const unsigned c = counts[row];
+        const __m512i e = _mm512_maskz_compress_epi32(static_cast<__mmask16>((1u << c) - 1u),
+                                                      _mm512_loadu_si512(rows + 16 * row));
+        _mm512_storeu_si512(out + at, Coded ? _mm512_or_si512(_mm512_sll_epi32(e, shift), code) : e);
+        at += static_cast<int>(c);
+      }
+    } else {
+      const __m512i a = _mm512_loadu_si512(rows);
+      const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows + 16));
+      const auto ma = static_cast<__mmask16>(((1u << c0) - 1u) | ((1u << c1) - 1u) << 8);
+      const auto mb = static_cast<__mmask8>((1u << c2) - 1u);
+      const __m512i ea = _mm512_maskz_compress_epi32(ma, a);
+      const __m256i eb = _mm256_maskz_compress_epi32(mb, b);
+      _mm512_storeu_si512(out + n, Coded ? _mm512_or_si512(_mm512_sll_epi32(ea, shift), code) : ea);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + n + c0 + c1),
+                          Coded ? _mm256_or_si256(_mm256_sll_epi32(eb, shift), _mm512_castsi512_si256(code)) : eb);
+    }
+    n += static_cast<int>(c0 + c1 + c2);
+  }
+  return n;
+}
 #endif
 
 }  // namespace
@@ -448,6 +490,28 @@ int find_shells(const ShellCentre* centres, const ShellCandidates& c, std::uint3
   if (kernel_in_use() == PairKernel::avx512) return find_shells_avx512(centres, c, out);
 #endif
   return find_shells_scalar(centres, c, out);
+}
+
+int gather_cell_runs_scalar(const CellRuns& r, std::uint32_t* out) {
+  int n = 0;
+  for (int k = 0; k < r.n; ++k)
+    for (std::int32_t c = r.first[k]; c < r.first[k] + 3; ++c) {
+      const std::int32_t* row = r.rows + static_cast<std::ptrdiff_t>(c) * r.cap;
+      for (std::uint32_t m = 0; m < r.counts[c]; ++m) out[n++] = static_cast<std::uint32_t>(row[m]) << r.shift | r.code[k];
+    }
+  return n;
+}
+
+int gather_cell_runs(const CellRuns& r, std::uint32_t* out) {
+#if defined(__x86_64__)
+  if (kernel_in_use() == PairKernel::avx512) {
+    const bool coded = r.shift != 0;
+    if (r.cap == 4) return coded ? gather_cell_runs_avx512<4, true>(r, out) : gather_cell_runs_avx512<4, false>(r, out);
+    if (r.cap == 8) return coded ? gather_cell_runs_avx512<8, true>(r, out) : gather_cell_runs_avx512<8, false>(r, out);
+    if (r.cap == 16) return coded ? gather_cell_runs_avx512<16, true>(r, out) : gather_cell_runs_avx512<16, false>(r, out);
+  }
+#endif
+  return gather_cell_runs_scalar(r, out);
 }
 
 template PairHit scan_pairs<true>(const Particle*, const Particle&, const PairCandidates&);

@@ -90,6 +90,28 @@ int find_shells(const ShellCentre* centres, const ShellCandidates& c, std::uint3
 // The reference, whatever pair_kernel() says.
 int find_shells_scalar(const ShellCentre* centres, const ShellCandidates& c, std::uint32_t* out);
 
+// Runs of three consecutive grid cells along x, whose members a prediction or a shell rebuild
+// gathers as entries (id << shift | code): pair_scan's entries, each run's code its image. Cell
+// c's row (CellMembers: `cap` entries, the first counts[c] its particles) starts at rows + c * cap.
+struct CellRuns {
+  const std::int32_t* rows;
+  const std::uint32_t* counts;
+  int cap;
+  int shift;
+  int n;                     // runs, at most 9
+  std::int32_t first[9];     // each run's first cell
+  std::uint32_t code[9];
+};
+// The runs' entries appended to out in order (run by run, cell by cell, row order); returns how
+// many. With shift 0 the entries are the ids (the codes must be 0). Writes up to 16 entries past
+// them (out needs that room). For the AVX-512 kernel (pair_kernel() == avx512) and rows of
+// cell_runs_fit entries: the real entries of a row picked by a mask from its count and compressed
+// in a register (otherwise as the reference).
+int gather_cell_runs(const CellRuns& runs, std::uint32_t* out);
+inline bool cell_runs_fit(int cap) { return cap == 4 || cap == 8 || cap == 16; }
+// The reference (writes only the entries it appends).
+int gather_cell_runs_scalar(const CellRuns& runs, std::uint32_t* out);
+
 // The reference kernel, whatever pair_kernel() says.
 template <bool Periodic>
 PairHit scan_pairs_scalar(const Particle* particles, const Particle& a, const PairCandidates& c);

@@ -24,6 +24,8 @@ class CellMembers {
   }
   int capacity() const { return capacity_; }
   int count(std::int32_t cell) const { return static_cast<int>(count_[static_cast<std::size_t>(cell)]); }
+  // The counts of `cell` and the cells after it.
+  const std::uint32_t* counts(std::int32_t cell) const { return count_.data() + cell; }
   // The row of a cell: capacity() readable entries, the first count(cell) its particles.
   const std::int32_t* row(std::int32_t cell) const {
     return slots_.data() + static_cast<std::size_t>(cell) * static_cast<std::size_t>(capacity_);

@@ -338,33 +338,46 @@ class Engine final : public EngineBase {
     const Particle* const ps = particles.data();
     // Whole rows are copied (capacity entries, count of them real): no branch per particle.
     const int cap = members_.capacity();
-    if (cand_.size() < static_cast<std::size_t>(27 * cap)) cand_.resize(static_cast<std::size_t>(27 * cap));
+    // (16 slots more for the runs' whole-register stores.)
+    if (cand_.size() < static_cast<std::size_t>(27 * cap + 16)) cand_.resize(static_cast<std::size_t>(27 * cap + 16));
     std::uint32_t* const out = cand_.data();
     int n_cand = 0;
-    for (int kz = 0; kz < nz; ++kz)
-      for (int ky = 0; ky < ny; ++ky) {
-        const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
-        for (int kx = 0; kx < nx; ++kx) {
-          const std::int32_t cell = row + qx[kx];
-          const std::int32_t* src = members_.row(cell);
-          std::uint32_t* dst = out + n_cand;
-          // The first four always (one vector move; cells hold about one particle), the rest
-          // only for a fuller cell.
-          const int count = members_.count(cell);
-          const int copy = count <= 4 ? 4 : cap;
-          if constexpr (Periodic) {
-            const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
-            for (int k = 0; k < 4; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
-            for (int k = 4; k < copy; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
-          } else {
-            for (int k = 0; k < 4; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
-            for (int k = 4; k < copy; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
-          }
-          if (gather_)
-            for (int k = 0; k < count; ++k) __builtin_prefetch(ps + src[k]);
-          n_cand += count;
+    // Three cells in a row along x, in one image (no wrap among them): the rows gathered a run at
+    // a time (gather_cell_runs), in the same order.
+    if (runs_ && !gather_ && cell_runs_fit(cap) && consecutive(nx, qx, sx)) {
+      CellRuns runs{members_.row(0), members_.counts(0), cap, Periodic ? kImageBits : 0, ny * nz, {}, {}};
+      for (int kz = 0, k = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky, ++k) {
+          runs.first[k] = dim_x * qy[ky] + dim_xy * qz[kz] + qx[0];
+          runs.code[k] = Periodic ? image_code(sx[0], sy[ky], sz[kz]) : 0u;
         }
-      }
+      n_cand = gather_cell_runs(runs, out);
+    } else {
+      for (int kz = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky) {
+          const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
+          for (int kx = 0; kx < nx; ++kx) {
+            const std::int32_t cell = row + qx[kx];
+            const std::int32_t* src = members_.row(cell);
+            std::uint32_t* dst = out + n_cand;
+            // The first four always (one vector move; cells hold about one particle), the rest
+            // only for a fuller cell.
+            const int count = members_.count(cell);
+            const int copy = count <= 4 ? 4 : cap;
+            if constexpr (Periodic) {
+              const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
+              for (int k = 0; k < 4; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
+              for (int k = 4; k < copy; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
+            } else {
+              for (int k = 0; k < 4; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
+              for (int k = 4; k < copy; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
+            }
+            if (gather_)
+              for (int k = 0; k < count; ++k) __builtin_prefetch(ps + src[k]);
+            n_cand += count;
+          }
+        }
+    }
     // The particle itself is among them (its own cell, no image): a pair at zero separation and
     // zero relative velocity is no approach, so the kernel never returns it.
     const PairHit hit = scan_pairs<Periodic>(ps, a, PairCandidates{out, n_cand, {box_[0], box_[1], box_[2]}});
@@ -691,8 +704,9 @@ class Engine final : public EngineBase {
     const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
     const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
     const double reach0 = ci.radius + 2.0 * shell_ + 1e-9;  // a margin of 1e-9 <d> for round-off
-    // Four slots more: rows are copied four at a time even where the last cell holds fewer.
-    const std::size_t need = static_cast<std::size_t>(27 * members_.capacity() + 4);
+    // 16 slots more: rows are copied four at a time even where the last cell holds fewer, and
+    // runs of cells are stored whole registers at a time.
+    const std::size_t need = static_cast<std::size_t>(27 * members_.capacity() + 16);
     if (found_.size() < need) found_.resize(need);
     if constexpr (Gather) for_cells_about(lists_.cell(i), [this](std::int32_t cell) { members_.prefetch(cell); });
     // The candidates: the 27 cells' members, each entry with its cell's image code. Every row has
@@ -700,19 +714,30 @@ class Engine final : public EngineBase {
     // overwrite the surplus): no loop exit to mispredict per cell, which holds ~2.6 particles.
     std::uint32_t* cand = found_.data();
     int m = 0;
-    for (int kz = 0; kz < nz; ++kz)
-      for (int ky = 0; ky < ny; ++ky)
-        for (int kx = 0; kx < nx; ++kx) {
-          const std::int32_t cell = grid_.index(qx[kx], qy[ky], qz[kz]);
-          const std::int32_t* row = members_.row(cell);
-          const int count = members_.count(cell);
-          const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
-          for (int k = 0; k < 4; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
-          for (int k = 4; k < count; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
-          if constexpr (Gather)
-            for (int k = 0; k < count; ++k) lists_.prefetch_centre(row[k]);
-          m += count;
+    if (!Gather && runs_ && cell_runs_fit(members_.capacity()) && consecutive(nx, qx, sx)) {
+      // Three cells in a row along x, in one image: a run at a time (gather_cell_runs), in order.
+      CellRuns runs{members_.row(0), members_.counts(0), members_.capacity(), kImageBits, ny * nz, {}, {}};
+      for (int kz = 0, k = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky, ++k) {
+          runs.first[k] = grid_.index(qx[0], qy[ky], qz[kz]);
+          runs.code[k] = image_code(sx[0], sy[ky], sz[kz]);
         }
+      m = gather_cell_runs(runs, cand);
+    } else {
+      for (int kz = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky)
+          for (int kx = 0; kx < nx; ++kx) {
+            const std::int32_t cell = grid_.index(qx[kx], qy[ky], qz[kz]);
+            const std::int32_t* row = members_.row(cell);
+            const int count = members_.count(cell);
+            const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
+            for (int k = 0; k < 4; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
+            for (int k = 4; k < count; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
+            if constexpr (Gather)
+              for (int k = 0; k < count; ++k) lists_.prefetch_centre(row[k]);
+            m += count;
+          }
+    }
     const ShellCandidates sc{cand, m, {ci.c[0], ci.c[1], ci.c[2]}, {box_[0], box_[1], box_[2]}, reach0, i, only_above,
                              NeighbourLists::stride()};
     const int n = find_shells(lists_.centres(), sc, cand);
@@ -1081,8 +1106,17 @@ class Engine final : public EngineBase {
     return "glued particle " + std::to_string(-5 - partner);
   }
 
+  // Whether three consecutive cells along x, in one image, are one run (neighbour_axis's
+  // cells and images along x).
+  static bool consecutive(int nx, const int* qx, const int* sx) {
+    return nx == 3 && qx[1] == qx[0] + 1 && qx[2] == qx[1] + 1 && sx[0] == sx[1] && sx[1] == sx[2];
+  }
+
   // The pair loop's candidates (pair_scan.hpp entries).
   std::vector<std::uint32_t> cand_;
+  // Runs of three cells gathered at once (gather_cell_run: the AVX-512 kernel; the others copy
+  // cell by cell as before). The candidates and their order are the same either way.
+  bool runs_ = pair_kernel() == PairKernel::avx512;
   // Prefetch while gathering: the particle array exceeds what the caches hold.
   bool gather_ = false;
 
