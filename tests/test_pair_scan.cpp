@@ -322,7 +322,8 @@ TEST(PairScan, CellRunsGatherExactlyTheirRowsMembersInOrder) {
 }
 
 // Whole runs with either kernel: the same trajectory, bit for bit (periodic polydisperse; the
-// Couette cell with glued particles and the oscillating bottom; the periodic cell lists).
+// Couette cell with glued particles and the oscillating bottom; both in boxes beyond the caches;
+// the periodic cell lists).
 void expect_same_run(const Config& config, std::uint64_t events) {
   if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
   KernelScope scope;
@@ -355,6 +356,13 @@ TEST(PairScan, WholeRunsAreTheSameWithEitherKernel) {
                   60000);
   expect_same_run(parse_config_text("", {"run.seed=9", "top.glued=100", "bottom.mode=oscillating",
                                          "bottom.amplitude=0.5"}),
+                  60000);
+  // Boxes beyond the caches (N > 8192: prefetching, the look-ahead), periodic and Couette.
+  expect_same_run(parse_config_text("", {"cell.geometry=periodic", "particles.n=10000", "run.seed=4",
+                                         "particles.epsilon=1", "particles.mu=0"}),
+                  60000);
+  expect_same_run(parse_config_text("", {"run.seed=6", "particles.n=10000", "cell.r_inner=10", "cell.r_outer=22",
+                                         "bottom.mode=oscillating", "bottom.amplitude=0.5"}),
                   60000);
   // The periodic cell lists, with images (the AVX-512 kernel gathers runs of cells there).
   set_neighbour_scheme(NeighbourScheme::cells);

@@ -344,7 +344,7 @@ class Engine final : public EngineBase {
     int n_cand = 0;
     // Three cells in a row along x, in one image (no wrap among them): the rows gathered a run at
     // a time (gather_cell_runs), in the same order.
-    if (runs_ && !gather_ && cell_runs_fit(cap) && consecutive(nx, qx, sx)) {
+    if (runs_ && cell_runs_fit(cap) && consecutive(nx, qx, sx)) {
       CellRuns runs{members_.row(0), members_.counts(0), cap, Periodic ? kImageBits : 0, ny * nz, {}, {}};
       for (int kz = 0, k = 0; kz < nz; ++kz)
         for (int ky = 0; ky < ny; ++ky, ++k) {
@@ -352,6 +352,8 @@ class Engine final : public EngineBase {
           runs.code[k] = Periodic ? image_code(sx[0], sy[ky], sz[kz]) : 0u;
         }
       n_cand = gather_cell_runs(runs, out);
+      if (gather_)
+        for (int k = 0; k < n_cand; ++k) __builtin_prefetch(ps + (Periodic ? out[k] >> kImageBits : out[k]));
     } else {
       for (int kz = 0; kz < nz; ++kz)
         for (int ky = 0; ky < ny; ++ky) {
@@ -714,7 +716,7 @@ class Engine final : public EngineBase {
     // overwrite the surplus): no loop exit to mispredict per cell, which holds ~2.6 particles.
     std::uint32_t* cand = found_.data();
     int m = 0;
-    if (!Gather && runs_ && cell_runs_fit(members_.capacity()) && consecutive(nx, qx, sx)) {
+    if (runs_ && cell_runs_fit(members_.capacity()) && consecutive(nx, qx, sx)) {
       // Three cells in a row along x, in one image: a run at a time (gather_cell_runs), in order.
       CellRuns runs{members_.row(0), members_.counts(0), members_.capacity(), kImageBits, ny * nz, {}, {}};
       for (int kz = 0, k = 0; kz < nz; ++kz)
@@ -723,6 +725,8 @@ class Engine final : public EngineBase {
           runs.code[k] = image_code(sx[0], sy[ky], sz[kz]);
         }
       m = gather_cell_runs(runs, cand);
+      if constexpr (Gather)
+        for (int k = 0; k < m; ++k) lists_.prefetch_centre(static_cast<std::int32_t>(cand[k] >> kImageBits));
     } else {
       for (int kz = 0; kz < nz; ++kz)
         for (int ky = 0; ky < ny; ++ky)
