@@ -338,8 +338,9 @@ __attribute__((target("avx512f,avx512vl"))) int find_shells_avx512(const ShellCe
   return n;
 }
 
-// Rows of 4 (a run is 12 entries, one masked load) or 8 (16 + 8): the real entries of each row
-// picked by a mask from the counts, compressed to the front of a register, stored whole.
+// Rows of 4 (a run is 12 entries, one masked load), 8 (16 + 8) or 16 (three loads): the real
+// entries of each row picked by a mask from the counts, compressed to the front of a register,
+// stored whole.
 // Coded: entries (id << shift | code), else the ids as they are (shift and codes 0).
 template <int Cap, bool Coded>
 __attribute__((target("avx512f,avx512vl"))) int gather_cell_runs_avx512(const CellRuns& r, std::uint32_t* out) {

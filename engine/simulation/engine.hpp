@@ -345,13 +345,7 @@ class Engine final : public EngineBase {
     // Three cells in a row along x, in one image (no wrap among them): the rows gathered a run at
     // a time (gather_cell_runs), in the same order.
     if (runs_ && cell_runs_fit(cap) && consecutive(nx, qx, sx)) {
-      CellRuns runs{members_.row(0), members_.counts(0), cap, Periodic ? kImageBits : 0, ny * nz, {}, {}};
-      for (int kz = 0, k = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky, ++k) {
-          runs.first[k] = dim_x * qy[ky] + dim_xy * qz[kz] + qx[0];
-          runs.code[k] = Periodic ? image_code(sx[0], sy[ky], sz[kz]) : 0u;
-        }
-      n_cand = gather_cell_runs(runs, out);
+      n_cand = gather_cell_runs(cell_runs(qx, qy, qz, sx, sy, sz, ny, nz, Periodic ? kImageBits : 0), out);
       if (gather_)
         for (int k = 0; k < n_cand; ++k) __builtin_prefetch(ps + (Periodic ? out[k] >> kImageBits : out[k]));
     } else {
@@ -718,13 +712,7 @@ class Engine final : public EngineBase {
     int m = 0;
     if (runs_ && cell_runs_fit(members_.capacity()) && consecutive(nx, qx, sx)) {
       // Three cells in a row along x, in one image: a run at a time (gather_cell_runs), in order.
-      CellRuns runs{members_.row(0), members_.counts(0), members_.capacity(), kImageBits, ny * nz, {}, {}};
-      for (int kz = 0, k = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky, ++k) {
-          runs.first[k] = grid_.index(qx[0], qy[ky], qz[kz]);
-          runs.code[k] = image_code(sx[0], sy[ky], sz[kz]);
-        }
-      m = gather_cell_runs(runs, cand);
+      m = gather_cell_runs(cell_runs(qx, qy, qz, sx, sy, sz, ny, nz, kImageBits), cand);
       if constexpr (Gather)
         for (int k = 0; k < m; ++k) lists_.prefetch_centre(static_cast<std::int32_t>(cand[k] >> kImageBits));
     } else {
@@ -1115,10 +1103,22 @@ class Engine final : public EngineBase {
   static bool consecutive(int nx, const int* qx, const int* sx) {
     return nx == 3 && qx[1] == qx[0] + 1 && qx[2] == qx[1] + 1 && sx[0] == sx[1] && sx[1] == sx[2];
   }
+  // The runs of the cells about a cell (neighbour_axis's cells and images; `consecutive` holds
+  // along x): each run's first cell and, with a shift, its image code.
+  CellRuns cell_runs(const int* qx, const int* qy, const int* qz, const int* sx, const int* sy, const int* sz, int ny,
+                     int nz, int shift) const {
+    CellRuns runs{members_.row(0), members_.counts(0), members_.capacity(), shift, ny * nz, {}, {}};
+    for (int kz = 0, k = 0; kz < nz; ++kz)
+      for (int ky = 0; ky < ny; ++ky, ++k) {
+        runs.first[k] = grid_.index(qx[0], qy[ky], qz[kz]);
+        runs.code[k] = shift ? image_code(sx[0], sy[ky], sz[kz]) : 0u;
+      }
+    return runs;
+  }
 
   // The pair loop's candidates (pair_scan.hpp entries).
   std::vector<std::uint32_t> cand_;
-  // Runs of three cells gathered at once (gather_cell_run: the AVX-512 kernel; the others copy
+  // Runs of three cells gathered at once (gather_cell_runs: the AVX-512 kernel; the others copy
   // cell by cell as before). The candidates and their order are the same either way.
   bool runs_ = pair_kernel() == PairKernel::avx512;
   // Prefetch while gathering: the particle array exceeds what the caches hold.
