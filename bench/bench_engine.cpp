@@ -1,7 +1,8 @@
 // Cost of the engine's hot parts and whole-run throughput (the performance issue; results and the
 // goals they are measured against: docs/performance.md).
 //  - the collision rule: rough Walton pair, lean elastic smooth pair, particle against a surface;
-//  - pair prediction: flight::pair_contact on random pairs from neighbouring cells;
+//  - pair prediction: flight::pair_contact on random pairs from neighbouring cells; gathering the
+//    27 cells' members in runs of three (gather_cell_runs, AVX-512 and the scalar reference);
 //  - the event queue: set/top on N = 2e3, 3e4, 1e6 with random times (a "hold" model: the top
 //    particle and one random other particle get new events, as after a pair collision);
 //  - whole runs: collisions/s and events/s of the periodic elastic monodisperse hard-sphere scene
@@ -27,6 +28,7 @@
 #include "engine/core/rng.hpp"
 #include "engine/core/units.hpp"
 #include "engine/dynamics/free_flight.hpp"
+#include "engine/dynamics/pair_scan.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scheduler/calendar_queue.hpp"
@@ -151,6 +153,51 @@ void BM_PairContact(benchmark::State& state) {
   state.counters["hit"] = static_cast<double>(hits) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_PairContact);
+
+// A prediction's candidates from nine runs of three cells (rows of 8, the typical cell's
+// capacity; ~1.3 particles per cell, as there), the runs' cells random in a grid of 8192 cells
+// (within the caches): Arg(0) the scalar reference, Arg(1) the AVX-512 kernel. Items: runs.
+void BM_GatherCellRuns(benchmark::State& state) {
+  const PairKernel kernel = state.range(0) == 0 ? PairKernel::scalar : PairKernel::avx512;
+  if (!cpu_has(kernel)) {
+    state.SkipWithError("this CPU has no AVX-512");
+    return;
+  }
+  const PairKernel saved = pair_kernel();
+  set_pair_kernel(kernel);
+  constexpr int cells = 8192, cap = 8;
+  Rng rng(13);
+  std::vector<std::int32_t> rows(static_cast<std::size_t>(cells * cap));
+  std::vector<std::uint32_t> counts(cells);
+  for (auto& id : rows) id = static_cast<std::int32_t>(rng.uniform(0.0, 2000.0));
+  // Poisson counts of mean 1.3, at most the capacity.
+  for (auto& n : counts) {
+    const double limit = std::exp(-1.3);
+    double prod = rng.uniform(0.0, 1.0);
+    std::uint32_t k = 0;
+    while (prod > limit && k < cap) {
+      prod *= rng.uniform(0.0, 1.0);
+      ++k;
+    }
+    n = k;
+  }
+  std::vector<CellRuns> pool(pool_size);
+  for (CellRuns& r : pool) {
+    r = CellRuns{rows.data(), counts.data(), cap, 0, 9, {}, {}};
+    for (int k = 0; k < 9; ++k) r.first[k] = static_cast<std::int32_t>(rng.uniform(0.0, cells - 3.0));
+  }
+  std::vector<std::uint32_t> out(27 * cap + 16);
+  std::size_t k = 0, gathered = 0;
+  for (auto _ : state) {
+    const int n = gather_cell_runs(pool[k++ & (pool_size - 1)], out.data());
+    gathered += static_cast<std::size_t>(n);
+    benchmark::DoNotOptimize(out.data());
+  }
+  set_pair_kernel(saved);
+  state.SetItemsProcessed(9 * state.iterations());
+  state.counters["candidates"] = static_cast<double>(gathered) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_GatherCellRuns)->Arg(0)->Arg(1);
 
 // ---- event queue --------------------------------------------------------------------------
 
