@@ -1,7 +1,6 @@
 // The `shearcell` program's command line: every bad input gets one clear line on stderr and a
 // non-zero exit status; nothing already written is lost.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>

@@ -325,55 +325,18 @@ class Engine final : public EngineBase {
     // Pairs in the neighbouring cells. In the periodic box the image of a neighbour cell comes
     // from the cell coordinates (with >= 3 cells per axis two neighbour cells touch through one
     // image only), not from the minimum image at t_ref, which may be long before the contact.
-    // The candidates are gathered from the cell lists first (prefetching each one's first cache
-    // line when the particles exceed the caches), then scanned by the pair kernel
-    // (pair_scan.hpp: canonical contact times, the earliest under the total order). The scan
+    // The candidates are gathered from the cell lists first (gather_cells_about; then each
+    // one's first cache line requested when the particles exceed the caches), then scanned by the
+    // pair kernel (pair_scan.hpp: canonical contact times, the earliest under the total order). The scan
     // order does not matter: the earliest event under the strict total order is the same in any
     // order.
-    int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
-    const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
-    const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
-    const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
-    const int dim_x = grid_.dim(0), dim_xy = grid_.dim(0) * grid_.dim(1);
     const Particle* const ps = particles.data();
-    // Whole rows are copied (capacity entries, count of them real): no branch per particle.
-    const int cap = members_.capacity();
-    // (16 slots more for the runs' whole-register stores.)
-    if (cand_.size() < static_cast<std::size_t>(27 * cap + 16)) cand_.resize(static_cast<std::size_t>(27 * cap + 16));
+    const std::size_t need = static_cast<std::size_t>(27 * members_.capacity() + 16);
+    if (cand_.size() < need) cand_.resize(need);
     std::uint32_t* const out = cand_.data();
-    int n_cand = 0;
-    // Three cells in a row along x, in one image (no wrap among them): the rows gathered a run at
-    // a time (gather_cell_runs), in the same order.
-    if (runs_ && cell_runs_fit(cap) && consecutive(nx, qx, sx)) {
-      n_cand = gather_cell_runs(cell_runs(qx, qy, qz, sx, sy, sz, ny, nz, Periodic ? kImageBits : 0), out);
-      if (gather_)
-        for (int k = 0; k < n_cand; ++k) __builtin_prefetch(ps + (Periodic ? out[k] >> kImageBits : out[k]));
-    } else {
-      for (int kz = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky) {
-          const std::int32_t row = dim_x * qy[ky] + dim_xy * qz[kz];
-          for (int kx = 0; kx < nx; ++kx) {
-            const std::int32_t cell = row + qx[kx];
-            const std::int32_t* src = members_.row(cell);
-            std::uint32_t* dst = out + n_cand;
-            // The first four always (one vector move; cells hold about one particle), the rest
-            // only for a fuller cell.
-            const int count = members_.count(cell);
-            const int copy = count <= 4 ? 4 : cap;
-            if constexpr (Periodic) {
-              const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
-              for (int k = 0; k < 4; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
-              for (int k = 4; k < copy; ++k) dst[k] = static_cast<std::uint32_t>(src[k]) << kImageBits | code;
-            } else {
-              for (int k = 0; k < 4; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
-              for (int k = 4; k < copy; ++k) dst[k] = static_cast<std::uint32_t>(src[k]);
-            }
-            if (gather_)
-              for (int k = 0; k < count; ++k) __builtin_prefetch(ps + src[k]);
-            n_cand += count;
-          }
-        }
-    }
+    const int n_cand = gather_cells_about(c, Periodic ? kImageBits : 0, out);
+    if (gather_)
+      for (int k = 0; k < n_cand; ++k) __builtin_prefetch(ps + (Periodic ? out[k] >> kImageBits : out[k]));
     // The particle itself is among them (its own cell, no image): a pair at zero separation and
     // zero relative velocity is no approach, so the kernel never returns it.
     const PairHit hit = scan_pairs<Periodic>(ps, a, PairCandidates{out, n_cand, {box_[0], box_[1], box_[2]}});
@@ -695,41 +658,15 @@ class Engine final : public EngineBase {
     const ShellCentre ci = lists_.centre(i);
     const auto ii = lists_.image(i);
     const auto c = grid_.coords(lists_.cell(i));
-    int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
-    const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
-    const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
-    const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
     const double reach0 = ci.radius + 2.0 * shell_ + 1e-9;  // a margin of 1e-9 <d> for round-off
-    // 16 slots more: rows are copied four at a time even where the last cell holds fewer, and
-    // runs of cells are stored whole registers at a time.
     const std::size_t need = static_cast<std::size_t>(27 * members_.capacity() + 16);
     if (found_.size() < need) found_.resize(need);
     if constexpr (Gather) for_cells_about(lists_.cell(i), [this](std::int32_t cell) { members_.prefetch(cell); });
-    // The candidates: the 27 cells' members, each entry with its cell's image code. Every row has
-    // at least four readable slots, so four are copied whatever the count (the next row's entries
-    // overwrite the surplus): no loop exit to mispredict per cell, which holds ~2.6 particles.
+    // The candidates: the 27 cells' members, each entry with its cell's image code.
     std::uint32_t* cand = found_.data();
-    int m = 0;
-    if (runs_ && cell_runs_fit(members_.capacity()) && consecutive(nx, qx, sx)) {
-      // Three cells in a row along x, in one image: a run at a time (gather_cell_runs), in order.
-      m = gather_cell_runs(cell_runs(qx, qy, qz, sx, sy, sz, ny, nz, kImageBits), cand);
-      if constexpr (Gather)
-        for (int k = 0; k < m; ++k) lists_.prefetch_centre(static_cast<std::int32_t>(cand[k] >> kImageBits));
-    } else {
-      for (int kz = 0; kz < nz; ++kz)
-        for (int ky = 0; ky < ny; ++ky)
-          for (int kx = 0; kx < nx; ++kx) {
-            const std::int32_t cell = grid_.index(qx[kx], qy[ky], qz[kz]);
-            const std::int32_t* row = members_.row(cell);
-            const int count = members_.count(cell);
-            const std::uint32_t code = image_code(sx[kx], sy[ky], sz[kz]);
-            for (int k = 0; k < 4; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
-            for (int k = 4; k < count; ++k) cand[m + k] = static_cast<std::uint32_t>(row[k]) << kImageBits | code;
-            if constexpr (Gather)
-              for (int k = 0; k < count; ++k) lists_.prefetch_centre(row[k]);
-            m += count;
-          }
-    }
+    const int m = gather_cells_about(c, kImageBits, cand);
+    if constexpr (Gather)
+      for (int k = 0; k < m; ++k) lists_.prefetch_centre(static_cast<std::int32_t>(cand[k] >> kImageBits));
     const ShellCandidates sc{cand, m, {ci.c[0], ci.c[1], ci.c[2]}, {box_[0], box_[1], box_[2]}, reach0, i, only_above,
                              NeighbourLists::stride()};
     const int n = find_shells(lists_.centres(), sc, cand);
@@ -1103,17 +1040,40 @@ class Engine final : public EngineBase {
   static bool consecutive(int nx, const int* qx, const int* sx) {
     return nx == 3 && qx[1] == qx[0] + 1 && qx[2] == qx[1] + 1 && sx[0] == sx[1] && sx[1] == sx[2];
   }
-  // The runs of the cells about a cell (neighbour_axis's cells and images; `consecutive` holds
-  // along x): each run's first cell and, with a shift, its image code.
-  CellRuns cell_runs(const int* qx, const int* qy, const int* qz, const int* sx, const int* sy, const int* sz, int ny,
-                     int nz, int shift) const {
-    CellRuns runs{members_.row(0), members_.counts(0), members_.capacity(), shift, ny * nz, {}, {}};
-    for (int kz = 0, k = 0; kz < nz; ++kz)
-      for (int ky = 0; ky < ny; ++ky, ++k) {
-        runs.first[k] = grid_.index(qx[0], qy[ky], qz[kz]);
-        runs.code[k] = shift ? image_code(sx[0], sy[ky], sz[kz]) : 0u;
-      }
-    return runs;
+  // The members of the 27 grid cells about the cell at coordinates c (neighbour_axis's cells and
+  // images) appended to out as pair_scan entries (id << shift | the cell's image code; shift 0:
+  // the ids), in the cells' order; returns how many. Three cells in a row along x in one image
+  // go at once where gather_cell_runs can (the AVX-512 kernel, rows of 4, 8 or 16 entries);
+  // otherwise cell by cell, four entries whatever the count (every row has at least four slots;
+  // the next cell's entries overwrite the surplus: no loop exit to mispredict per cell, which
+  // holds one to three particles), the rest for a fuller cell. out needs 27 * capacity + 16 slots.
+  int gather_cells_about(const std::array<int, 3>& c, int shift, std::uint32_t* out) const {
+    int qx[3], qy[3], qz[3], sx[3], sy[3], sz[3];
+    const int nx = grid_.neighbour_axis(0, c[0], qx, sx);
+    const int ny = grid_.neighbour_axis(1, c[1], qy, sy);
+    const int nz = grid_.neighbour_axis(2, c[2], qz, sz);
+    if (runs_ && cell_runs_fit(members_.capacity()) && consecutive(nx, qx, sx)) {
+      CellRuns runs{members_.row(0), members_.counts(0), members_.capacity(), shift, ny * nz, {}, {}};
+      for (int kz = 0, k = 0; kz < nz; ++kz)
+        for (int ky = 0; ky < ny; ++ky, ++k) {
+          runs.first[k] = grid_.index(qx[0], qy[ky], qz[kz]);
+          runs.code[k] = shift ? image_code(sx[0], sy[ky], sz[kz]) : 0u;
+        }
+      return gather_cell_runs(runs, out);
+    }
+    int n = 0;
+    for (int kz = 0; kz < nz; ++kz)
+      for (int ky = 0; ky < ny; ++ky)
+        for (int kx = 0; kx < nx; ++kx) {
+          const std::int32_t cell = grid_.index(qx[kx], qy[ky], qz[kz]);
+          const std::int32_t* row = members_.row(cell);
+          const int count = members_.count(cell);
+          const std::uint32_t code = shift ? image_code(sx[kx], sy[ky], sz[kz]) : 0u;
+          for (int k = 0; k < 4; ++k) out[n + k] = static_cast<std::uint32_t>(row[k]) << shift | code;
+          for (int k = 4; k < count; ++k) out[n + k] = static_cast<std::uint32_t>(row[k]) << shift | code;
+          n += count;
+        }
+    return n;
   }
 
   // The pair loop's candidates (pair_scan.hpp entries).
