@@ -555,3 +555,75 @@ TEST(SphereVolume, ProfileGridMatchesTheExactBinVolumes) {
     }
   }
 }
+
+// The profiles' two-bin shortcut (slab_two_bins, ShellVolumes::two_shells) against the lists it
+// stands in for: where it answers, bit for bit the lists' volumes in the same bins (a bin missing
+// from a list has volume 0 in the shortcut) and the centre's bin as the edge search gives it;
+// where it declines, the list has more than two bins or the sphere reaches beyond the edges.
+// Spheres are placed at random, with their extent exactly on an edge and with their centre on one.
+TEST(SphereVolume, TwoBinShortcutGivesTheListsNumbers) {
+  Rng rng(seed + 9);
+  int answered = 0, declined = 0, on_edge = 0;
+  for (const int bins : {4, 10, 40}) {
+    std::vector<double> y_edges, r_edges;
+    for (int k = 0; k <= bins; ++k) {
+      y_edges.push_back(10.4 * k / bins);
+      r_edges.push_back(8.0 + 4.0 * k / bins);
+    }
+    const BinEdges ye(y_edges);
+    const ShellVolumes shells(r_edges, 0.45, 0.55);
+    std::vector<BinVolume> list;
+    // The shortcut's entries as one sum per bin, in its order, against the list's.
+    const auto check = [&](const TwoBins& two, const std::vector<BinVolume>& l, bool radial, int centre) {
+      ASSERT_EQ(two.centre, centre);
+      ASSERT_LE(two.bin[0], two.bin[1]);
+      ASSERT_LE(two.bin[1] - two.bin[0], 1);
+      std::vector<double> sum_two(static_cast<std::size_t>(bins), 0.0), sum_list(static_cast<std::size_t>(bins), 0.0);
+      for (int j = 0; j < 2; ++j) sum_two[static_cast<std::size_t>(two.bin[j])] += two.volume[j];
+      for (const BinVolume& b : l) sum_list[static_cast<std::size_t>(radial ? b.ir : b.iy)] += b.volume;
+      for (int k = 0; k < bins; ++k)
+        ASSERT_EQ(sum_two[k], sum_list[k]) << (radial ? "shell " : "slab ") << k << " of " << bins << ", bins "
+                                           << two.bin[0] << " " << two.bin[1];
+      ASSERT_GE(two.volume[0], 0.0);
+      ASSERT_GE(two.volume[1], 0.0);
+    };
+    for (int i = 0; i < 4000; ++i) {
+      const double a = rng.uniform(0.45, 0.55);
+      double y = rng.uniform(-0.6, 11.0), d = rng.uniform(7.4, 12.6);
+      if (i % 4 == 1) {  // the sphere's top or bottom on an edge
+        const double e = y_edges[static_cast<std::size_t>(rng.uniform(0, bins + 0.999))];
+        y = i % 8 == 1 ? e - a : e + a;
+        const double r = r_edges[static_cast<std::size_t>(rng.uniform(0, bins + 0.999))];
+        d = i % 8 == 1 ? r - a : r + a;
+        ++on_edge;
+      } else if (i % 4 == 2) {  // the centre on an edge
+        y = y_edges[static_cast<std::size_t>(rng.uniform(0, bins + 0.999))];
+        d = r_edges[static_cast<std::size_t>(rng.uniform(0, bins + 0.999))];
+        ++on_edge;
+      }
+      TwoBins two{};
+      sphere_slab_bin_volumes(y, a, ye, list);
+      if (slab_two_bins(y, a, ye, two)) {
+        ++answered;
+        check(two, list, false, ye.last_at_or_below(y));
+      } else {
+        ++declined;
+        ASSERT_TRUE(list.size() > 2 || y - a < y_edges.front() || y + a > y_edges.back()) << y << " " << a;
+      }
+      const ShellVolumes::Sphere s = shells.sphere(a);
+      shells.volumes_at(d, a, s, list);
+      SCOPED_TRACE(testing::Message() << "y " << y << " d " << d << " a " << a);
+      if (shells.two_shells(d, a, s, two)) {
+        ++answered;
+        check(two, list, true, BinEdges(r_edges).last_at_or_below(d));
+      } else {
+        ++declined;
+        ASSERT_TRUE(list.size() > 2 || d - a < r_edges.front() || d + a > r_edges.back()) << d << " " << a;
+      }
+    }
+  }
+  // Both outcomes and the edge cases were exercised.
+  EXPECT_GT(answered, 8000);
+  EXPECT_GT(declined, 2000);
+  EXPECT_GT(on_edge, 4000);
+}

@@ -27,8 +27,19 @@ class ProfileGrid {
   // (in y, iy ascending) and in each radial shell (in r, ir ascending), volumes > 0.
   void volumes(std::size_t i, const Vec3& c, double rho, std::vector<BinVolume>& y,
                std::vector<BinVolume>& r) const {
-    sphere_slab_bin_volumes(c.y(), radius_[i], y_, y);
+    volumes(i, c.y(), rho, y, r);
+  }
+  // The same for a centre at height y (all the bins need of it besides rho).
+  void volumes(std::size_t i, double y_centre, double rho, std::vector<BinVolume>& y,
+               std::vector<BinVolume>& r) const {
+    sphere_slab_bin_volumes(y_centre, radius_[i], y_, y);
     shells_.volumes_at(rho, radius_[i], sphere_[i], r);
+  }
+  // The same numbers (bins of zero volume aside) and the bins of the centre when the sphere
+  // reaches at most two bins of each family, none beyond the edges: true; false otherwise
+  // (the outputs unspecified), where volumes() is needed.
+  bool two_bins(std::size_t i, double y_centre, double rho, TwoBins& y, TwoBins& r) const {
+    return slab_two_bins(y_centre, radius_[i], y_, y) && shells_.two_shells(rho, radius_[i], sphere_[i], r);
   }
   // The bins of a centre at height y and distance rho from the axis (-1 or the bin count where it
   // lies outside the grid, as std::upper_bound - 1).

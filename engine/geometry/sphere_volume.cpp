@@ -298,10 +298,7 @@ void sphere_slab_bin_volumes(const Vec3& c, double a, std::span<const double> y_
   }
 }
 
-void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::vector<BinVolume>& out) {
-  out.clear();
-  if (y_edges.size() < 2) return;
-  const auto [iy0, iy1] = y_edges.touched(y - a, y + a);
+double slab_bin_volume(double a, double u0, double u1) {
   // A bin that holds the sphere's bottom or top holds a cap of it, pi h^2 (3a - h) / 3 with h the
   // cap's height: the slab's volume with fewer operations and no branch on the planes' sides of
   // the centre (which is unpredictable from sphere to sphere).
@@ -309,12 +306,35 @@ void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::v
     h = std::clamp(h, 0.0, 2.0 * a);
     return pi * h * h * (3.0 * a - h) / 3.0;
   };
+  const bool bottom = u0 <= -a, top = u1 >= a;
+  return bottom == top ? slab_part(a, u0, u1) : (bottom ? cap(a + u1) : cap(a - u0));
+}
+
+void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::vector<BinVolume>& out) {
+  out.clear();
+  if (y_edges.size() < 2) return;
+  const auto [iy0, iy1] = y_edges.touched(y - a, y + a);
   for (int iy = iy0; iy < iy1; ++iy) {
-    const double u0 = y_edges[iy] - y, u1 = y_edges[iy + 1] - y;
-    const bool bottom = u0 <= -a, top = u1 >= a;
-    const double v = bottom == top ? slab_part(a, u0, u1) : (bottom ? cap(a + u1) : cap(a - u0));
+    const double v = slab_bin_volume(a, y_edges[iy] - y, y_edges[iy + 1] - y);
     if (v > 0.0) out.push_back({iy, 0, v});
   }
+}
+
+bool slab_two_bins(double y, double a, const BinEdges& e, TwoBins& out) {
+  // The bins of the sphere's bottom (i0) and top (i1 = i0 or i0 + 1), both inside the grid:
+  // e[i0] <= y - a < e[i0 + 1] and y + a <= e[i1 + 1] <= e.back().
+  const int last = static_cast<int>(e.size()) - 1;
+  const int i0 = e.last_at_or_below(y - a);
+  if (i0 < 0 || i0 >= last) return false;
+  const int i1 = i0 + (e[i0 + 1] < y + a ? 1 : 0);
+  if (i1 >= last || !(y + a <= e[i1 + 1])) return false;
+  // sphere_slab_bin_volumes visits the bins [i0, i1] with these numbers.
+  out.bin[0] = i0;
+  out.bin[1] = i1;
+  out.volume[0] = slab_bin_volume(a, e[i0] - y, e[i0 + 1] - y);
+  out.volume[1] = i1 > i0 ? slab_bin_volume(a, e[i1] - y, e[i1 + 1] - y) : 0.0;
+  out.centre = i0 + (e[i0 + 1] <= y ? 1 : 0);
+  return true;
 }
 
 // --- ShellVolumes ----------------------------------------------------------------------------
@@ -498,6 +518,26 @@ double ShellVolumes::inside(std::size_t edge, double a, double d, const Sphere& 
     f = t.eval(x, ta);
   }
   return std::clamp(a * a * a * f, 0.0, s.ball);
+}
+
+bool ShellVolumes::two_shells(double d, double a, const Sphere& s, TwoBins& out) const {
+  // As slab_two_bins: the shells of the sphere's inner (i0) and outer (i1) extent, both inside
+  // the grid. volumes_at would take inside(i0) = 0 (e[i0] <= d - a) and inside(i1 + 1) = s.ball
+  // (e[i1 + 1] >= d + a); so the shells' volumes are inside(i1) - 0 and s.ball - inside(i1), or
+  // s.ball alone for one shell (here 0 - 0 and s.ball - 0 in the same shell).
+  const int last = static_cast<int>(edges_.size()) - 1;
+  if (!(d >= a)) return false;
+  const int i0 = edges_.last_at_or_below(d - a);
+  if (i0 < 0 || i0 >= last) return false;
+  const int i1 = i0 + (edges_[static_cast<std::size_t>(i0) + 1] < d + a ? 1 : 0);
+  if (i1 >= last || !(d + a <= edges_[static_cast<std::size_t>(i1) + 1])) return false;
+  const double middle = i1 > i0 ? inside(static_cast<std::size_t>(i1), a, d, s) : 0.0;
+  out.bin[0] = i0;
+  out.bin[1] = i1;
+  out.volume[0] = middle - 0.0;
+  out.volume[1] = s.ball - middle;
+  out.centre = i0 + (edges_[static_cast<std::size_t>(i0) + 1] <= d ? 1 : 0);
+  return true;
 }
 
 void ShellVolumes::volumes(const Vec3& c, double a, std::vector<BinVolume>& out) const {

@@ -122,6 +122,22 @@ void sphere_slab_bin_volumes(const Vec3& c, double a, std::span<const double> y_
 // profiles, once per sphere and sample).
 void sphere_slab_bin_volumes(double y, double a, const BinEdges& y_edges, std::vector<BinVolume>& out);
 
+// A sphere's volume in the one or two bins of a family it reaches (the profiles' common case:
+// bins at least as wide as the spheres), and the bin of its centre. With one bin, both entries
+// name it and the second volume is 0 (adding it to a sum changes nothing).
+struct TwoBins {
+  int bin[2];
+  double volume[2];
+  int centre;
+};
+// The volume of the ball |x| <= a between the planes u0 <= u <= u1 (u measured from its centre),
+// as sphere_slab_bin_volumes takes it for each bin.
+double slab_bin_volume(double a, double u0, double u1);
+// sphere_slab_bin_volumes(y, a, y_edges, out) and y_edges.last_at_or_below(y) when the sphere
+// reaches at most two bins and none beyond the edges: the same numbers (bins of zero volume
+// aside), and true; false (out unspecified) otherwise.
+bool slab_two_bins(double y, double a, const BinEdges& y_edges, TwoBins& out);
+
 // Radial shells of many spheres over all y (the online profiles of SPEC §6), fast: a sphere cut
 // by a shell edge R needs V_R(a, d), its volume inside rho <= R, which costs one adaptive
 // quadrature above (microseconds). V_R / a^3 is an analytic function of x = (R - d) / a on
@@ -156,6 +172,8 @@ class ShellVolumes {
   void volumes_at(double d, double a, std::vector<BinVolume>& out) const { volumes_at(d, a, sphere(a), out); }
   // The same with s = sphere(a).
   void volumes_at(double d, double a, const Sphere& s, std::vector<BinVolume>& out) const;
+  // volumes_at(d, a, s, out) and the shell of the centre, as slab_two_bins does for slabs.
+  bool two_shells(double d, double a, const Sphere& s, TwoBins& out) const;
   // Edges whose table has been built and passed its check (for the tests and benchmarks).
   int tables_in_use() const;
   // The degree in the radius of an edge's table (0 if it has none in use).

@@ -90,33 +90,70 @@ void ProfileObserver::sample(double t, const SampleView& ps) {
     for (const Particle& p : ps.stored()) radii.push_back(p.radius);
     grid_ = std::make_unique<ProfileGrid>(y_edges_, r_edges_, radii);
   }
-  for (std::size_t i = 0; i < ps.size(); ++i) {
-    const Particle& p = ps.stored()[i];
-    const Vec3 c = p.position_at(ps.time());  // the particle streamed to the view's time
-    const double rho = axis_distance(c);
-    const double vtheta = rho > 0.0 ? (p.v.x() * c.z() - p.v.z() * c.x()) / rho : 0.0;
-    const double scaled = rho > 0.0 && scene_.top_omega != 0.0 ? vtheta / (scene_.top_omega * rho) : 0.0;
-    const double d = 2.0 * p.radius;
-    grid_->volumes(i, c, rho, in_y_, in_r_);
-    for (const BinVolume& b : in_y_) {
-      vy[b.iy] += b.volume;
-      y_.vtheta[b.iy] += b.volume * vtheta;
-      y_.vscaled[b.iy] += b.volume * scaled;
+  // In blocks of particles, three passes each: what every particle's bins need of its motion
+  // (a square root and two divisions), its volumes in at most two bins per family, the sums in
+  // particle order. Short loops of independent iterations let the processor overlap particles,
+  // where one long iteration per particle waited on each particle's chain in turn.
+  const std::span<const Particle> stored = ps.stored();
+  for (std::size_t base = 0; base < stored.size(); base += kBlock) {
+    const std::size_t m = std::min(kBlock, stored.size() - base);
+    for (std::size_t k = 0; k < m; ++k) {
+      const Particle& p = stored[base + k];
+      const Vec3 c = p.position_at(ps.time());  // the particle streamed to the view's time
+      const double rho = axis_distance(c);
+      const double vtheta = rho > 0.0 ? (p.v.x() * c.z() - p.v.z() * c.x()) / rho : 0.0;
+      block_[k] = {c.y(), rho, vtheta,
+                   rho > 0.0 && scene_.top_omega != 0.0 ? vtheta / (scene_.top_omega * rho) : 0.0};
     }
-    for (const BinVolume& b : in_r_) {
-      vr[b.ir] += b.volume;
-      r_.vtheta[b.ir] += b.volume * vtheta;
-      r_.vscaled[b.ir] += b.volume * scaled;
-    }
-    const auto iy = grid_->y_bin(c.y());
-    if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
-      y_.dsum[iy] += d;
-      y_.count[iy] += 1.0;
-    }
-    const auto ir = grid_->r_bin(rho);
-    if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
-      r_.dsum[ir] += d;
-      r_.count[ir] += 1.0;
+    for (std::size_t k = 0; k < m; ++k)
+      two_[k] = grid_->two_bins(base + k, block_[k].y, block_[k].rho, ty_[k], tr_[k]);
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t i = base + k;
+      const double vtheta = block_[k].vtheta, scaled = block_[k].scaled;
+      const double d = 2.0 * stored[i].radius;
+      if (two_[k]) {
+        // Without the lists: the same sums (a bin of zero volume adds +0).
+        const TwoBins& ty = ty_[k];
+        const TwoBins& tr = tr_[k];
+        for (int j = 0; j < 2; ++j) {
+          const auto b = static_cast<std::size_t>(ty.bin[j]);
+          vy[b] += ty.volume[j];
+          y_.vtheta[b] += ty.volume[j] * vtheta;
+          y_.vscaled[b] += ty.volume[j] * scaled;
+        }
+        for (int j = 0; j < 2; ++j) {
+          const auto b = static_cast<std::size_t>(tr.bin[j]);
+          vr[b] += tr.volume[j];
+          r_.vtheta[b] += tr.volume[j] * vtheta;
+          r_.vscaled[b] += tr.volume[j] * scaled;
+        }
+        y_.dsum[static_cast<std::size_t>(ty.centre)] += d;
+        y_.count[static_cast<std::size_t>(ty.centre)] += 1.0;
+        r_.dsum[static_cast<std::size_t>(tr.centre)] += d;
+        r_.count[static_cast<std::size_t>(tr.centre)] += 1.0;
+        continue;
+      }
+      grid_->volumes(i, block_[k].y, block_[k].rho, in_y_, in_r_);
+      for (const BinVolume& b : in_y_) {
+        vy[b.iy] += b.volume;
+        y_.vtheta[b.iy] += b.volume * vtheta;
+        y_.vscaled[b.iy] += b.volume * scaled;
+      }
+      for (const BinVolume& b : in_r_) {
+        vr[b.ir] += b.volume;
+        r_.vtheta[b.ir] += b.volume * vtheta;
+        r_.vscaled[b.ir] += b.volume * scaled;
+      }
+      const auto iy = grid_->y_bin(block_[k].y);
+      if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
+        y_.dsum[iy] += d;
+        y_.count[iy] += 1.0;
+      }
+      const auto ir = grid_->r_bin(block_[k].rho);
+      if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
+        r_.dsum[ir] += d;
+        r_.count[ir] += 1.0;
+      }
     }
   }
   // Bin volumes inside the cell at this instant.

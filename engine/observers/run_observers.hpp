@@ -2,6 +2,7 @@
 // The observers that fill the run file (SPEC §6): the wall-collision log, the series, the online
 // profiles and the snapshots. Each reads streamed copies or contact records only; the ones with
 // running accumulators save and restore them with the checkpoint.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -81,6 +82,15 @@ class ProfileObserver final : public Observer {
   std::unique_ptr<ProfileGrid> grid_;
   std::vector<BinVolume> in_y_, in_r_;
   std::vector<double> vy_, vr_;
+  // One block of particles in sample(): the centre's height and distance from the axis, v_theta
+  // and v_theta / (Omega_top rho); the volumes in two bins per family where that suffices.
+  static constexpr std::size_t kBlock = 256;
+  struct Motion {
+    double y, rho, vtheta, scaled;
+  };
+  std::array<Motion, kBlock> block_{};
+  std::array<TwoBins, kBlock> ty_{}, tr_{};
+  std::array<bool, kBlock> two_{};
 };
 
 // The stress-controlled wall's steps (/controller); it also tells the other observers where the
