@@ -111,49 +111,30 @@ void ProfileObserver::sample(double t, const SampleView& ps) {
       const std::size_t i = base + k;
       const double vtheta = block_[k].vtheta, scaled = block_[k].scaled;
       const double d = 2.0 * stored[i].radius;
+      const auto add = [&](Family& f, std::vector<double>& v, int bin, double volume) {
+        const auto b = static_cast<std::size_t>(bin);
+        v[b] += volume;
+        f.vtheta[b] += volume * vtheta;
+        f.vscaled[b] += volume * scaled;
+      };
+      const auto count = [&](Family& f, int bin, std::size_t bins) {
+        if (bin < 0 || static_cast<std::size_t>(bin) >= bins) return;
+        f.dsum[static_cast<std::size_t>(bin)] += d;
+        f.count[static_cast<std::size_t>(bin)] += 1.0;
+      };
       if (two_[k]) {
         // Without the lists: the same sums (a bin of zero volume adds +0).
-        const TwoBins& ty = ty_[k];
-        const TwoBins& tr = tr_[k];
-        for (int j = 0; j < 2; ++j) {
-          const auto b = static_cast<std::size_t>(ty.bin[j]);
-          vy[b] += ty.volume[j];
-          y_.vtheta[b] += ty.volume[j] * vtheta;
-          y_.vscaled[b] += ty.volume[j] * scaled;
-        }
-        for (int j = 0; j < 2; ++j) {
-          const auto b = static_cast<std::size_t>(tr.bin[j]);
-          vr[b] += tr.volume[j];
-          r_.vtheta[b] += tr.volume[j] * vtheta;
-          r_.vscaled[b] += tr.volume[j] * scaled;
-        }
-        y_.dsum[static_cast<std::size_t>(ty.centre)] += d;
-        y_.count[static_cast<std::size_t>(ty.centre)] += 1.0;
-        r_.dsum[static_cast<std::size_t>(tr.centre)] += d;
-        r_.count[static_cast<std::size_t>(tr.centre)] += 1.0;
+        for (int j = 0; j < 2; ++j) add(y_, vy, ty_[k].bin[j], ty_[k].volume[j]);
+        for (int j = 0; j < 2; ++j) add(r_, vr, tr_[k].bin[j], tr_[k].volume[j]);
+        count(y_, ty_[k].centre, ny);
+        count(r_, tr_[k].centre, nr);
         continue;
       }
       grid_->volumes(i, block_[k].y, block_[k].rho, in_y_, in_r_);
-      for (const BinVolume& b : in_y_) {
-        vy[b.iy] += b.volume;
-        y_.vtheta[b.iy] += b.volume * vtheta;
-        y_.vscaled[b.iy] += b.volume * scaled;
-      }
-      for (const BinVolume& b : in_r_) {
-        vr[b.ir] += b.volume;
-        r_.vtheta[b.ir] += b.volume * vtheta;
-        r_.vscaled[b.ir] += b.volume * scaled;
-      }
-      const auto iy = grid_->y_bin(block_[k].y);
-      if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
-        y_.dsum[iy] += d;
-        y_.count[iy] += 1.0;
-      }
-      const auto ir = grid_->r_bin(block_[k].rho);
-      if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
-        r_.dsum[ir] += d;
-        r_.count[ir] += 1.0;
-      }
+      for (const BinVolume& b : in_y_) add(y_, vy, b.iy, b.volume);
+      for (const BinVolume& b : in_r_) add(r_, vr, b.ir, b.volume);
+      count(y_, grid_->y_bin(block_[k].y), ny);
+      count(r_, grid_->r_bin(block_[k].rho), nr);
     }
   }
   // Bin volumes inside the cell at this instant.
