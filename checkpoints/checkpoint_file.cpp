@@ -138,12 +138,12 @@ void write_checkpoint_file(const fs::path& path, const CheckpointData& d) {
     h5::Group lengths = root.create_group("run_lengths");
     for (const auto& [name, member] : kLengthFields) lengths.set_attr(name, d.run_lengths.*member);
     h5::Group f64 = root.create_group("f64");
-    for (const auto& [n, v] : d.f64) f64.write_dataset<double>(n, v);
+    for (const auto& [n, v] : d.f64) f64.write_dataset<double>(n, v, {}, false);  // the FNV checksum covers them
     test_pause("SHEARCELL_TEST_CHECKPOINT_PAUSE_MS");  // half written: the kill tests' window
     h5::Group i64 = root.create_group("i64");
-    for (const auto& [n, v] : d.i64) i64.write_dataset<std::int64_t>(n, v);
+    for (const auto& [n, v] : d.i64) i64.write_dataset<std::int64_t>(n, v, {}, false);
     h5::Group u64 = root.create_group("u64");
-    for (const auto& [n, v] : d.u64) u64.write_dataset<std::uint64_t>(n, v);
+    for (const auto& [n, v] : d.u64) u64.write_dataset<std::uint64_t>(n, v, {}, false);
     h5::Group strings = root.create_group("strings");
     for (const auto& [n, v] : d.strings) strings.set_attr(n, v);
   }
@@ -261,7 +261,11 @@ CheckpointEntry CheckpointStore::save(const CheckpointData& data) {
 
 LoadedCheckpoint CheckpointStore::load_newest_valid() const {
   const std::vector<CheckpointEntry> entries = list();
-  if (entries.empty()) throw FileError(dir_.string() + ": no checkpoint to resume from");
+  if (entries.empty()) {
+    std::error_code ec;
+    throw FileError(dir_.string() + ": no checkpoint to resume from (" +
+                    (fs::exists(dir_, ec) ? "it holds no ckpt-*.h5" : "the directory is missing") + ")");
+  }
   LoadedCheckpoint out;
   for (const CheckpointEntry& e : entries) {
     try {

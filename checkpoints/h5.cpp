@@ -16,7 +16,9 @@
 #include <map>
 #include <numeric>
 #include <optional>
+#include <chrono>
 #include <system_error>
+#include <thread>
 
 #include "engine/core/error.hpp"
 
@@ -40,9 +42,10 @@ void silence_hdf5() {
 // What HDF5 recorded about the last failure, read before any other call clears the stack.
 struct Failure {
   bool truncated = false;
-  bool locked = false;
-  int sys_errno = 0;   // the operating system's error, when a file driver reported one
-  std::string detail;  // the innermost description
+  bool locked = false;    // a lock call failed because another process holds the lock
+  bool checksum = false;  // a chunk failed its Fletcher-32 checksum
+  int sys_errno = 0;      // the operating system's error, when a file driver reported one
+  std::string detail;     // the innermost description
 };
 
 herr_t collect_error(unsigned, const H5E_error2_t* e, void* data) {
@@ -50,10 +53,13 @@ herr_t collect_error(unsigned, const H5E_error2_t* e, void* data) {
   if (e->min_num == H5E_TRUNCATED) f.truncated = true;
   if (e->desc) {
     std::string d = e->desc;
-    if (d.find("lock") != std::string::npos) f.locked = true;
     // File drivers report "..., errno = 28, error message = 'No space left on device', ...".
     const std::size_t at = d.find("errno = ");
-    if (at != std::string::npos && f.sys_errno == 0) f.sys_errno = std::atoi(d.c_str() + at + 8);
+    const int err = at != std::string::npos ? std::atoi(d.c_str() + at + 8) : 0;
+    if (err != 0 && f.sys_errno == 0) f.sys_errno = err;
+    // Only a lock refused by its holder is a lock: "superblock" contains "lock" too.
+    if (e->min_num == H5E_CANTLOCKFILE && (err == EWOULDBLOCK || err == EAGAIN)) f.locked = true;
+    if (d.find("Fletcher32") != std::string::npos) f.checksum = true;
     f.detail = d;
   }
   return 0;
@@ -115,8 +121,8 @@ std::size_t product(const std::vector<hsize_t>& dims) {
 
 std::string hint_for(const Failure& f, const char* fallback) {
   if (f.truncated) return " (file truncated)";
-  if (f.locked && f.sys_errno != ENOSPC && f.sys_errno != EFBIG && f.sys_errno != EROFS)
-    return " (file is locked: is another program writing it?)";
+  if (f.locked) return " (file is locked: is another program writing it?)";
+  if (f.checksum) return " (fails its checksum: the data is damaged on disk)";
   if (f.sys_errno != 0) return std::string(" (") + std::strerror(f.sys_errno) + ")";
   if (fallback) return std::string(" (") + fallback + ")";
   if (!f.detail.empty()) return " (HDF5: " + f.detail + ")";
@@ -126,6 +132,30 @@ std::string hint_for(const Failure& f, const char* fallback) {
 [[noreturn]] void fail_file(const std::string& file, const std::string& what) {
   throw FileError(file + ": " + what);
 }
+
+// The commit lock of a file's writer (see the journaling driver below): held shared while a reader
+// opens, exclusive while the writer commits a flush into bytes a reader may already rely on.
+class CommitLock {
+ public:
+  // Waits up to max_wait seconds for the lock (shared: F_RDLCK, exclusive: F_WRLCK) on `fd`.
+  CommitLock(int fd, short type, double max_wait);
+  // The same on a descriptor of its own for `path` (readers).
+  CommitLock(const std::string& path, short type, double max_wait);
+  ~CommitLock();
+  CommitLock(const CommitLock&) = delete;
+  CommitLock& operator=(const CommitLock&) = delete;
+
+ private:
+  void acquire(short type, double max_wait);
+  int fd_ = -1;
+  bool own_fd_ = false;
+  bool held_ = false;
+};
+
+// How long a reader waits for a flush to be committed, and a writer for readers to finish
+// opening, before going on without the lock (a stopped process must not stall the other for ever).
+constexpr double kReaderWait = 60.0;
+constexpr double kWriterWait = 60.0;
 
 }  // namespace
 
@@ -351,7 +381,14 @@ Dataset::Dataset(std::shared_ptr<const FileRef> file, std::string path, Id id)
         fail("its shape claims more values than memory can hold (file corrupted?)");
   }
   Id dcpl(H5Dget_create_plist(this->id()));
-  extendable_ = rank > 0 && dcpl.valid() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED;
+  // Chunked with an unlimited first axis (fixed datasets are one chunk too, for their checksum).
+  hsize_t first_max = 0;
+  if (rank > 0) {
+    std::vector<hsize_t> dims(rank), maxdims(rank);
+    H5Sget_simple_extent_dims(space.get(), dims.data(), maxdims.data());
+    first_max = maxdims[0];
+  }
+  extendable_ = rank > 0 && dcpl.valid() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED && first_max == H5S_UNLIMITED;
 }
 
 std::uint64_t Dataset::rows() const {
@@ -417,24 +454,115 @@ template <class T> void Dataset::write_at(std::uint64_t i0, std::span<const T> v
     fail("cannot write" + hint_for(last_failure(), nullptr));
 }
 
+namespace {
+
+// Reads rows [i0, i1) of `dataset` into `out`; the failure (if any) is left in `failure`.
+template <class T>
+bool read_rows(hid_t dataset, const std::vector<hsize_t>& row_dims, std::uint64_t i0, std::uint64_t i1, T* out,
+               Failure& failure) {
+  Id space(H5Dget_space(dataset));
+  const bool scalar = space.valid() && H5Sget_simple_extent_ndims(space.get()) == 0;
+  // The selection lives until the failure is read: closing an identifier clears HDF5's error stack.
+  Selection s;
+  herr_t r;
+  if (scalar) {
+    r = H5Dread(dataset, native_type(type_of<T>()), H5S_ALL, H5S_ALL, H5P_DEFAULT, out);
+  } else {
+    s = select_rows(dataset, row_dims, i0, i1 - i0);
+    r = s.mem_space.valid()
+            ? H5Dread(dataset, native_type(type_of<T>()), s.mem_space.get(), s.file_space.get(), H5P_DEFAULT, out)
+            : -1;
+  }
+  if (r >= 0) return true;
+  failure = last_failure();
+  return false;
+}
+
+}  // namespace
+
 template <class T> void Dataset::read_into(std::uint64_t i0, std::uint64_t i1, T* out) const {
   const std::uint64_t len = rows();
   if (i0 > i1 || i1 > len)
     fail("cannot read rows [" + std::to_string(i0) + ", " + std::to_string(i1) + ") (length " +
          std::to_string(len) + ")");
   if (i0 == i1 || row_size_ == 0) return;
-  Id space(H5Dget_space(id()));
-  const bool scalar = space.valid() && H5Sget_simple_extent_ndims(space.get()) == 0;
-  herr_t r;
-  if (scalar) {
-    r = H5Dread(id(), native_type(type_of<T>()), H5S_ALL, H5S_ALL, H5P_DEFAULT, out);
-  } else {
-    Selection s = select_rows(id(), row_dims_, i0, i1 - i0);
-    r = s.mem_space.valid()
-            ? H5Dread(id(), native_type(type_of<T>()), s.mem_space.get(), s.file_space.get(), H5P_DEFAULT, out)
-            : -1;
+  Failure failure;
+  if (read_rows(id(), row_dims_, i0, i1, out, failure)) return;
+  if (file_->read_only) {
+    // A writer may have been committing a flush into the rewritten last chunk of a column just
+    // then: read again once no commit is under way (the chunk is whole again, its first rows
+    // unchanged) before calling the data damaged.
+    CommitLock wait(file_->name, F_RDLCK, kReaderWait);
+    if (read_rows(id(), row_dims_, i0, i1, out, failure)) return;
   }
-  if (r < 0) fail("cannot read" + hint_for(last_failure(), "file truncated or corrupted?"));
+  if (failure.checksum) {
+    // Name the first chunk that fails, not the whole request.
+    const std::uint64_t step = std::max<std::uint64_t>(chunk_rows(), 1);
+    std::vector<T> probe;
+    for (std::uint64_t c0 = i0 / step * step; c0 < i1; c0 += step) {
+      const std::uint64_t a = std::max(c0, i0), b = std::min(c0 + step, i1);
+      probe.resize((b - a) * row_size_);
+      Failure f;
+      if (read_rows(id(), row_dims_, a, b, probe.data(), f) || !f.checksum) continue;
+      throw ChecksumError(where() + ": rows [" + std::to_string(c0) + ", " + std::to_string(std::min(c0 + step, len)) +
+                              ") fail their checksum (the data is damaged on disk)",
+                          path_, c0, std::min(c0 + step, len));
+    }
+    throw ChecksumError(where() + ": rows [" + std::to_string(i0) + ", " + std::to_string(i1) +
+                            ") fail their checksum (the data is damaged on disk)",
+                        path_, i0, i1);
+  }
+  fail("cannot read" + hint_for(failure, "file truncated or corrupted?"));
+}
+
+Dataset::ChunkLocation Dataset::chunk_location(std::uint64_t k) const {
+  const std::uint64_t c = chunk_rows();
+  if (c == 0) fail("has no chunks (not a chunked dataset)");
+  std::vector<hsize_t> offset(row_dims_.size() + 1, 0);
+  offset[0] = k * c;
+  unsigned mask = 0;
+  haddr_t addr = HADDR_UNDEF;
+  hsize_t size = 0;
+  if (H5Dget_chunk_info_by_coord(id(), offset.data(), &mask, &addr, &size) < 0)
+    fail("cannot locate chunk " + std::to_string(k) + hint_for(last_failure(), "file truncated or corrupted?"));
+  ChunkLocation loc;
+  if (addr != HADDR_UNDEF) loc = {static_cast<std::uint64_t>(addr), static_cast<std::uint64_t>(size), mask};
+  return loc;
+}
+
+void Dataset::write_raw_chunk(std::uint64_t k, std::uint32_t filter_mask, std::span<const unsigned char> bytes) {
+  const std::uint64_t c = chunk_rows();
+  if (c == 0) fail("has no chunks (not a chunked dataset)");
+  std::vector<hsize_t> offset(row_dims_.size() + 1, 0);
+  offset[0] = k * c;
+  if (H5Dwrite_chunk(id(), H5P_DEFAULT, filter_mask, offset.data(), bytes.size(), bytes.data()) < 0)
+    fail("cannot write chunk " + std::to_string(k) + hint_for(last_failure(), nullptr));
+}
+
+bool Dataset::checksummed() const {
+  Id dcpl(H5Dget_create_plist(id()));
+  if (!dcpl.valid()) return false;
+  const int n = H5Pget_nfilters(dcpl.get());
+  for (int i = 0; i < n; ++i) {
+    unsigned flags = 0, config = 0;
+    std::size_t nvalues = 0;
+    if (H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &nvalues, nullptr, 0, nullptr, &config) ==
+        H5Z_FILTER_FLETCHER32)
+      return true;
+  }
+  H5Eclear2(H5E_DEFAULT);
+  return false;
+}
+
+std::uint64_t Dataset::chunk_rows() const {
+  Id dcpl(H5Dget_create_plist(id()));
+  if (!dcpl.valid() || H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return 0;
+  std::vector<hsize_t> dims(row_dims_.size() + 1);
+  if (H5Pget_chunk(dcpl.get(), static_cast<int>(dims.size()), dims.data()) < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return 0;
+  }
+  return dims[0];
 }
 
 void Dataset::check_read_size(std::uint64_t i0, std::uint64_t i1, std::size_t element_size) const {
@@ -486,7 +614,7 @@ void Dataset::resize(std::uint64_t n) {
   template void Dataset::read_into<T>(std::uint64_t, std::uint64_t, T*) const;         \
   template std::vector<T> Dataset::read<T>(std::uint64_t, std::uint64_t) const;        \
   template Dataset Group::create_dataset<T>(const std::string&, const DatasetOptions&); \
-  template Dataset Group::write_dataset<T>(const std::string&, std::span<const T>, std::vector<hsize_t>);
+  template Dataset Group::write_dataset<T>(const std::string&, std::span<const T>, std::vector<hsize_t>, bool);
 
 // ------------------------------------------------------------------------------------- Group
 
@@ -498,6 +626,14 @@ bool Group::has(const std::string& name) const {
   htri_t r = H5Lexists(id(), name.c_str(), H5P_DEFAULT);
   if (r < 0) fail("cannot look up " + name + hint_for(last_failure(), "file truncated or corrupted?"));
   return r > 0;
+}
+
+bool Group::is_group(const std::string& name) const {
+  if (!has(name)) return false;
+  H5O_info_t info;
+  if (H5Oget_info_by_name(id(), name.c_str(), &info, H5P_DEFAULT) < 0)
+    fail("cannot look up " + name + hint_for(last_failure(), "file truncated or corrupted?"));
+  return info.type == H5O_TYPE_GROUP;
 }
 
 namespace {
@@ -545,6 +681,8 @@ template <class T> Dataset Group::create_dataset(const std::string& name, const 
   Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
   bool ok = space.valid() && dcpl.valid() && H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) >= 0;
   if (ok && options.compress) ok = H5Pset_shuffle(dcpl.get()) >= 0 && H5Pset_deflate(dcpl.get(), 1) >= 0;
+  // The checksum last in the pipeline: it covers the bytes as stored.
+  if (ok && options.checksum) ok = H5Pset_fletcher32(dcpl.get()) >= 0;
   Id ds(ok ? H5Dcreate2(id(), name.c_str(), file_type(t), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT)
            : H5I_INVALID_HID);
   if (!ds.valid())
@@ -554,14 +692,22 @@ template <class T> Dataset Group::create_dataset(const std::string& name, const 
 }
 
 template <class T>
-Dataset Group::write_dataset(const std::string& name, std::span<const T> values, std::vector<hsize_t> dims) {
+Dataset Group::write_dataset(const std::string& name, std::span<const T> values, std::vector<hsize_t> dims,
+                             bool checksum) {
   const Type t = type_of<T>();
   if (dims.empty()) dims.push_back(values.size());
   if (product(dims) != values.size())
     throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot create (" +
                     std::to_string(values.size()) + " values do not fill the given shape)");
   Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
-  Id ds(space.valid() ? H5Dcreate2(id(), name.c_str(), file_type(t), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT)
+  // One chunk holding everything, so that the Fletcher-32 filter can cover it (HDF5 checksums
+  // chunks only; a chunk is limited to 4 GiB).
+  Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  if (checksum && !values.empty() && values.size() * type_size(t) < (std::size_t{1} << 32) &&
+      (H5Pset_chunk(dcpl.get(), static_cast<int>(dims.size()), dims.data()) < 0 || H5Pset_fletcher32(dcpl.get()) < 0))
+    throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot create (" + type_name(t) + ")" +
+                    hint_for(last_failure(), nullptr));
+  Id ds(space.valid() ? H5Dcreate2(id(), name.c_str(), file_type(t), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT)
                       : H5I_INVALID_HID);
   if (!ds.valid())
     throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot create (" + type_name(t) + ")" +
@@ -630,6 +776,8 @@ struct JournalFile {
   std::map<std::uint64_t, Page> pending;  // page index -> new contents, not yet in the file
   bool failed = false;  // a write failed: what HDF5 flushes next may point at missing data
   int failed_errno = 0;
+  bool salvage = false;        // File::open_salvage: the file may be cut short
+  std::uint64_t real_eof = 0;  // its size on disk (salvage)
   dev_t dev = 0;
   ino_t ino = 0;
 };
@@ -736,16 +884,18 @@ bool write_pages(int fd, const std::map<std::uint64_t, Page>& pages) {
 
 herr_t jf_close(H5FD_t* f);
 
+// Set by File::open_salvage around its H5Fopen (one thread opens files).
+bool g_open_salvage = false;
+
 H5FD_t* jf_open(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
   if (!name || !*name || maxaddr == 0 || maxaddr == HADDR_UNDEF) {
     H5Epush2(H5E_DEFAULT, __FILE__, "jf_open", __LINE__, H5E_ERR_CLS, H5E_ARGS, H5E_BADVALUE, "invalid file name or address");
     return nullptr;
   }
   int o = (flags & H5F_ACC_RDWR) ? O_RDWR : O_RDONLY;
-  if (flags & H5F_ACC_TRUNC) o |= O_TRUNC;
   if (flags & H5F_ACC_CREAT) o |= O_CREAT;
   if (flags & H5F_ACC_EXCL) o |= O_EXCL;
-  const int fd = ::open(name, o, 0666);
+  const int fd = ::open(name, o | O_CLOEXEC, 0666);
   if (fd < 0) {
     push_errno("jf_open", H5E_CANTOPENFILE, "unable to open file", name, errno);
     return nullptr;
@@ -754,12 +904,31 @@ H5FD_t* jf_open(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
   f->fd = fd;
   f->path = name;
   f->writable = (flags & H5F_ACC_RDWR) != 0;
+  f->salvage = g_open_salvage;
+  // A writer locks the file before it touches anything of it, its journal included: a second
+  // writer (a resume started during a running run's flush) must not finish or remove the journal
+  // of the flush the first is in the middle of.
+  if (f->writable && ::flock(fd, LOCK_EX | LOCK_NB) != 0 && errno != ENOSYS) {
+    const int err = errno;
+    jf_close(&f->pub);
+    H5Epush2(H5E_DEFAULT, __FILE__, "jf_open", __LINE__, H5E_ERR_CLS, H5E_VFL, H5E_CANTLOCKFILE,
+             "unable to lock file: file = '%s', errno = %d, error message = '%s'", name, err, std::strerror(err));
+    return nullptr;
+  }
+  if ((flags & H5F_ACC_TRUNC) && ::ftruncate(fd, 0) != 0) {
+    const int err = errno;
+    jf_close(&f->pub);
+    push_errno("jf_open", H5E_CANTOPENFILE, "unable to truncate file", name, err);
+    return nullptr;
+  }
   const std::string jpath = journal_path(name);
   if (flags & H5F_ACC_TRUNC) {
     ::unlink(jpath.c_str());  // a journal for the old contents must never touch the new file
   } else if (std::optional<std::map<std::uint64_t, Page>> pages = read_journal(jpath)) {
     if (f->writable) {
-      // The last flush wrote its journal but was stopped before it finished: finish it now.
+      // The last flush wrote its journal but was stopped before it finished: finish it now (as a
+      // commit: readers opening meanwhile wait).
+      CommitLock commit(fd, F_WRLCK, kWriterWait);
       if (!write_pages(fd, *pages) || (!fsync_disabled() && ::fsync(fd) != 0)) {
         const int err = errno;
         jf_close(&f->pub);
@@ -783,6 +952,7 @@ H5FD_t* jf_open(const char* name, unsigned flags, hid_t, haddr_t maxaddr) {
   f->dev = st.st_dev;
   f->ino = st.st_ino;
   f->eof = static_cast<haddr_t>(st.st_size);
+  f->real_eof = f->eof;
   for (const auto& [index, page] : f->pending) f->eof = std::max<haddr_t>(f->eof, index * kPage + page.valid);
   f->committed = f->eof;
   return &f->pub;
@@ -817,7 +987,12 @@ herr_t jf_set_eoa(H5FD_t* pub, H5FD_mem_t, haddr_t addr) {
   reinterpret_cast<JournalFile*>(pub)->eoa = addr;
   return 0;
 }
-haddr_t jf_get_eof(const H5FD_t* pub, H5FD_mem_t) { return reinterpret_cast<const JournalFile*>(pub)->eof; }
+haddr_t jf_get_eof(const H5FD_t* pub, H5FD_mem_t) {
+  const auto* f = reinterpret_cast<const JournalFile*>(pub);
+  // A salvaged file claims to reach as far as its metadata says, so that HDF5 opens it; jf_read
+  // refuses what lies beyond its real end.
+  return f->salvage ? std::max<haddr_t>(f->eof, haddr_t{1} << 62) : f->eof;
+}
 
 herr_t jf_get_handle(H5FD_t* pub, hid_t, void** handle) {
   *handle = &reinterpret_cast<JournalFile*>(pub)->fd;
@@ -826,6 +1001,12 @@ herr_t jf_get_handle(H5FD_t* pub, hid_t, void** handle) {
 
 herr_t jf_read(H5FD_t* pub, H5FD_mem_t, hid_t, haddr_t addr, size_t size, void* buf) {
   auto* f = reinterpret_cast<JournalFile*>(pub);
+  if (f->salvage && addr + size > f->real_eof) {
+    H5Epush2(H5E_DEFAULT, __FILE__, "jf_read", __LINE__, H5E_ERR_CLS, H5E_VFL, H5E_TRUNCATED,
+             "read past the end of a cut file: addr = %llu, size = %zu, eof = %llu", static_cast<unsigned long long>(addr),
+             size, static_cast<unsigned long long>(f->real_eof));
+    return -1;
+  }
   auto* out = static_cast<unsigned char*>(buf);
   std::uint64_t pos = addr;
   const std::uint64_t end = addr + size;
@@ -884,6 +1065,9 @@ herr_t jf_flush(H5FD_t* pub, hid_t, hbool_t) {
   const bool sync = !fsync_disabled();
   if (!f->pending.empty()) {
     if (sync && ::fsync(f->fd) != 0) return push_errno("jf_flush", H5E_WRITEERROR, "unable to sync file", f->path, errno);
+    // From the journal's creation to its removal, bytes a reader may rely on change: readers
+    // opening now wait (CommitLock), and those already open re-read under it.
+    CommitLock commit(f->fd, F_WRLCK, kWriterWait);
     const std::string jpath = journal_path(f->path);
     std::vector<unsigned char> j(kJournalMagic, kJournalMagic + 8);
     const auto put = [&j](const void* p, std::size_t n) {
@@ -1016,6 +1200,105 @@ void check_openable(const std::string& name, const std::filesystem::path& path) 
 
 }  // namespace
 
+namespace {
+
+// An open file description's lock on one byte far past any data (Linux OFD locks: released when
+// the description is closed, whichever process or thread holds it, and independent of the flock
+// that keeps writers apart).
+constexpr off_t kCommitLockByte = off_t{1} << 62;
+
+CommitLock::CommitLock(int fd, short type, double max_wait) : fd_(fd) { acquire(type, max_wait); }
+
+CommitLock::CommitLock(const std::string& path, short type, double max_wait)
+    : fd_(::open(path.c_str(), O_RDONLY | O_CLOEXEC)), own_fd_(true) {
+  if (fd_ >= 0) acquire(type, max_wait);
+}
+
+void CommitLock::acquire(short type, double max_wait) {
+  struct flock lk {};
+  lk.l_type = type;
+  lk.l_whence = SEEK_SET;
+  lk.l_start = kCommitLockByte;
+  lk.l_len = 1;
+  // Poll rather than block: after max_wait (a stopped process holding the lock) go on without it.
+  const auto start = std::chrono::steady_clock::now();
+  for (int k = 0;; ++k) {
+    if (::fcntl(fd_, F_OFD_SETLK, &lk) == 0) {
+      held_ = true;
+      return;
+    }
+    if (errno != EAGAIN && errno != EACCES && errno != EINTR) return;  // no OFD locks here (ENOLCK, EINVAL)
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > max_wait) return;
+    std::this_thread::sleep_for(std::chrono::microseconds(k < 100 ? 100 : 2000));
+  }
+}
+
+CommitLock::~CommitLock() {
+  if (held_) {
+    struct flock lk {};
+    lk.l_type = F_UNLCK;
+    lk.l_whence = SEEK_SET;
+    lk.l_start = kCommitLockByte;
+    lk.l_len = 1;
+    ::fcntl(fd_, F_OFD_SETLK, &lk);
+  }
+  if (own_fd_ && fd_ >= 0) ::close(fd_);
+}
+
+// Loads every object header, attribute and chunk index of an open file into its metadata cache
+// (which, with evictions off, keeps them): afterwards the reader never reads metadata the file's
+// writer may rewrite in place at its next commit, so what it sees is one flush's state.
+herr_t preload_object(hid_t group, const char* name, const H5L_info_t* info, void*) {
+  if (info->type != H5L_TYPE_HARD) return 0;
+  Id obj(H5Oopen(group, name, H5P_DEFAULT));
+  if (!obj.valid()) return -1;
+  const int nattr = H5Aget_num_attrs(obj.get());
+  for (int k = 0; k < nattr; ++k) {
+    Id a(H5Aopen_by_idx(obj.get(), ".", H5_INDEX_NAME, H5_ITER_INC, static_cast<hsize_t>(k), H5P_DEFAULT, H5P_DEFAULT));
+    if (!a.valid()) return -1;
+  }
+  if (H5Iget_type(obj.get()) == H5I_DATASET) {
+    Id dcpl(H5Dget_create_plist(obj.get()));
+    if (dcpl.valid() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED) {
+      Id space(H5Dget_space(obj.get()));
+      hsize_t chunks = 0;  // counting them walks, and so loads, the whole chunk index
+      if (!space.valid() || H5Dget_num_chunks(obj.get(), space.get(), &chunks) < 0) return -1;
+    }
+  }
+  return 0;
+}
+
+bool preload(hid_t file) {
+  Id root(H5Oopen(file, "/", H5P_DEFAULT));
+  if (!root.valid()) return false;
+  const int nattr = H5Aget_num_attrs(root.get());
+  for (int k = 0; k < nattr; ++k) {
+    Id a(H5Aopen_by_idx(root.get(), ".", H5_INDEX_NAME, H5_ITER_INC, static_cast<hsize_t>(k), H5P_DEFAULT, H5P_DEFAULT));
+    if (!a.valid()) return false;
+  }
+  return H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, preload_object, nullptr) >= 0;
+}
+
+// Readers keep all the metadata they load (see preload).
+Id reader_fapl() {
+  Id fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_driver(fapl.get(), journal_driver(), nullptr);  // reads through a completed flush journal
+  // Readers take no file lock: a run is read while its writer holds it.
+  H5Pset_file_locking(fapl.get(), false, true);
+  H5AC_cache_config_t mdc{};
+  mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+  if (H5Pget_mdc_config(fapl.get(), &mdc) >= 0) {
+    mdc.evictions_enabled = false;
+    mdc.incr_mode = H5C_incr__off;
+    mdc.flash_incr_mode = H5C_flash_incr__off;
+    mdc.decr_mode = H5C_decr__off;
+    H5Pset_mdc_config(fapl.get(), &mdc);
+  }
+  return fapl;
+}
+
+}  // namespace
+
 File::File(std::shared_ptr<const Object::FileRef> ref, Id id, bool writable)
     : ref_(std::move(ref)), id_(std::move(id)), writable_(writable) {
   Id g(H5Gopen2(id_.get(), "/", H5P_DEFAULT));
@@ -1036,15 +1319,28 @@ File File::create(const std::filesystem::path& path) {
 
 File File::open_read(const std::filesystem::path& path) {
   silence_hdf5();
-  auto ref = std::make_shared<const Object::FileRef>(Object::FileRef{path.string()});
+  auto ref = std::make_shared<const Object::FileRef>(Object::FileRef{path.string(), true});
+  // No commit of a writer while the file is opened and its metadata loaded: the reader then holds
+  // one flush's state (preload) and its writer goes on appending behind it.
+  CommitLock opening(path.string(), F_RDLCK, kReaderWait);
   check_openable(ref->name, path);
-  // Readers take no lock, so a run can be inspected while it is being written: they see it as
-  // of the writer's last flush (see writable_fapl). Writers still lock each other out.
-  Id fapl(H5Pcreate(H5P_FILE_ACCESS));
-  H5Pset_driver(fapl.get(), journal_driver(), nullptr);  // reads through a completed flush journal
-  H5Pset_file_locking(fapl.get(), false, true);
+  Id fapl = reader_fapl();
   Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()));
   if (!f.valid()) fail_file(ref->name, "cannot open" + hint_for(last_failure(), "file truncated or corrupted?"));
+  if (!preload(f.get()))
+    fail_file(ref->name, "cannot read its structure" + hint_for(last_failure(), "file truncated or corrupted?"));
+  return File(ref, std::move(f), false);
+}
+
+File File::open_salvage(const std::filesystem::path& path) {
+  silence_hdf5();
+  auto ref = std::make_shared<const Object::FileRef>(Object::FileRef{path.string(), true});
+  check_openable(ref->name, path);
+  Id fapl = reader_fapl();
+  g_open_salvage = true;
+  Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()));
+  g_open_salvage = false;
+  if (!f.valid()) fail_file(ref->name, "cannot open" + hint_for(last_failure(), "file corrupted?"));
   return File(ref, std::move(f), false);
 }
 
@@ -1150,6 +1446,13 @@ void File::close() {
     id_.reset();
     if (r < 0) fail_file(ref_->name, "cannot write on close" + hint_for(last_failure(), "disk full?"));
   }
+}
+
+JournalState journal_state(const std::filesystem::path& file) {
+  const std::string jpath = journal_path(file.string());
+  std::error_code ec;
+  if (!std::filesystem::exists(jpath, ec)) return JournalState::none;
+  return read_journal(jpath) ? JournalState::complete : JournalState::incomplete;
 }
 
 void sync_path(const std::filesystem::path& path) {

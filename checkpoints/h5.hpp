@@ -14,7 +14,19 @@
 
 #include <hdf5.h>
 
+#include "engine/core/error.hpp"
+
 namespace shearcell::h5 {
+
+// Rows [row0, row1) of a dataset fail their Fletcher-32 checksum: the bytes on disk are not the
+// ones written. The message names the file, the dataset and the rows; callers that know what the
+// rows mean (the run file: their times) add that.
+struct ChecksumError : FileError {
+  ChecksumError(const std::string& message, std::string dataset_path, std::uint64_t first, std::uint64_t last)
+      : FileError(message), dataset(std::move(dataset_path)), row0(first), row1(last) {}
+  std::string dataset;
+  std::uint64_t row0, row1;
+};
 
 // Element types a dataset may hold; the template functions below are instantiated for exactly
 // these C++ types: double, std::int32_t, std::uint8_t, std::int64_t, std::uint64_t.
@@ -77,6 +89,7 @@ class Object {
  protected:
   struct FileRef {
     std::string name;
+    bool read_only = false;  // opened by open_read: a reader of a file another process may be writing
   };
   Object(std::shared_ptr<const FileRef> file, std::string path, Id id, const char* kind)
       : file_(std::move(file)), path_(std::move(path)), id_(std::move(id)), kind_(kind) {}
@@ -96,6 +109,7 @@ struct DatasetOptions {
   std::vector<hsize_t> row_dims;  // fixed trailing dimensions; empty = 1-D
   hsize_t chunk_rows = 0;         // rows per chunk; 0 = about 64 KiB per chunk
   bool compress = true;           // deflate level 1 + shuffle
+  bool checksum = true;           // Fletcher-32 over each stored chunk, verified on every read
 };
 
 class Dataset : public Object {
@@ -123,6 +137,21 @@ class Dataset : public Object {
   template <class T> void read_into(std::uint64_t i0, std::uint64_t i1, T* out) const;
   // Sets the length of the first axis (growing fills with zeros; shrinking drops rows).
   void resize(std::uint64_t rows);
+  // Whether the stored chunks carry a Fletcher-32 checksum (files from before 0.2 do not), and the
+  // rows per chunk (0: not chunked).
+  bool checksummed() const;
+  std::uint64_t chunk_rows() const;
+
+  // Where chunk `k` (rows [k c, (k+1) c) for chunk_rows() = c) lies in the file as stored, filters
+  // applied: its byte address and size and the mask of filters skipped; size 0 if not allocated.
+  struct ChunkLocation {
+    std::uint64_t address = 0, size = 0;
+    std::uint32_t filter_mask = 0;
+  };
+  ChunkLocation chunk_location(std::uint64_t k) const;
+  // Stores chunk `k` as given (bytes already filtered, as read from another file of the same
+  // layout); the dataset must already reach that chunk.
+  void write_raw_chunk(std::uint64_t k, std::uint32_t filter_mask, std::span<const unsigned char> bytes);
 
  private:
   Dataset(std::shared_ptr<const FileRef> file, std::string path, Id id);
@@ -137,6 +166,7 @@ class Dataset : public Object {
 class Group : public Object {
  public:
   bool has(const std::string& name) const;  // a direct child (group or dataset)
+  bool is_group(const std::string& name) const;  // a direct child that is a group
   std::vector<std::string> children() const;
   Group create_group(const std::string& name);
   Group open_group(const std::string& name) const;
@@ -144,12 +174,15 @@ class Group : public Object {
 
   // An empty dataset that grows along its first axis (chunked, extendable, see DatasetOptions).
   template <class T> Dataset create_dataset(const std::string& name, const DatasetOptions& options = {});
-  // A fixed-size, contiguous dataset holding `values` (dims: empty = 1-D of values.size()).
+  // A fixed-size dataset holding `values` (dims: empty = 1-D of values.size()): one chunk with a
+  // Fletcher-32 checksum, or contiguous without one (checksum = false, or no values).
   template <class T>
-  Dataset write_dataset(const std::string& name, std::span<const T> values, std::vector<hsize_t> dims = {});
+  Dataset write_dataset(const std::string& name, std::span<const T> values, std::vector<hsize_t> dims = {},
+                        bool checksum = true);
   template <class T>
-  Dataset write_dataset(const std::string& name, const std::vector<T>& values, std::vector<hsize_t> dims = {}) {
-    return write_dataset<T>(name, std::span<const T>(values), std::move(dims));
+  Dataset write_dataset(const std::string& name, const std::vector<T>& values, std::vector<hsize_t> dims = {},
+                        bool checksum = true) {
+    return write_dataset<T>(name, std::span<const T>(values), std::move(dims), checksum);
   }
   Dataset open_dataset(const std::string& name) const;
   void remove(const std::string& name);
@@ -164,8 +197,14 @@ class File {
  public:
   // Creates (truncating any existing file) for reading and writing.
   static File create(const std::filesystem::path& path);
+  // A reader sees the file as of one completed flush of its writer, even while another process
+  // goes on writing it: the open waits out a flush being committed and loads every object's
+  // metadata before the writer may commit the next (docs/run-file.md, "Reading a live run").
   static File open_read(const std::filesystem::path& path);
   static File open_write(const std::filesystem::path& path);
+  // For salvaging a damaged file (shearcell repair): read-only, opens a file cut short at its end
+  // (HDF5 refuses those), and any read of bytes past the end fails instead of returning zeros.
+  static File open_salvage(const std::filesystem::path& path);
 
   const std::string& name() const { return ref_->name; }
   bool writable() const { return writable_; }
@@ -190,6 +229,12 @@ class File {
   std::unique_ptr<Group> root_;
   bool writable_ = false;
 };
+
+// The flush journal FILE.journal next to a file: none, complete (a flush a kill interrupted after
+// its journal was written: the next writer finishes it, readers read through it), or incomplete
+// (a flush killed before its journal was complete: ignored, the file is as of the flush before).
+enum class JournalState { none, complete, incomplete };
+JournalState journal_state(const std::filesystem::path& file);
 
 // True when SHEARCELL_NO_FSYNC is set (and not 0): syncing is skipped.
 bool fsync_disabled();

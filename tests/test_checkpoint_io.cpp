@@ -197,7 +197,7 @@ TEST(CheckpointIo, NoValidCheckpointIsAnError) {
   const fs::path dir = test_dir();
   CheckpointStore store(dir, 3);
   EXPECT_EQ(file_error([&] { (void)store.load_newest_valid(); }),
-            (dir / "checkpoints").string() + ": no checkpoint to resume from");
+            (dir / "checkpoints").string() + ": no checkpoint to resume from (the directory is missing)");
   store.save(sample(1));
   std::ofstream(store.dir() / "ckpt-000001.h5", std::ios::trunc) << "x";
   const std::string msg = file_error([&] { (void)store.load_newest_valid(); });

@@ -251,7 +251,7 @@ TEST(H5, CorruptedChunkNamesDatasetAndOperation) {
     walls.create_dataset<double>("t", {.row_dims = {}, .chunk_rows = 50000}).append(v);
     f.close();
   }
-  // Overwrite the middle of the only (compressed) chunk with garbage: the deflate stream breaks.
+  // Overwrite the middle of the only (compressed) chunk with garbage: its checksum fails.
   haddr_t addr = 0;
   hsize_t size = 0;
   {
@@ -273,7 +273,7 @@ TEST(H5, CorruptedChunkNamesDatasetAndOperation) {
   const h5::File f = h5::File::open_read(p);
   const h5::Dataset ds = f.dataset("/log/walls/t");
   EXPECT_EQ(file_error([&] { (void)ds.read<double>(); }),
-            p.string() + ": dataset /log/walls/t: cannot read (file truncated or corrupted?)");
+            p.string() + ": dataset /log/walls/t: rows [0, 50000) fail their checksum (the data is damaged on disk)");
 }
 
 TEST(H5, ExistsAndMissingObjects) {
