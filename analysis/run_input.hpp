@@ -8,6 +8,7 @@
 #include <string>
 
 #include "analysis/cell_geometry.hpp"
+#include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/core/error.hpp"
 
@@ -37,6 +38,8 @@ class RunInput {
       WallColumns cols;
       while (cursor.next(cols))
         for (std::size_t i = 0; i < cols.size(); ++i) f(cols[i]);
+    } catch (const h5::ChecksumError&) {
+      throw;  // damage on disk is a file error (exit 4), not bad input
     } catch (const FileError& e) {
       throw InputError(e.what());
     }

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <type_traits>
 #include <utility>
 #include <variant>
 
+#include "checkpoints/chunk_map.hpp"
 #include "checkpoints/h5.hpp"
 #include "engine/core/error.hpp"
 
@@ -191,6 +193,35 @@ struct Table {
   }
 };
 
+// A checksum failure in rows of a table, told with the times those rows cover (from the table's
+// time column `times`; when that column is the damaged one, the rows' neighbours bound them).
+[[noreturn]] void rethrow_with_times(const h5::ChecksumError& e, const h5::Dataset& times) {
+  std::string span;
+  try {
+    const std::uint64_t n = times.rows();
+    const bool own = times.path() == e.dataset;
+    const std::uint64_t a = own ? (e.row0 > 0 ? e.row0 - 1 : e.row0) : e.row0;
+    const std::uint64_t b = own ? std::min(e.row1, n - 1) : e.row1 - 1;
+    if (n > 0 && a < n && b < n && !(own && a == e.row0 && b + 1 == e.row1)) {
+      double ta = 0.0, tb = 0.0;
+      times.read_into(a, a + 1, &ta);
+      times.read_into(b, b + 1, &tb);
+      std::ostringstream m;
+      m.precision(6);
+      m << (own ? " (between t = " : " (t = ") << ta << (own ? " and " : " ... ") << tb << " s)";
+      span = m.str();
+    }
+  } catch (const FileError&) {
+    // The times are damaged too: the rows alone say where.
+  }
+  const std::string what = e.what();
+  const std::string rows = "rows [" + std::to_string(e.row0) + ", " + std::to_string(e.row1) + ")";
+  const std::size_t at = what.find(rows);
+  throw h5::ChecksumError(at == std::string::npos ? what : what.substr(0, at + rows.size()) + span +
+                                                               what.substr(at + rows.size()),
+                          e.dataset, e.row0, e.row1);
+}
+
 // A table column holds one value per row: a damaged file with a 2-D dataset (or one of zero
 // width) in its place is refused, not indexed past its end.
 h5::Dataset open_column(const h5::Group& g, const std::string& name) {
@@ -238,12 +269,16 @@ template <class Row, std::size_t N>
 std::vector<Row> read_rows(const Field<Row> (&fields)[N], const Table& table, std::vector<Row> rows = {}) {
   const std::uint64_t n = table.on_disk;
   rows.resize(n);
-  for (std::size_t i = 0; i < N; ++i)
-    std::visit([&](auto m) {
-      using F = std::remove_cvref_t<decltype(std::declval<Row&>().*m)>;
-      const std::vector<F> col = table.columns[i].read<F>(0, n);
-      for (std::size_t k = 0; k < n; ++k) rows[k].*m = col[k];
-    }, fields[i].member);
+  try {
+    for (std::size_t i = 0; i < N; ++i)
+      std::visit([&](auto m) {
+        using F = std::remove_cvref_t<decltype(std::declval<Row&>().*m)>;
+        const std::vector<F> col = table.columns[i].read<F>(0, n);
+        for (std::size_t k = 0; k < n; ++k) rows[k].*m = col[k];
+      }, fields[i].member);
+  } catch (const h5::ChecksumError& e) {
+    rethrow_with_times(e, table.columns.front());
+  }
   return rows;
 }
 
@@ -385,7 +420,74 @@ struct RunFileWriter::Impl {
   std::vector<ControllerRow> controller_buf;
   std::vector<ProfileWindow> window_buf;
 
+  // The chunk map (checkpoints/chunk_map.hpp): every chunked dataset, and the rows the map has
+  // recorded chunks for.
+  struct Mapped {
+    const h5::Dataset* ds;
+    ChunkMapDataset def;
+    std::uint64_t rows = 0;
+  };
+  std::vector<Mapped> mapped;
+  std::vector<h5::Dataset> fixed;  // written once: their chunks are mapped with the first record
+  ChunkMapWriter map;
+  bool map_needs_full = false;  // an existing map not yet matched to this file's tables
+
   explicit Impl(h5::File f) : file(std::move(f)) { wall_buf.reserve(kWallChunk); }
+
+  // The datasets the map covers, in a fixed order (the schema); `rows` = what each holds now.
+  void build_mapped() {
+    mapped.clear();
+    fixed.clear();
+    const auto add = [&](const h5::Dataset& ds, ChunkTable table) {
+      const std::uint64_t c = ds.chunk_rows();
+      if (c == 0) return;  // contiguous (empty, or from an older build): nothing to map
+      mapped.push_back({&ds, {ds.path(), c, table, table == ChunkTable::fixed ? ds.rows() : 0}, ds.rows()});
+    };
+    for (auto [table, kind] : {std::pair{&tables.walls, ChunkTable::walls}, std::pair{&tables.series, ChunkTable::series},
+                               std::pair{&tables.controller, ChunkTable::controller},
+                               std::pair{&tables.windows, ChunkTable::profiles},
+                               std::pair{&tables.y_bins, ChunkTable::profiles},
+                               std::pair{&tables.r_bins, ChunkTable::profiles},
+                               std::pair{&tables.snapshots, ChunkTable::snapshots}})
+      for (const h5::Dataset& ds : table->columns) add(ds, kind);
+    for (const char* path : {"/profiles/y_edges", "/profiles/r_edges", "/snapshots/d", "/glued/x", "/glued/y", "/glued/z",
+                             "/glued/d"})
+      if (file.exists(path)) fixed.push_back(file.dataset(path));
+    for (const h5::Dataset& ds : fixed) add(ds, ChunkTable::fixed);
+  }
+
+  std::vector<ChunkMapDataset> schema() const {
+    std::vector<ChunkMapDataset> s;
+    for (const Mapped& m : mapped) s.push_back(m.def);
+    return s;
+  }
+
+  // Where the chunks written since the map's last record lie now (all: every chunk).
+  std::vector<ChunkEntry> touched(bool all) {
+    std::vector<ChunkEntry> out;
+    for (std::size_t i = 0; i < mapped.size(); ++i) {
+      Mapped& m = mapped[i];
+      const std::uint64_t rows = m.ds->rows(), c = m.def.chunk_rows;
+      const std::uint64_t from = all ? 0 : m.rows / c, to = rows == 0 ? 0 : (rows - 1) / c + 1;
+      for (std::uint64_t k = from; k < to; ++k) {
+        const h5::Dataset::ChunkLocation loc = m.ds->chunk_location(k);
+        if (loc.size > 0) out.push_back({i, k, loc.address, loc.size, loc.filter_mask});
+      }
+      m.rows = rows;
+    }
+    return out;
+  }
+
+  // After a flush: the map records where this flush's chunks lie (before a checkpoint claims it).
+  void record_flush() {
+    if (map_needs_full) {
+      map = ChunkMapWriter::create(chunk_map_path(file.name()), schema());
+      map.append(lengths(), touched(true));
+      map_needs_full = false;
+    } else if (map.is_open()) {
+      map.append(lengths(), touched(false));
+    }
+  }
 
   void write_walls() {
     if (wall_buf.empty()) return;
@@ -508,6 +610,9 @@ RunFileWriter RunFileWriter::create(const std::filesystem::path& path, const Run
     glued.write_dataset<double>(name, *v).set_attr("units", kLength);
 
   f.flush_and_sync();
+  impl->build_mapped();
+  impl->map_needs_full = true;
+  impl->record_flush();
   return RunFileWriter(std::move(impl));
 }
 
@@ -517,6 +622,8 @@ RunFileWriter RunFileWriter::open_append(const std::filesystem::path& path) {
   impl->header = read_header(impl->file);
   impl->tables = Tables::open(impl->file);
   impl->tables.align();
+  impl->build_mapped();
+  impl->map_needs_full = true;  // until truncate_to finds the map's record of the checkpoint
   return RunFileWriter(std::move(impl));
 }
 
@@ -536,6 +643,11 @@ void RunFileWriter::append_wall(const WallRecord& record) {
   if (!impl_) closed();
   impl_->wall_buf.push_back(record);
   if (impl_->wall_buf.size() >= kWallChunk) impl_->write_walls();
+}
+
+void RunFileWriter::append_walls(const WallColumns& records) {
+  if (!impl_) closed();
+  for (std::size_t k = 0; k < records.size(); ++k) append_wall(records[k]);
 }
 
 void RunFileWriter::append_series(const SeriesRow& row) {
@@ -600,6 +712,7 @@ RunLengths RunFileWriter::flush() {
   if (!impl_) closed();
   impl_->write_buffers();
   impl_->file.flush_and_sync();
+  impl_->record_flush();
   return impl_->lengths();
 }
 
@@ -620,20 +733,44 @@ void RunFileWriter::truncate_to(const RunLengths& l) {
   m.controller_buf.clear();
   m.window_buf.clear();
   for (const auto& [table, n] : cuts) table->truncate(n);
+  // The chunk map goes on from its record of these lengths (the checkpoint's flush); without one
+  // (a map from an older build, or lost) it is written afresh at the next flush.
+  m.map_needs_full = true;
+  const std::filesystem::path mpath = chunk_map_path(m.file.name());
+  if (const std::optional<ChunkMap> map = read_chunk_map(mpath)) {
+    const std::vector<ChunkMapDataset> now = m.schema();
+    const bool same = map->datasets.size() == now.size() &&
+                      std::equal(now.begin(), now.end(), map->datasets.begin(), [](const auto& a, const auto& b) {
+                        return a.path == b.path && a.chunk_rows == b.chunk_rows && a.table == b.table &&
+                               a.fixed_rows == b.fixed_rows;
+                      });
+    for (auto f = map->flushes.rbegin(); same && f != map->flushes.rend(); ++f)
+      if (f->lengths == l) {
+        m.map = ChunkMapWriter::reopen(mpath, f->end);
+        for (auto& mapped : m.mapped) mapped.rows = rows_of(mapped.def, l);
+        m.map_needs_full = false;
+        break;
+      }
+  }
 }
 
 void RunFileWriter::rename(const std::filesystem::path& to) {
   if (!impl_) closed();
   flush();
   const std::filesystem::path from = impl_->file.name();
+  impl_->mapped.clear();
+  impl_->fixed.clear();
   impl_->tables = Tables{};
   impl_->file.close();
   std::error_code ec;
   std::filesystem::rename(from, to, ec);
   if (ec) throw FileError("cannot rename " + from.string() + " to " + to.string() + ": " + ec.message());
+  std::filesystem::rename(chunk_map_path(from), chunk_map_path(to), ec);
+  impl_->map.renamed(chunk_map_path(to));
   h5::sync_path(to.parent_path().empty() ? std::filesystem::path(".") : to.parent_path());
   impl_->file = h5::File::open_write(to);
   impl_->tables = Tables::open(impl_->file);
+  impl_->build_mapped();  // the same datasets, reopened; the map holds every row already
 }
 
 void RunFileWriter::close() {
@@ -658,6 +795,30 @@ RunFileReader::RunFileReader(const std::filesystem::path& path)
   impl_->header = read_header(impl_->file);
   impl_->tables = Tables::open(impl_->file);
 }
+RunFileReader::RunFileReader(const std::filesystem::path& path, Salvage)
+    : impl_(std::make_unique<Impl>(h5::File::open_salvage(path))) {
+  check_run_file(impl_->file);
+  impl_->header = read_header(impl_->file);
+  impl_->tables = Tables::open(impl_->file);
+}
+
+RunFileReader RunFileReader::salvage(const std::filesystem::path& path) { return RunFileReader(path, Salvage{}); }
+
+void RunFileReader::restrict_to(const RunLengths& l) {
+  Tables& t = impl_->tables;
+  const std::pair<Table*, std::uint64_t> cuts[] = {
+      {&t.walls, l.walls},           {&t.series, l.series},
+      {&t.controller, l.controller}, {&t.windows, l.profiles},
+      {&t.y_bins, t.ybins ? l.profiles : 0}, {&t.r_bins, t.rbins ? l.profiles : 0},
+      {&t.snapshots, l.snapshots}};
+  for (const auto& [table, n] : cuts) {
+    if (n > table->on_disk)
+      throw FileError(name() + ": holds " + std::to_string(table->on_disk) + " rows of a table, fewer than the " +
+                      std::to_string(n) + " asked for");
+  }
+  for (const auto& [table, n] : cuts) table->on_disk = n;
+}
+
 RunFileReader::RunFileReader(RunFileReader&&) noexcept = default;
 RunFileReader& RunFileReader::operator=(RunFileReader&&) noexcept = default;
 RunFileReader::~RunFileReader() = default;
@@ -675,13 +836,17 @@ WallColumns RunFileReader::read_walls(std::uint64_t i0, std::uint64_t i1) const 
                     std::to_string(i1) + ") (the log has " + std::to_string(n) + ")");
   WallColumns out;
   out.first = i0;
-  for (std::size_t i = 0; i < std::size(wall_fields); ++i)
-    std::visit([&](auto m) {
-      auto& col = out.*m;
-      impl_->tables.walls.columns[i].check_read_size(i0, i1, sizeof(col[0]));
-      col.resize(i1 - i0);
-      impl_->tables.walls.columns[i].read_into(i0, i1, col.data());
-    }, wall_fields[i].member);
+  try {
+    for (std::size_t i = 0; i < std::size(wall_fields); ++i)
+      std::visit([&](auto m) {
+        auto& col = out.*m;
+        impl_->tables.walls.columns[i].check_read_size(i0, i1, sizeof(col[0]));
+        col.resize(i1 - i0);
+        impl_->tables.walls.columns[i].read_into(i0, i1, col.data());
+      }, wall_fields[i].member);
+  } catch (const h5::ChecksumError& e) {
+    rethrow_with_times(e, impl_->tables.walls.columns.front());
+  }
   return out;
 }
 
@@ -732,14 +897,18 @@ Profiles RunFileReader::profiles() const {
   p.r_edges = prof.open_dataset("r_edges").read<double>();
   p.windows = read_rows(window_fields, t.windows);
   const std::uint64_t n = t.windows.on_disk;
-  for (auto [table, bins, family] : {std::tuple{&t.y_bins, t.ybins, &ProfileWindow::y},
-                                     std::tuple{&t.r_bins, t.rbins, &ProfileWindow::r}}) {
-    if (bins == 0) continue;
-    for (std::size_t i = 0; i < std::size(bin_fields); ++i) {
-      const std::vector<double> flat = table->columns[i].read<double>(0, n);
-      for (std::uint64_t k = 0; k < n; ++k)
-        ((p.windows[k].*family).*(bin_fields[i].member)).assign(flat.begin() + k * bins, flat.begin() + (k + 1) * bins);
+  try {
+    for (auto [table, bins, family] : {std::tuple{&t.y_bins, t.ybins, &ProfileWindow::y},
+                                       std::tuple{&t.r_bins, t.rbins, &ProfileWindow::r}}) {
+      if (bins == 0) continue;
+      for (std::size_t i = 0; i < std::size(bin_fields); ++i) {
+        const std::vector<double> flat = table->columns[i].read<double>(0, n);
+        for (std::uint64_t k = 0; k < n; ++k)
+          ((p.windows[k].*family).*(bin_fields[i].member)).assign(flat.begin() + k * bins, flat.begin() + (k + 1) * bins);
+      }
     }
+  } catch (const h5::ChecksumError& e) {
+    rethrow_with_times(e, t.windows.columns.front());
   }
   return p;
 }
@@ -759,11 +928,15 @@ Snapshot RunFileReader::snapshot(std::uint64_t k) const {
     throw FileError(name() + ": group /snapshots: no snapshot " + std::to_string(k) + " (the file has " +
                     std::to_string(s.on_disk) + ")");
   Snapshot out;
-  s.columns[0].read_into(k, k + 1, &out.t);
-  if (s.columns.size() == 4) {
-    out.r = s.columns[1].read<double>(k, k + 1);
-    out.v = s.columns[2].read<double>(k, k + 1);
-    out.w = s.columns[3].read<double>(k, k + 1);
+  try {
+    s.columns[0].read_into(k, k + 1, &out.t);
+    if (s.columns.size() == 4) {
+      out.r = s.columns[1].read<double>(k, k + 1);
+      out.v = s.columns[2].read<double>(k, k + 1);
+      out.w = s.columns[3].read<double>(k, k + 1);
+    }
+  } catch (const h5::ChecksumError& e) {
+    rethrow_with_times(e, s.columns.front());
   }
   return out;
 }

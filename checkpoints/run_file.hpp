@@ -155,6 +155,7 @@ class RunFileWriter {
   int snapshot_particles() const;
 
   void append_wall(const WallRecord& record);
+  void append_walls(const WallColumns& records);
   void append_series(const SeriesRow& row);
   void append_controller(const ControllerRow& row);
   void append_profile(const ProfileWindow& window);  // bins must match the layout
@@ -207,6 +208,9 @@ class RunFileReader {
   // Opens and validates: FileError (one line) when the file is missing, not HDF5, truncated,
   // not a shearcell run file, or of a format version this program does not read.
   explicit RunFileReader(const std::filesystem::path& path);
+  // A damaged run file, for shearcell repair: opened even when cut short at its end
+  // (h5::File::open_salvage); what cannot be read fails when it is read.
+  static RunFileReader salvage(const std::filesystem::path& path);
   RunFileReader(RunFileReader&&) noexcept;
   RunFileReader& operator=(RunFileReader&&) noexcept;
   ~RunFileReader();
@@ -217,6 +221,8 @@ class RunFileReader {
   // counts its shortest dataset.
   RunLengths lengths() const;
   const h5::File& file() const;
+  // From now on the tables end at `lengths` (each no longer than on disk): every read stays below.
+  void restrict_to(const RunLengths& lengths);
 
   std::uint64_t wall_count() const;
   WallColumns read_walls(std::uint64_t i0, std::uint64_t i1) const;
@@ -238,6 +244,8 @@ class RunFileReader {
   template <class T> std::vector<T> column(const std::string& path) const;
 
  private:
+  struct Salvage {};
+  RunFileReader(const std::filesystem::path& path, Salvage);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
