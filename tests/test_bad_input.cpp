@@ -81,8 +81,8 @@ std::vector<Row> shearcell_rows() {
        "init.snapshot = 99"},
       // resume
       {"shearcell resume", "resume", 2, "missing DIR"},
-      {"shearcell resume", "resume missing", 4, "missing/run.h5: no run here"},
-      {"shearcell resume", "resume text.h5", 4, "text.h5/run.h5: no run here"},
+      {"shearcell resume", "resume missing", 4, "missing: no such run directory"},
+      {"shearcell resume", "resume text.h5", 4, "text.h5: not a directory"},
       {"shearcell resume", "resume adir.h5", 4, "adir.h5/run.h5: no run here"},
       {"shearcell resume", "resume textdir", 4, "textdir/run.h5: not an HDF5 file"},
       {"shearcell resume", "resume foreigndir", 4, "foreigndir/run.h5: not a shearcell run file"},
@@ -497,6 +497,8 @@ class BadInput : public ::testing::Test {
     for (const auto& e : fs::recursive_directory_iterator(dir_)) {
       const std::string rel = fs::relative(e.path(), dir_).string();
       if (rel.rfind("rows", 0) == 0 || rel.rfind("capture", 0) == 0) continue;
+      // A run directory's lock file names whichever process last held it: not the run's data.
+      if (e.path().filename() == "run.lock") continue;
       s[rel] = e.is_regular_file() ? slurp(e.path()) : "(directory)";
     }
     return s;

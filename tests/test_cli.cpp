@@ -58,7 +58,7 @@ TEST(Cli, BadInputsGiveOneLineAndTheDocumentedStatus) {
       {"run " + empty + " --until -1 --out " + out, 2, "--until"},
       {"run " + empty + " --until nan --out " + out, 2, "--until"},
       {"run " + empty + " --frobnicate --out " + out, 2, "frobnicate"},
-      {"resume /nonexistent-dir", 4, "no run here"},
+      {"resume /nonexistent-dir", 4, "no such run directory"},
       {"info /nonexistent-dir", 4, "nonexistent"},
       {"info " + foreign, 4, "not an HDF5 file"},
       {"keys extra", 2, "keys takes no arguments"},

@@ -263,15 +263,15 @@ TEST(InitFromRun, TheSameSourceAndSeedGiveTheSameRun) {
 }
 
 TEST(InitFromRun, ARunWithNoCheckpointLeftStartsFromTheSourceAgain) {
-  // Every checkpoint of the new run damaged: resume starts it again from its stored configuration,
-  // which names the source's file, and runs the same run.
+  // Every checkpoint of the new run damaged: resume --from-start runs it again from its stored
+  // configuration, which names the source's file, and runs the same run.
   const std::string settings = "--set run.seed=8 --set run.duration=0.05 --set cell.nu=0.45 --set output.log_walls=all "
                                "--set init.from=" + source().string();
   const fs::path a = run("again-straight", settings), b = run("again-damaged", settings);
   for (const auto& e : CheckpointStore(b).list()) fs::resize_file(e.path, 100);
-  const auto r = run_command(shearcell_bin() + " resume " + b.string());
+  const auto r = run_command(shearcell_bin() + " resume " + b.string() + " --from-start");
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("starting again"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("starting the run again"), std::string::npos) << r.output;
   testing::expect_same_log(a, b);
 }
 

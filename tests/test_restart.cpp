@@ -215,14 +215,19 @@ TEST_F(Restart, DamagedNewestCheckpointFallsBackToThePreviousOne) {
   expect_same_state(final_state(*straight_), final_state(dir));
 }
 
-TEST_F(Restart, NoCheckpointLeftStartsAgainFromTheStoredConfiguration) {
+TEST_F(Restart, NoCheckpointLeftIsRefusedAndFromStartRunsTheStoredConfigurationAgain) {
   const fs::path dir = scratch("no-checkpoints");
   auto r = run_command(shearcell_bin() + " run " + empty_config() + kSettings + " --until 0.12 --out " + dir.string());
   ASSERT_EQ(r.status, 0) << r.output;
   for (const auto& e : CheckpointStore(dir).list()) fs::resize_file(e.path, 100);  // every one damaged
+  // Starting again would cut the whole run file: only when asked.
   r = run_command(shearcell_bin() + " resume " + dir.string());
+  EXPECT_EQ(r.status, 4) << r.output;
+  EXPECT_NE(r.output.find("--from-start"), std::string::npos) << r.output;
+  r = run_command(shearcell_bin() + " resume " + dir.string() + " --from-start");
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("starting again from t = 0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("starting the run again from t = 0"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "run.h5.aside-1"));
   expect_same_log(*straight_, dir);
   expect_same_state(final_state(*straight_), final_state(dir));
 }

@@ -16,7 +16,9 @@
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
+#include "checkpoints/h5.hpp"
 #include "engine/app/initial_from_run.hpp"
+#include "engine/app/run_lock.hpp"
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
@@ -31,11 +33,17 @@ namespace shearcell {
 
 namespace {
 
-std::atomic<bool> g_interrupt{false};  // makes run_until return at the next event boundary
-std::atomic<bool> g_signal{false};     // SIGINT/SIGTERM received
+std::atomic<bool> g_interrupt{false};   // makes run_until return at the next event boundary
+std::atomic<bool> g_signal{false};      // SIGINT, SIGTERM or SIGHUP received: checkpoint and stop
+std::atomic<bool> g_checkpoint{false};  // SIGUSR1 received: checkpoint and go on
 
 extern "C" void on_stop_signal(int) {
   g_signal.store(true);
+  g_interrupt.store(true);
+}
+
+extern "C" void on_checkpoint_signal(int) {
+  g_checkpoint.store(true);
   g_interrupt.store(true);
 }
 
@@ -169,6 +177,11 @@ class Run {
         continue;
       }
       g_interrupt.store(false);
+      if (g_checkpoint.exchange(false) && !g_signal.load()) {
+        checkpoint();
+        if (tty) std::cerr << "\n";
+        std::cerr << "shearcell: checkpoint written at t = " << sim_.time() << " s (SIGUSR1); the run goes on\n";
+      }
       if (g_signal.load()) {
         ticker.reset();
         checkpoint();
@@ -274,8 +287,18 @@ void install_stop_handlers() {
   struct sigaction sa {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  // A closed terminal or ssh connection (SIGHUP) stops a run as SIGTERM does: checkpoint, exit 75.
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &sa, nullptr);
+  // SIGUSR1 (Slurm's --signal=USR1@T): a checkpoint now, and the run goes on.
+  struct sigaction usr {};
+  usr.sa_handler = on_checkpoint_signal;
+  sigemptyset(&usr.sa_mask);
+  sigaction(SIGUSR1, &usr, nullptr);
+  // Writing to a closed pipe or terminal must not kill the run before it can checkpoint.
+  struct sigaction ignore {};
+  ignore.sa_handler = SIG_IGN;
+  sigemptyset(&ignore.sa_mask);
+  sigaction(SIGPIPE, &ignore, nullptr);
 }
 
 namespace {
@@ -328,66 +351,136 @@ Simulation new_simulation(Config& config) {
 
 }  // namespace
 
+namespace {
+
+// The files of a run directory (docs/run-file.md, docs/checkpoints.md).
+fs::path run_file_of(const fs::path& dir) { return dir / "run.h5"; }
+fs::path part_file_of(const fs::path& dir) { return dir / "run.h5.part"; }
+fs::path journal_of(const fs::path& file) { return fs::path(file.string() + ".journal"); }
+
+// What `shearcell repair` is for, appended to a message about a run file that cannot be used.
+std::string repair_hint(const fs::path& dir) {
+  return "; `shearcell repair " + dir.string() + "` restores it to its newest valid checkpoint";
+}
+
+// The first free name NAME.aside-K in `dir` for `name` (a run set aside by --from-start).
+fs::path aside_name(const fs::path& path) {
+  std::error_code ec;
+  for (int k = 1;; ++k) {
+    fs::path p = path.string() + ".aside-" + std::to_string(k);
+    if (!fs::exists(p, ec) && !fs::exists(journal_of(p), ec)) return p;
+  }
+}
+
+void rename_or_fail(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  fs::rename(from, to, ec);
+  if (ec) throw FileError("cannot rename " + from.string() + " to " + to.string() + ": " + ec.message());
+}
+
+// A new run into the locked directory `dir` from `config` (start_run, and resume --from-start):
+// packing, the run file (named run.h5 only once its first checkpoint exists, so that a run killed
+// while starting can simply be started again), the first checkpoint, then the run. A run that
+// fails before its first checkpoint removes what it wrote (disk full, read-only directory,
+// infeasible packing) and nothing else.
+int begin_run(RunLock& lock, const fs::path& dir, Config config, double t_end, bool progress) {
+  const fs::path part = part_file_of(dir);
+  const fs::path ckpt_dir = dir / "checkpoints";
+  std::error_code ec;
+  const bool made_ckpt_dir = !fs::exists(ckpt_dir, ec);
+  std::optional<Run> run;
+  try {
+    Simulation sim = new_simulation(config);
+    const std::string text = to_ini(config);
+    RunFileWriter writer = RunFileWriter::create(part, make_header(config, text, sim), make_layout(config, sim));
+    run.emplace(dir, config, text, std::move(sim), std::move(writer));
+    run->checkpoint();
+    run->rename_run_file(run_file_of(dir));
+  } catch (...) {
+    run.reset();
+    fs::remove(part, ec);
+    fs::remove(journal_of(part), ec);
+    if (made_ckpt_dir) fs::remove_all(ckpt_dir, ec);
+    lock.release_and_remove();
+    throw;
+  }
+  return run->go(t_end, progress);
+}
+
+// Whether `dir` has checkpoint files (valid or not): then it holds a run, whatever else is there.
+bool has_checkpoint_files(const fs::path& dir) { return !CheckpointStore(dir, 1).list().empty(); }
+
+}  // namespace
+
 int start_run(const RunOptions& o) {
+  install_stop_handlers();  // a closed terminal during the packing must not kill the run silently
   Config config = load_config(o.config_path, o.overrides);
   const fs::path dir(o.out_dir);
-  const fs::path file = dir / "run.h5";
-  std::error_code ec;
-  if (fs::exists(file, ec))
-    throw InputError("--out " + o.out_dir + " already holds a run (run.h5): continue it with `shearcell resume " +
-                     o.out_dir + "` or choose another directory");
-  fs::create_directories(dir, ec);
-  if (ec) throw FileError("cannot create output directory " + o.out_dir + ": " + ec.message());
   const double t_end = end_time(config, o);
   if (!(t_end >= config.run.start_time))
     throw InputError("--until " + std::to_string(t_end) + ": must be >= run.start_time (" +
                      std::to_string(config.run.start_time) + " s)");
-  Simulation sim = new_simulation(config);
-  const std::string text = to_ini(config);
-  // The run file takes its name only after the first checkpoint exists, so a run killed while
-  // starting leaves no run.h5 and can simply be started again; one that has a run.h5 can always
-  // be resumed.
-  const fs::path part = dir / "run.h5.part";
-  std::optional<Run> run;
-  try {
-    RunFileWriter writer = RunFileWriter::create(part, make_header(config, text, sim), make_layout(config, sim));
-    run.emplace(dir, config, text, std::move(sim), std::move(writer));
-    run->checkpoint();
-    run->rename_run_file(file);
-  } catch (const FileError&) {
-    // Nothing of a run that never got going stays behind (disk full, read-only directory).
-    run.reset();
-    fs::remove(part, ec);
-    fs::remove(fs::path(part.string() + ".journal"), ec);
-    fs::remove_all(dir / "checkpoints", ec);
-    throw;
-  }
-  return run->go(t_end, o.progress);
+  // The directory is this process's from here on: a second run or resume into it is refused.
+  RunLock lock(dir, "run", /*create=*/true);
+  std::error_code ec;
+  if (fs::exists(run_file_of(dir), ec) || has_checkpoint_files(dir))
+    throw InputError("--out " + o.out_dir + " already holds a run (" +
+                     (fs::exists(run_file_of(dir), ec) ? "run.h5" : "checkpoints") +
+                     "): continue it with `shearcell resume " + o.out_dir + "` or choose another directory");
+  if (fs::exists(part_file_of(dir), ec))
+    std::cerr << "shearcell: replacing " << part_file_of(dir).string()
+              << ", left by a run stopped before its first checkpoint\n";
+  return begin_run(lock, dir, std::move(config), t_end, o.progress);
 }
 
 int resume_run(const RunOptions& o) {
+  install_stop_handlers();
   const fs::path dir(o.out_dir);
-  const fs::path file = dir / "run.h5";
+  RunLock lock(dir, "resume", /*create=*/false);
+  const fs::path file = run_file_of(dir);
+  CheckpointStore any_store(dir, 1);
   std::error_code ec;
-  if (!fs::exists(file, ec)) throw FileError(file.string() + ": no run here (no run.h5)");
-  const RunHeader header = RunFileReader(file).header();
+  if (!fs::exists(file, ec)) {
+    // Killed between its first checkpoint and the rename of its run file: the run is complete.
+    if (fs::exists(part_file_of(dir), ec) && !any_store.list().empty()) {
+      rename_or_fail(part_file_of(dir), file);
+      if (fs::exists(journal_of(part_file_of(dir)), ec)) rename_or_fail(journal_of(part_file_of(dir)), journal_of(file));
+      h5::sync_path(dir);
+    } else {
+      throw FileError(file.string() + ": no run here (no run.h5)");
+    }
+  }
+  RunHeader header;
+  try {
+    header = RunFileReader(file).header();
+  } catch (const FileError& e) {
+    throw FileError(std::string(e.what()) + repair_hint(dir));
+  }
   Config stored = parse_config_text(header.config, {});
   CheckpointStore store(dir, stored.run.checkpoint_keep);
+  if (o.from_start) {
+    // Explicitly asked: the whole run again from its stored configuration, the old one kept aside.
+    const fs::path aside = aside_name(file);
+    rename_or_fail(file, aside);
+    if (fs::exists(journal_of(file), ec)) rename_or_fail(journal_of(file), journal_of(aside));
+    fs::path ckpt_aside;
+    if (fs::exists(store.dir(), ec)) rename_or_fail(store.dir(), ckpt_aside = aside_name(store.dir()));
+    h5::sync_path(dir);
+    std::cerr << "shearcell: starting the run again from t = " << stored.run.start_time << " s; the old run is kept as "
+              << aside.filename().string()
+              << (ckpt_aside.empty() ? std::string() : " and " + ckpt_aside.filename().string()) << "\n";
+    const double t_end = end_time(stored, o);
+    return begin_run(lock, dir, std::move(stored), t_end, o.progress);
+  }
   std::optional<LoadedCheckpoint> loaded;
   try {
     loaded = store.load_newest_valid();
   } catch (const FileError& e) {
-    std::cerr << "shearcell: no usable checkpoint (" << e.what() << "); starting again from t = "
-              << stored.run.start_time << " s with the stored configuration\n";
-  }
-  if (!loaded) {
-    Simulation sim = new_simulation(stored);
-    RunFileWriter writer = RunFileWriter::open_append(file);
-    check_run_file_matches(file, writer, header.config, "its own header", stored, sim);
-    writer.truncate_to(RunLengths{});
-    Run run(dir, stored, header.config, std::move(sim), std::move(writer));
-    run.checkpoint();
-    return run.go(end_time(stored, o), o.progress);
+    // Starting again would cut everything the run file holds: only on request (--from-start).
+    std::ostringstream m;
+    m << e.what() << ": not resumed; `shearcell resume " << o.out_dir << " --from-start` runs it again from t = "
+      << stored.run.start_time << " s, keeping this run.h5 aside";
+    throw FileError(m.str());
   }
   for (const auto& s : loaded->skipped)
     std::cerr << "shearcell: skipped checkpoint " << s.path.filename().string() << ": " << s.reason << "\n";
@@ -403,11 +496,20 @@ int resume_run(const RunOptions& o) {
   std::vector<std::uint64_t>().swap(loaded->data.u64["particles.counter"]);
   std::vector<std::int64_t>().swap(loaded->data.i64["particles.cell"]);
   Simulation sim(config, std::move(state));
-  RunFileWriter writer = RunFileWriter::open_append(file);
-  check_run_file_matches(file, writer, loaded->data.config,
+  std::optional<RunFileWriter> writer;
+  try {
+    writer.emplace(RunFileWriter::open_append(file));
+  } catch (const FileError& e) {
+    throw FileError(std::string(e.what()) + repair_hint(dir));
+  }
+  check_run_file_matches(file, *writer, loaded->data.config,
                          "checkpoint " + loaded->entry.path.filename().string(), config, sim);
-  writer.truncate_to(loaded->data.run_lengths);
-  Run run(dir, config, loaded->data.config, std::move(sim), std::move(writer));
+  try {
+    writer->truncate_to(loaded->data.run_lengths);
+  } catch (const FileError& e) {
+    throw FileError(std::string(e.what()) + repair_hint(dir));
+  }
+  Run run(dir, config, loaded->data.config, std::move(sim), std::move(*writer));
   run.restore_observers(loaded->data);
   loaded.reset();
   const double t_end = end_time(config, o);

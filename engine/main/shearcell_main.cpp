@@ -25,8 +25,16 @@ usage:
       a new run into DIR (DIR/run.h5, checkpoints under DIR/checkpoints/); CONFIG may be an
       empty file (the defaults are the paper's typical cell). --until stops at simulated time T
       (default: run.start_time + run.duration).
-  shearcell resume DIR [--until T]
-      continue a run from its newest valid checkpoint
+  shearcell resume DIR [--until T] [--from-start]
+      continue a run from its newest valid checkpoint; with none, it is refused (exit 4) unless
+      --from-start is given, which runs it again from its start time and keeps the old run.h5 and
+      checkpoints aside (run.h5.aside-K, checkpoints.aside-K)
+  shearcell verify DIR
+      read the whole run (every run-file chunk against its checksum, every checkpoint, the flush
+      journal) and print one line: ok (exit 0) or damaged and where (exit 4)
+  shearcell repair DIR
+      rebuild a run file damaged at its end back to its newest checkpoint whose rows survive (the
+      damaged file is kept as run.h5.damaged-K); `shearcell resume DIR` then recomputes the rest
   shearcell info DIR|FILE [--json]
       configuration, simulated time, event counts by kind, wall-log length and, for periodic
       scenes, the pressure and compressibility from the collision virial
@@ -34,9 +42,11 @@ usage:
       every configuration key with its unit, default and range
   shearcell --help | --version
 
-exit status: 0 done; 2 bad input (configuration, command line, file); 3 the simulation cannot go
-on (e.g. inelastic collapse, a particle left the cell); 4 a file could not be read or written;
-75 stopped by SIGINT/SIGTERM after writing a checkpoint (requeue and `shearcell resume DIR`).
+exit status: 0 done; 2 bad input (configuration, command line, file; a run directory another
+process holds); 3 the simulation cannot go on (e.g. inelastic collapse, a non-finite number); 4 a
+file could not be read or written (damaged, no valid checkpoint); 75 stopped by SIGINT, SIGTERM or
+SIGHUP after writing a checkpoint (requeue and `shearcell resume DIR`). SIGUSR1 writes a
+checkpoint and the run goes on.
 )";
 
 // --until is checked before anything is read or written (resume opens the run file for appending).
@@ -94,7 +104,8 @@ int main(int argc, char** argv) {
     }
     if (cmd == "resume") {
       po::options_description desc;
-      desc.add_options()("dir", po::value<std::string>())("until", po::value<double>());
+      desc.add_options()("dir", po::value<std::string>())("until", po::value<double>())("from-start",
+                                                                                         po::bool_switch());
       po::positional_options_description pos;
       pos.add("dir", 1);
       po::variables_map vm;
@@ -103,7 +114,19 @@ int main(int argc, char** argv) {
       RunOptions o;
       o.out_dir = vm["dir"].as<std::string>();
       if (vm.count("until")) o.until = until_value(vm);
+      o.from_start = vm["from-start"].as<bool>();
       return command_resume(o);
+    }
+    if (cmd == "verify" || cmd == "repair") {
+      po::options_description desc;
+      desc.add_options()("dir", po::value<std::string>());
+      po::positional_options_description pos;
+      pos.add("dir", 1);
+      po::variables_map vm;
+      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
+      if (!vm.count("dir")) return usage_error(cmd + ": missing DIR");
+      const std::string dir = vm["dir"].as<std::string>();
+      return cmd == "verify" ? command_verify(dir, std::cout) : command_repair(dir, std::cout);
     }
     if (cmd == "info") {
       po::options_description desc;
@@ -115,7 +138,7 @@ int main(int argc, char** argv) {
       if (!vm.count("path")) return usage_error("info: missing DIR or FILE");
       return command_info(vm["path"].as<std::string>(), vm["json"].as<bool>(), std::cout);
     }
-    return usage_error("unknown command '" + cmd + "' (commands: run, resume, info, keys)");
+    return usage_error("unknown command '" + cmd + "' (commands: run, resume, verify, repair, info, keys)");
   } catch (const po::error& e) {
     return usage_error(e.what());
   } catch (const InputError& e) {
