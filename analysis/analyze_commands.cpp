@@ -25,6 +25,7 @@
 #include "analysis/widths_table.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/json.hpp"
+#include "engine/core/text.hpp"
 
 namespace shearcell::analysis {
 
@@ -52,7 +53,9 @@ common options:
   --dt T             averaging time in s (T_w/10)
   --bins N           histogram bins (50)
   --summary json     print one JSON object of scalar results on stdout
-  --out FILE         HDF5 result (written to FILE.tmp, renamed when complete); CSV/XDMF for export
+  --out FILE         HDF5 result (CSV/XDMF for export), written to FILE.tmp-XXXXXX and renamed when
+                     complete; never an input, a file of a run directory or an existing FILE
+  --force            replace an existing FILE (never a run file, a checkpoint or a directory)
 stress:   --fit none|mle|lsq|both (none)   --no-series (omit the per-window arrays)
 nfit:     --component normal|tangential (normal)
 widths:   --sectors LIST (2-252)  --dts LIST (0.01Tw,0.1Tw,1Tw,10Tw,20Tw)  --threads N
@@ -66,7 +69,8 @@ fit:      --x V|CONFIG.KEY (V = |top_omega - bottom_omega|; transition: top.mu)
 export:   --dataset PATH (/log/walls)  --xdmf
 
 exit status: 0 done; 2 bad input (command line, missing/foreign/truncated run file, wrong format
-version, empty range, impossible sensors, dt <= 0); 4 the result could not be written; 1 internal.
+version, empty range, impossible sensors, dt <= 0, --out refused); 4 the result could not be
+written; 1 internal.
 )";
 
 
@@ -79,15 +83,18 @@ std::set<std::string> with(std::set<std::string> a, std::initializer_list<const 
 
 // Before any work: --out names a file that can be created (a clear message instead of the HDF5
 // library's, and no long computation that then fails at the end).
-void check_out(const std::string& subcommand, const std::string& out) {
+// Then check_output: never an input, a run's file or (without --force) an existing file.
+void check_out(const std::string& subcommand, const std::string& out, const std::vector<std::filesystem::path>& inputs,
+               bool force) {
   namespace fs = std::filesystem;
   if (out.empty()) throw InputError(subcommand + ": --out needs a file name");
   std::error_code ec;
-  if (fs::is_directory(out, ec)) throw FileError(out + ": cannot write the result: --out is a directory");
+  if (fs::is_directory(out, ec)) throw FileError(shown(out) + ": cannot write the result: --out is a directory");
   const fs::path parent = fs::path(out).parent_path();
   if (!parent.empty() && !fs::is_directory(parent, ec))
-    throw FileError(out + ": cannot write the result: " + parent.string() +
+    throw FileError(shown(out) + ": cannot write the result: " + shown(parent.string()) +
                     (fs::exists(parent, ec) ? " is not a directory" : " does not exist"));
+  check_output(out, inputs, force);
 }
 
 // A list of sector counts or averaging times: strictly increasing, as the rows of the table.
@@ -104,6 +111,7 @@ struct Context {
   std::string subcommand;
   std::string command_line;
   const CliOptions* opts = nullptr;
+  std::vector<std::filesystem::path> inputs;  // what --out must not be
   std::ostream* out = nullptr;
   JsonObject summary;
 
@@ -112,12 +120,12 @@ struct Context {
     const auto s = opts->get("summary");
     if (s && *s != "json") throw InputError("--summary = '" + *s + "': the only summary format is json");
     if (!opts->has("out") && !json()) throw InputError(subcommand + ": --out FILE is required (or --summary json)");
-    if (opts->has("out")) check_out(subcommand, opts->get("out", ""));
+    if (opts->has("out")) check_out(subcommand, opts->get("out", ""), inputs, opts->flag("force"));
   }
   std::unique_ptr<ResultWriter> writer() const {
     std::unique_ptr<ResultWriter> w;
     if (opts->has("out")) {
-      w = std::make_unique<ResultWriter>(opts->get("out", ""), subcommand, command_line);
+      w = std::make_unique<ResultWriter>(opts->get("out", ""), subcommand, command_line, opts->flag("force"));
       for (const auto& [k, v] : opts->all()) w->parameters().set_attr("--" + k, v);
     }
     return w;
@@ -869,12 +877,13 @@ int cmd_export(Context& c, const std::vector<std::string>& files) {
   if (files.size() != 1) throw InputError("export: takes exactly one file (" + std::to_string(files.size()) + " given)");
   if (!o.has("out")) throw InputError("export: --out FILE is required");
   const std::string out = o.get("out", "");
-  check_out("export", out);
+  const bool force = o.flag("force");
+  check_out("export", out, {files.front()}, force);
   if (o.flag("xdmf")) {
     if (o.has("dataset")) throw InputError("export: --xdmf writes the snapshots; --dataset does not apply");
-    export_xdmf(files.front(), out);
+    export_xdmf(files.front(), out, force);
   } else {
-    const ExportInfo info = export_csv(files.front(), o.get("dataset", "/log/walls"), out);
+    const ExportInfo info = export_csv(files.front(), o.get("dataset", "/log/walls"), out, force);
     c.summary.add("rows", static_cast<unsigned long long>(info.rows));
     c.summary.add("columns", static_cast<int>(info.columns));
   }
@@ -925,6 +934,7 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
     } else {
       return fail("unknown subcommand '" + sub + "' (valid: stress, nfit, widths, corr, energy, profiles, fit, export)", 2);
     }
+    flags.insert("force");  // every subcommand writes --out
     const CliOptions opts(sub, rest, valued, flags);
     Context c;
     c.subcommand = sub;
@@ -943,7 +953,10 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
     }
     if (files.empty()) throw InputError(sub + ": no run file given");
     std::vector<std::unique_ptr<RunInput>> runs;
-    for (const auto& f : files) runs.push_back(std::make_unique<RunInput>(f));
+    for (const auto& f : files) {
+      runs.push_back(std::make_unique<RunInput>(f));
+      c.inputs.emplace_back(f);
+    }
     if (sub == "stress") return cmd_stress(c, runs, false);
     if (sub == "nfit") return cmd_stress(c, runs, true);
     if (sub == "widths") return cmd_widths(c, runs);

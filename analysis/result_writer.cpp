@@ -1,23 +1,15 @@
 #include "analysis/result_writer.hpp"
 
-#include <system_error>
-
 #include "analysis/run_input.hpp"
 #include "engine/core/error.hpp"
 
 namespace shearcell::analysis {
 
-namespace {
-std::filesystem::path tmp_of(const std::filesystem::path& out) {
-  std::filesystem::path t = out;
-  t += ".tmp";
-  return t;
-}
-}  // namespace
-
 ResultWriter::ResultWriter(const std::filesystem::path& out, const std::string& subcommand,
-                           const std::string& command_line)
-    : out_(out), tmp_(tmp_of(out)), file_(h5::File::create(tmp_of(out))), parameters_(file_.root().require_group("parameters")) {
+                           const std::string& command_line, bool replace)
+    : output_(out, replace),
+      file_(h5::File::create(output_.temporary())),
+      parameters_(file_.root().require_group("parameters")) {
   auto& r = file_.root();
   r.set_attr("format", "shearcell-analysis");
   r.set_attr("result_format_version", result_format_version);
@@ -33,8 +25,7 @@ ResultWriter::~ResultWriter() {
     file_.close();
   } catch (...) {
   }
-  std::error_code ec;
-  std::filesystem::remove(tmp_, ec);
+  // output_ removes the temporary.
 }
 
 void ResultWriter::provenance(const std::vector<const RunInput*>& inputs) {
@@ -64,9 +55,7 @@ void ResultWriter::commit() {
   parameters_.reset();
   file_.flush_and_sync();
   file_.close();
-  std::error_code ec;
-  std::filesystem::rename(tmp_, out_, ec);
-  if (ec) throw FileError(out_.string() + ": cannot rename " + tmp_.string() + " onto it: " + ec.message());
+  output_.commit();
   committed_ = true;
 }
 

@@ -1,6 +1,8 @@
 #pragma once
-// An analysis result file (HDF5). Written to FILE.tmp and renamed onto FILE by commit(), so a
-// half-written result never looks valid; a writer destroyed without commit() removes FILE.tmp.
+// An analysis result file (HDF5). Written to a temporary of its own beside FILE (OutputFile:
+// FILE.tmp-XXXXXX) and renamed onto FILE by commit(), so a half-written result never looks valid
+// and nothing but FILE (and, with `replace`, only a FILE check_output allowed) is ever replaced;
+// a writer destroyed without commit() removes its temporary.
 // Root attributes: format = "shearcell-analysis", result_format_version = 1, program_version,
 // subcommand, command_line. /provenance: input_files (one per line), datasets input_log_length,
 // input_t_start, input_t_end, and input_program_versions; /parameters: one attribute per option.
@@ -11,6 +13,7 @@
 #include <vector>
 
 #include "checkpoints/h5.hpp"
+#include "checkpoints/output_guard.hpp"
 
 namespace shearcell::analysis {
 
@@ -20,7 +23,9 @@ class RunInput;
 
 class ResultWriter {
  public:
-  ResultWriter(const std::filesystem::path& out, const std::string& subcommand, const std::string& command_line);
+  // `replace`: FILE may exist (--force, after check_output).
+  ResultWriter(const std::filesystem::path& out, const std::string& subcommand, const std::string& command_line,
+               bool replace);
   ~ResultWriter();
   ResultWriter(const ResultWriter&) = delete;
   ResultWriter& operator=(const ResultWriter&) = delete;
@@ -30,11 +35,11 @@ class ResultWriter {
   void provenance(const std::vector<const RunInput*>& inputs);
   h5::Group& parameters() { return *parameters_; }
 
-  // Flush, close and rename FILE.tmp -> FILE.
+  // Flush, close and rename the temporary onto FILE.
   void commit();
 
  private:
-  std::filesystem::path out_, tmp_;
+  OutputFile output_;
   h5::File file_;
   std::optional<h5::Group> parameters_;
   bool committed_ = false;

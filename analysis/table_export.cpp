@@ -14,7 +14,9 @@
 #include "analysis/run_input.hpp"
 #include "checkpoints/run_file.hpp"
 #include "checkpoints/h5.hpp"
+#include "checkpoints/output_guard.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/text.hpp"
 
 namespace shearcell::analysis {
 
@@ -26,33 +28,23 @@ struct Column {
   std::size_t width = 1;
 };
 
-// Writes to OUT.tmp; commit() renames it onto OUT, otherwise the destructor removes it.
+// Text through an OutputFile: a temporary of its own, renamed onto OUT by commit(); removed by
+// the destructor otherwise.
 class AtomicText {
  public:
-  explicit AtomicText(const std::string& out) : out_(out), tmp_(out + ".tmp"), f_(tmp_) {
-    if (!f_) throw FileError(out + ": cannot write " + tmp_ + " (" + std::strerror(errno) + ")");
-  }
-  ~AtomicText() {
-    if (!done_) {
-      f_.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp_, ec);
-    }
+  AtomicText(const std::string& out, bool replace) : output_(out, replace), f_(output_.temporary()) {
+    if (!f_) throw FileError(shown(out) + ": cannot write the result (" + std::strerror(errno) + ")");
   }
   std::ofstream& stream() { return f_; }
   void commit() {
     f_.close();
-    if (!f_) throw FileError(out_ + ": write failed");
-    std::error_code ec;
-    std::filesystem::rename(tmp_, out_, ec);
-    if (ec) throw FileError(out_ + ": cannot rename " + tmp_ + " onto it: " + ec.message());
-    done_ = true;
+    if (!f_) throw FileError(shown(output_.temporary().string()) + ": cannot write the result: write failed");
+    output_.commit();
   }
 
  private:
-  std::string out_, tmp_;
+  OutputFile output_;
   std::ofstream f_;
-  bool done_ = false;
 };
 
 std::unique_ptr<h5::Dataset> try_dataset(const h5::File& f, const std::string& path) {
@@ -65,7 +57,7 @@ std::unique_ptr<h5::Dataset> try_dataset(const h5::File& f, const std::string& p
 
 }  // namespace
 
-ExportInfo export_csv(const std::string& file, const std::string& path, const std::string& out) {
+ExportInfo export_csv(const std::string& file, const std::string& path, const std::string& out, bool replace) {
   if (!std::filesystem::exists(file)) throw InputError(file + ": no such file");
   std::vector<Column> cols;
   std::uint64_t rows = 0;
@@ -114,7 +106,7 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
   }
   for (auto& c : cols) c.width = c.ds->row_size();
 
-  AtomicText text(out);
+  AtomicText text(out, replace);
   std::ofstream& os = text.stream();
   bool first = true;
   for (const auto& c : cols) {
@@ -152,7 +144,7 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
   return {rows, ncols};
 }
 
-void export_xdmf(const std::string& run_file, const std::string& out) {
+void export_xdmf(const std::string& run_file, const std::string& out, bool replace) {
   const RunInput run(run_file);
   const std::vector<double> t = run.reader().snapshot_times();
   if (t.empty()) throw InputError(run_file + ": /snapshots is empty; nothing to describe in XDMF");
@@ -161,7 +153,7 @@ void export_xdmf(const std::string& run_file, const std::string& out) {
   std::string h5 = std::filesystem::relative(std::filesystem::absolute(run_file), out_dir).string();
   if (h5.empty()) h5 = std::filesystem::absolute(run_file).string();
   const std::string K = std::to_string(t.size()), N = std::to_string(n);
-  AtomicText text(out);
+  AtomicText text(out, replace);
   std::ofstream& os = text.stream();
   os.precision(17);
   os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"

@@ -7,7 +7,8 @@
 //  * Values are printed with %.17g (integers print as integers). The header row holds the names.
 //  * XDMF: one temporal collection, one Polyvertex grid per snapshot referencing /snapshots/r
 //    (geometry), d, v and w (attributes) of the run file by hyperslab; nothing is copied.
-// Both write OUT.tmp and rename it onto OUT.
+// Both write a temporary of their own beside OUT and rename it onto OUT (OutputFile); with
+// `replace` an existing OUT is replaced (--force, after check_output).
 #include <cstdint>
 #include <string>
 
@@ -18,7 +19,7 @@ struct ExportInfo {
   std::size_t columns = 0;
 };
 
-ExportInfo export_csv(const std::string& file, const std::string& path, const std::string& out);
-void export_xdmf(const std::string& run_file, const std::string& out);
+ExportInfo export_csv(const std::string& file, const std::string& path, const std::string& out, bool replace);
+void export_xdmf(const std::string& run_file, const std::string& out, bool replace);
 
 }  // namespace shearcell::analysis

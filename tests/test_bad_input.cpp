@@ -219,6 +219,9 @@ std::vector<Row> analyze_rows() {
     r.push_back({cmd, sub + " " + kRun + " --out text.h5/x.h5", 4, "text.h5 is not a directory"});
     r.push_back(
         {cmd, sub + " " + kRun + " --out adir.h5", 4, "adir.h5: cannot write the result: --out is a directory"});
+    r.push_back({cmd, sub + " " + kRun + " --out " + kRun, 2, "run/run.h5: --out is the input run/run.h5"});
+    r.push_back({cmd, sub + " " + kRun + " --out result99.h5", 2, "result99.h5: --out already exists"});
+    r.push_back({cmd, sub + " " + kRun + " --force --out checkpoint.h5", 2, "--out is a shearcell checkpoint"});
   }
   const std::string R = kRun + " ";
   const std::vector<Row> options = {
@@ -310,6 +313,9 @@ std::vector<Row> analyze_rows() {
       {"shearcell-analyze energy", "energy " + R + "--smooth -1 --out {OUT}.h5", 2, "--smooth = -1"},
       {"shearcell-analyze energy", "energy " + R + "--smooth abc --out {OUT}.h5", 2, "--smooth = 'abc'"},
       {"shearcell-analyze energy", "energy " + R + "--wall top --out {OUT}.h5", 2, "unknown option --wall"},
+      {"shearcell-analyze energy", "energy " + R + "--out run/checkpoints/ckpt-000002.h5", 2,
+       "inside a shearcell run's checkpoints/"},
+      {"shearcell-analyze energy", "energy " + R + "--out run/run.h5.journal", 2, "flush journal of the input"},
       // profiles
       {"shearcell-analyze profiles", "profiles " + R + "--source wobble --out {OUT}.h5", 2, "--source = 'wobble'"},
       {"shearcell-analyze profiles", "profiles " + R + "--source online --ybins 3 --out {OUT}.h5", 2,
@@ -344,6 +350,7 @@ std::vector<Row> analyze_rows() {
       {"shearcell-analyze fit", "fit bagnold " + R + R + "--frobnicate 1 --out {OUT}.h5", 2,
        "unknown option --frobnicate"},
       {"shearcell-analyze fit", "fit bagnold " + R + R + "--out {OUT}/no/x.h5", 4, "does not exist"},
+      {"shearcell-analyze fit", "fit bagnold " + R + R + "--out " + kRun, 2, "--out is the input"},
       // export
       {"shearcell-analyze export", "export --out {OUT}.csv", 2, "exactly one file (0 given)"},
       {"shearcell-analyze export", "export " + R + R + "--out {OUT}.csv", 2, "exactly one file (2 given)"},
@@ -357,6 +364,10 @@ std::vector<Row> analyze_rows() {
       {"shearcell-analyze export", "export " + R + "--xdmf=1 --out {OUT}.xdmf", 2, "--xdmf takes no value"},
       {"shearcell-analyze export", "export " + R + "--frobnicate --out {OUT}.csv", 2, "unknown option --frobnicate"},
       {"shearcell-analyze export", "export " + R + "--out {OUT}/no/x.csv", 4, "does not exist"},
+      {"shearcell-analyze export", "export " + R + "--out " + kRun, 2, "--out is the input"},
+      {"shearcell-analyze export", "export " + R + "--xdmf --force --out checkpoint.h5", 2,
+       "--out is a shearcell checkpoint"},
+      {"shearcell-analyze export", "export " + R + "--out result99.h5", 2, "--out already exists"},
       {"shearcell-analyze export", "export " + R + "--out adir.h5", 4,
        "adir.h5: cannot write the result: --out is a directory"},
       {"shearcell-analyze export", "export result99.h5 --dataset /energy --out {OUT}.csv", 2,
