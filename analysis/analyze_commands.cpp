@@ -1,5 +1,4 @@
 #include "analysis/analyze_commands.hpp"
-#include "analysis/format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +13,7 @@
 #include "analysis/cli_options.hpp"
 #include "analysis/correlation.hpp"
 #include "analysis/energy_analysis.hpp"
+#include "analysis/format.hpp"
 #include "analysis/n_fit.hpp"
 #include "analysis/result_writer.hpp"
 #include "analysis/run_fits.hpp"
@@ -73,7 +73,6 @@ version, empty range, impossible sensors, dt <= 0, --out refused); 4 the result 
 written; 1 internal.
 )";
 
-
 const std::set<std::string> common_valued{"wall", "glued", "sensors", "from", "to", "dt", "bins", "summary", "out"};
 
 std::set<std::string> with(std::set<std::string> a, std::initializer_list<const char*> more) {
@@ -102,8 +101,8 @@ template <class T>
 void check_increasing(const std::string& option, const std::string& text, const std::vector<T>& v) {
   for (std::size_t i = 1; i < v.size(); ++i)
     if (!(v[i] > v[i - 1]))
-      throw InputError("--" + option + " = '" + text + "': must be strictly increasing (" + fmt(v[i]) + " after " +
-                       fmt(v[i - 1]) + ")");
+      throw InputError("--" + option + " = " + shown_quoted(text) + ": must be strictly increasing (" + fmt(v[i]) +
+                       " after " + fmt(v[i - 1]) + ")");
 }
 
 // What every subcommand shares: the resolved options, the summary and the output.
@@ -118,7 +117,7 @@ struct Context {
   bool json() const { return opts->get("summary", "") == "json"; }
   void check_outputs() const {
     const auto s = opts->get("summary");
-    if (s && *s != "json") throw InputError("--summary = '" + *s + "': the only summary format is json");
+    if (s && *s != "json") throw InputError("--summary = " + shown_quoted(*s) + ": the only summary format is json");
     if (!opts->has("out") && !json()) throw InputError(subcommand + ": --out FILE is required (or --summary json)");
     if (opts->has("out")) check_out(subcommand, opts->get("out", ""), inputs, opts->flag("force"));
   }
@@ -183,7 +182,7 @@ StressSeries bin_stresses(const RunInput& run, const SensorLayout& layout, const
   StressBinner b(layout, cell, {s.wall, s.t_from, s.t_to, s.dt});
   run.for_each_wall(s.t_from, b.grid().end(), [&](const WallRecord& r) { b.add(r); });
   if (b.series().total_records == 0)
-    throw InputError(run.path() + ": no collisions with the " + to_string(s.wall.wall) + " wall" +
+    throw InputError(shown(run.path()) + ": no collisions with the " + to_string(s.wall.wall) + " wall" +
                      (s.wall.include_glued ? "" : " (glued excluded)") + " in [" + fmt(s.t_from) + ", " +
                      fmt(b.grid().end()) + ") s");
   return b.take();
@@ -276,10 +275,10 @@ int cmd_stress(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs, b
   const SensorLayout layout = SensorLayout::parse(s.sensors, run.cell(), s.wall.wall);
   const std::string fit = nfit_only ? "both" : o.get("fit", "none");
   if (fit != "none" && fit != "mle" && fit != "lsq" && fit != "both")
-    throw InputError("--fit = '" + fit + "': must be none, mle, lsq or both");
+    throw InputError("--fit = " + shown_quoted(fit) + ": must be none, mle, lsq or both");
   const std::string comp = o.get("component", "normal");
   if (comp != "normal" && comp != "tangential")
-    throw InputError("--component = '" + comp + "': must be normal or tangential");
+    throw InputError("--component = " + shown_quoted(comp) + ": must be normal or tangential");
   const Component component = comp == "normal" ? Component::normal : Component::tangential;
   c.check_outputs();
 
@@ -392,7 +391,7 @@ int cmd_widths(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
   builder.add(std::span<const WallRecord>(chunk));
   const WidthsTable t = builder.finish();
   if (t.records == 0)
-    throw InputError(run.path() + ": no collisions with the " + to_string(spec.wall.wall) + " wall in [" +
+    throw InputError(shown(run.path()) + ": no collisions with the " + to_string(spec.wall.wall) + " wall in [" +
                      fmt(spec.t_from) + ", " + fmt(spec.t_to) + ") s");
   const Collapse col = t.collapse();
   c.summary.add("n_dts", static_cast<int>(t.dts.size()));
@@ -537,7 +536,8 @@ EnergySeries energy_series(const RunInput& run) {
   } catch (const FileError& e) {
     throw InputError(e.what());
   }
-  if (s.t.size() < 3) throw InputError(run.path() + ": /series has " + std::to_string(s.t.size()) + " samples; need at least 3");
+  if (s.t.size() < 3)
+    throw InputError(shown(run.path()) + ": /series has " + std::to_string(s.t.size()) + " samples; need at least 3");
   return s;
 }
 
@@ -620,7 +620,8 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
   if (o.has("window")) {
     const std::vector<double> w = o.time_list("window", "", run.header().wall_period);
     if (w.size() != 1 || !(w.front() > 0.0) || !std::isfinite(w.front()))
-      throw InputError("--window = '" + o.get("window", "") + "': must be one time > 0 (s, or ending in Tw)");
+      throw InputError("--window = " + shown_quoted(o.get("window", "")) +
+                       ": must be one time > 0 (s, or ending in Tw)");
     spec.window = w.front();
   }
   std::string source = o.get("source", "");
@@ -635,7 +636,7 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
     } else if (source == "snapshots") {
       p = snapshot_profiles(run, spec);
     } else {
-      throw InputError("--source = '" + source + "': must be online or snapshots");
+      throw InputError("--source = " + shown_quoted(source) + ": must be online or snapshots");
     }
   } catch (const FileError& e) {
     throw InputError(e.what());
@@ -687,7 +688,7 @@ double shear_rate(const RunInput& run) { return std::abs(run.header().top_omega 
 double abscissa(const RunInput& run, const std::string& key) {
   if (key == "V") return shear_rate(run);
   const std::string v = run.config_value(key);
-  if (v.empty()) throw InputError(run.path() + ": configuration has no key '" + key + "' for --x");
+  if (v.empty()) throw InputError(shown(run.path()) + ": configuration has no key " + shown_quoted(key) + " for --x");
   std::size_t used = 0;
   double x = 0.0;
   try {
@@ -695,7 +696,9 @@ double abscissa(const RunInput& run, const std::string& key) {
   } catch (...) {
     used = 0;
   }
-  if (used != v.size()) throw InputError(run.path() + ": configuration key " + key + " = '" + v + "' is not a number");
+  if (used != v.size())
+    throw InputError(shown(run.path()) + ": configuration key " + shown(key) + " = " + shown_quoted(v) +
+                     " is not a number");
   return x;
 }
 
@@ -703,7 +706,8 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
   const CliOptions& o = *c.opts;
   const std::string kind = positional.empty() ? "" : positional.front();
   if (kind != "bagnold" && kind != "transition" && kind != "te" && kind != "cp")
-    throw InputError("fit: kind '" + kind + "': must be bagnold, transition, te or cp (shearcell-analyze fit KIND RUN...)");
+    throw InputError("fit: kind " + shown_quoted(kind) +
+                     ": must be bagnold, transition, te or cp (shearcell-analyze fit KIND RUN...)");
   if (runs.empty()) throw InputError("fit " + kind + ": no run files");
   const std::string xkey = o.get("x", kind == "transition" ? "top.mu" : "V");
   const double frac = o.number("steady-fraction", 0.25);
@@ -729,7 +733,9 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
         jn += impulse_parts(horizontal, cell.tangent_sign(), r.x, r.z, r.jx, r.jy, r.jz).n;
         ++n;
       });
-      if (n == 0) throw InputError(run->path() + ": no collisions with the " + to_string(wall.wall) + " wall in [" + fmt(from) + ", " + fmt(to) + ")");
+      if (n == 0)
+        throw InputError(shown(run->path()) + ": no collisions with the " + to_string(wall.wall) + " wall in [" +
+                         fmt(from) + ", " + fmt(to) + ")");
       y.push_back(jn / (wall.surface_area(cell) * (to - from)));
       y_err.push_back(y.back() / std::sqrt(static_cast<double>(n)));
     } else if (kind == "transition" || kind == "te") {
@@ -745,7 +751,8 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
         why = e.what();
       }
       if (!why.empty()) {
-        std::cerr << "shearcell-analyze: fit " << kind << ": leaving out " << run->path() << " (" << why << ")\n";
+        const std::string note = "fit " + kind + ": leaving out " + shown(run->path()) + " (" + why + ")";
+        std::cerr << one_line("shearcell-analyze: " + note) << "\n";
         excluded.emplace_back(run->path(), why);
         x.pop_back();
         continue;
@@ -769,7 +776,8 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
       } catch (const FileError& e) {
         throw InputError(e.what());
       }
-      if (t.size() < 2) throw InputError(run->path() + ": no bottom-wall positions (/controller and /series are empty)");
+      if (t.size() < 2)
+        throw InputError(shown(run->path()) + ": no bottom-wall positions (/controller and /series are empty)");
       const SteadyLevel settled = steady_level(t, yb, frac);
       std::vector<double> d;
       try {
@@ -777,7 +785,7 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
       } catch (const FileError& e) {
         throw InputError(e.what());
       }
-      if (d.empty()) throw InputError(run->path() + ": no particle diameters (/snapshots/d) to compute V_free");
+      if (d.empty()) throw InputError(shown(run->path()) + ": no particle diameters (/snapshots/d) to compute V_free");
       double v_free = 0.0;
       for (double di : d) v_free += units::sphere_volume(di);
       const CellGeometry cell = run->cell();
@@ -898,7 +906,7 @@ const char* analyze_usage() { return usage_text; }
 
 int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   const auto fail = [&](const std::string& msg, int code) {
-    err << "shearcell-analyze: " << msg << "\n";
+    err << one_line("shearcell-analyze: " + msg) << "\n";
     return code;
   };
   try {
@@ -932,7 +940,8 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
       valued = {"summary", "out", "dataset"};
       flags = {"xdmf"};
     } else {
-      return fail("unknown subcommand '" + sub + "' (valid: stress, nfit, widths, corr, energy, profiles, fit, export)", 2);
+      const std::string valid = "stress, nfit, widths, corr, energy, profiles, fit, export";
+      return fail("unknown subcommand " + shown_quoted(sub) + " (valid: " + valid + ")", 2);
     }
     flags.insert("force");  // every subcommand writes --out
     const CliOptions opts(sub, rest, valued, flags);
@@ -949,7 +958,8 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
       kind.push_back(files.front());
       files.erase(files.begin());
       if (kind.front() != "bagnold" && kind.front() != "transition" && kind.front() != "te" && kind.front() != "cp")
-        throw InputError("fit: kind '" + kind.front() + "': must be bagnold, transition, te or cp (shearcell-analyze fit KIND RUN...)");
+        throw InputError("fit: kind " + shown_quoted(kind.front()) +
+                         ": must be bagnold, transition, te or cp (shearcell-analyze fit KIND RUN...)");
     }
     if (files.empty()) throw InputError(sub + ": no run file given");
     std::vector<std::unique_ptr<RunInput>> runs;

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "engine/core/error.hpp"
+#include "engine/core/text.hpp"
 
 namespace shearcell::analysis {
 
@@ -20,7 +21,7 @@ double to_double(const std::string& option, const std::string& text) {
   double v = 0.0;
   const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (ec != std::errc() || p != text.data() + text.size() || !std::isfinite(v))
-    throw InputError("--" + option + " = '" + text + "': not a number");
+    throw InputError("--" + option + " = " + shown_quoted(text) + ": not a number");
   return v;
 }
 
@@ -28,7 +29,7 @@ int to_int(const std::string& option, const std::string& text) {
   int v = 0;
   const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (ec != std::errc() || p != text.data() + text.size())
-    throw InputError("--" + option + " = '" + text + "': not an integer");
+    throw InputError("--" + option + " = " + shown_quoted(text) + ": not an integer");
   return v;
 }
 
@@ -59,20 +60,20 @@ CliOptions::CliOptions(const std::string& subcommand, const std::vector<std::str
       name = name.substr(0, eq);
     }
     if (flags.count(name)) {
-      if (inline_value) throw InputError(subcommand + ": option --" + name + " takes no value");
+      if (inline_value) throw InputError(subcommand + ": option --" + shown(name) + " takes no value");
       values_[name] = "";
     } else if (valued.count(name)) {
       if (!inline_value) {
         // "--wall --out x": the next word is an option, not the missing value.
         if (i + 1 >= args.size() || args[i + 1].compare(0, 2, "--") == 0)
-          throw InputError(subcommand + ": option --" + name + " needs a value");
+          throw InputError(subcommand + ": option --" + shown(name) + " needs a value");
         value = args[++i];
       }
       values_[name] = value;
     } else {
       std::set<std::string> all = valued;
       all.insert(flags.begin(), flags.end());
-      throw InputError(subcommand + ": unknown option --" + name + " (valid: " + join(all) + ")");
+      throw InputError(subcommand + ": unknown option --" + shown(name) + " (valid: " + join(all) + ")");
     }
   }
 }
@@ -110,10 +111,11 @@ std::vector<int> CliOptions::integer_list(const std::string& name, const std::st
       continue;
     }
     const int a = to_int(name, item.substr(0, dash)), b = to_int(name, item.substr(dash + 1));
-    if (b < a || b - a > 1000000) throw InputError("--" + name + " = '" + text + "': range " + item + " is empty or too long");
+    if (b < a || b - a > 1000000)
+      throw InputError("--" + name + " = " + shown_quoted(text) + ": range " + shown(item) + " is empty or too long");
     for (int m = a; m <= b; ++m) out.push_back(m);
   }
-  if (out.empty()) throw InputError("--" + name + " = '" + text + "': empty list");
+  if (out.empty()) throw InputError("--" + name + " = " + shown_quoted(text) + ": empty list");
   return out;
 }
 
@@ -126,11 +128,12 @@ std::vector<double> CliOptions::time_list(const std::string& name, const std::st
       out.push_back(to_double(name, item));
       continue;
     }
-    if (!(t_w > 0.0)) throw InputError("--" + name + " = '" + text + "': Tw is not defined for this run (wall_period = 0)");
+    if (!(t_w > 0.0))
+      throw InputError("--" + name + " = " + shown_quoted(text) + ": Tw is not defined for this run (wall_period = 0)");
     const std::string number = item.substr(0, item.size() - 2);
     out.push_back((number.empty() ? 1.0 : to_double(name, number)) * t_w);
   }
-  if (out.empty()) throw InputError("--" + name + " = '" + text + "': empty list");
+  if (out.empty()) throw InputError("--" + name + " = " + shown_quoted(text) + ": empty list");
   return out;
 }
 

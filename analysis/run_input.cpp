@@ -1,8 +1,10 @@
 #include "analysis/run_input.hpp"
-#include "analysis/format.hpp"
 
 #include <filesystem>
 #include <sstream>
+
+#include "analysis/format.hpp"
+#include "engine/core/text.hpp"
 
 namespace shearcell::analysis {
 
@@ -16,7 +18,7 @@ std::string trim(const std::string& s) {
 }  // namespace
 
 RunInput::RunInput(const std::string& path) : path_(path) {
-  if (!std::filesystem::exists(path)) throw InputError(path + ": no such run file");
+  if (!std::filesystem::exists(path)) throw InputError(shown(path) + ": no such run file");
   try {
     reader_ = std::make_unique<RunFileReader>(path);
     header_ = reader_->header();
@@ -25,7 +27,8 @@ RunInput::RunInput(const std::string& path) : path_(path) {
     throw InputError(e.what());
   }
   if (header_.geometry != "couette")
-    throw InputError(path + ": geometry is '" + header_.geometry + "'; wall stresses need a couette run");
+    throw InputError(shown(path) + ": geometry is " + shown_quoted(header_.geometry) +
+                     "; wall stresses need a couette run");
 }
 
 CellGeometry RunInput::cell() const {
@@ -36,14 +39,14 @@ void RunInput::check_range(double t_from, double t_to) const {
   // Allow a relative 1e-12 slack: t_end may be written as a sum of steps.
   const double slack = 1e-12 * std::max(1.0, std::abs(header_.t_end));
   if (t_from < header_.t_start - slack)
-    throw InputError("--from = " + fmt(t_from) + " s: before the start of the run " + path_ + " (t_start = " +
-                     fmt(header_.t_start) + " s)");
+    throw InputError("--from = " + fmt(t_from) + " s: before the start of the run " + shown(path_) +
+                     " (t_start = " + fmt(header_.t_start) + " s)");
   if (t_to > header_.t_end + slack)
-    throw InputError("--to = " + fmt(t_to) + " s: beyond the end of the run " + path_ + " (t_end = " +
-                     fmt(header_.t_end) + " s)");
+    throw InputError("--to = " + fmt(t_to) + " s: beyond the end of the run " + shown(path_) +
+                     " (t_end = " + fmt(header_.t_end) + " s)");
   if (!(t_to > t_from))
-    throw InputError("time range [" + fmt(t_from) + ", " + fmt(t_to) + ") s is empty (run " + path_ + " spans [" +
-                     fmt(header_.t_start) + ", " + fmt(header_.t_end) + "] s)");
+    throw InputError("time range [" + fmt(t_from) + ", " + fmt(t_to) + ") s is empty (run " + shown(path_) +
+                     " spans [" + fmt(header_.t_start) + ", " + fmt(header_.t_end) + "] s)");
 }
 
 std::string RunInput::config_value(const std::string& dotted_key) const {

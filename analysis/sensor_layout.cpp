@@ -1,11 +1,12 @@
 #include "analysis/sensor_layout.hpp"
-#include "analysis/format.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <sstream>
 
+#include "analysis/format.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/text.hpp"
 
 namespace shearcell::analysis {
 
@@ -18,8 +19,8 @@ double parse_double(std::string_view text, std::string_view spec) {
   double v = 0.0;
   const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (ec != std::errc() || p != text.data() + text.size())
-    throw InputError("--sensors = '" + std::string(spec) + "': '" + std::string(text) +
-                     "' is not a number; expected " + valid_forms);
+    throw InputError("--sensors = " + shown_quoted(spec) + ": " + shown_quoted(text) + " is not a number; expected " +
+                     valid_forms);
   return v;
 }
 
@@ -27,8 +28,8 @@ int parse_int(std::string_view text, std::string_view spec) {
   long v = 0;
   const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (ec != std::errc() || p != text.data() + text.size() || v > 1000000000L || v < -1000000000L)
-    throw InputError("--sensors = '" + std::string(spec) + "': '" + std::string(text) +
-                     "' is not an integer; expected " + valid_forms);
+    throw InputError("--sensors = " + shown_quoted(spec) + ": " + shown_quoted(text) + " is not an integer; expected " +
+                     valid_forms);
   return static_cast<int>(v);
 }
 
@@ -64,7 +65,7 @@ SensorLayout SensorLayout::parse(std::string_view spec, const CellGeometry& cell
     if (name == "sector") return sectors(parse_int(arg, spec), cell, wall);
     if (name == "ring") return rings(parse_int(arg, spec), cell, wall);
   }
-  throw InputError("--sensors = '" + std::string(spec) + "': unknown layout; expected " + valid_forms);
+  throw InputError("--sensors = " + shown_quoted(spec) + ": unknown layout; expected " + valid_forms);
 }
 
 SensorLayout SensorLayout::square(double side, const CellGeometry& cell, Wall wall) {

@@ -1,13 +1,14 @@
 #include "analysis/snapshot_profiles.hpp"
-#include "analysis/format.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
+#include "analysis/format.hpp"
 #include "analysis/run_input.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/text.hpp"
 #include "engine/core/units.hpp"
 #include "engine/dynamics/contact_functions.hpp"
 #include "engine/geometry/profile_grid.hpp"
@@ -213,7 +214,7 @@ void average_windows(const std::vector<ProfileWindow>& windows, const ProfileSpe
 
 ProfileResult online_profiles(const RunInput& run, const ProfileSpec& spec) {
   const Profiles p = run.reader().profiles();
-  if (p.windows.empty()) throw InputError(run.path() + ": /profiles holds no window; use --source snapshots");
+  if (p.windows.empty()) throw InputError(shown(run.path()) + ": /profiles holds no window; use --source snapshots");
   ProfileResult r;
   r.y_edges = p.y_edges;
   r.r_edges = p.r_edges;
@@ -229,7 +230,7 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   const RunHeader& h = run.header();
   const RunFileReader& rd = run.reader();
   const std::vector<double> times = rd.snapshot_times();
-  if (times.empty()) throw InputError(run.path() + ": /snapshots is empty; no profile to re-bin");
+  if (times.empty()) throw InputError(shown(run.path()) + ": /snapshots is empty; no profile to re-bin");
   const std::vector<double> diam = rd.snapshot_diameters();
   const double H = h.y_top, ri = h.r_inner, ro = h.r_outer, omega = h.top_omega;
   const double base = units::pi * (ro * ro - ri * ri);
@@ -341,8 +342,8 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
     }
     close();
     if (res.windows.empty())
-      throw InputError(run.path() + ": no whole window of --window " + fmt(T) + " s with a snapshot in the run [" +
-                       fmt(t0) + ", " + fmt(t1) + "] s");
+      throw InputError(shown(run.path()) + ": no whole window of --window " + fmt(T) +
+                       " s with a snapshot in the run [" + fmt(t0) + ", " + fmt(t1) + "] s");
     average_windows(res.windows, spec, t0, t1, run.path(), res);
     res.joint = joint.result();
     return res;
@@ -360,7 +361,7 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
     tr[twelfth_of(t, t0, t1)].add(sb, t);
   }
   if (steady.samples == 0)
-    throw InputError(run.path() + ": no snapshot in [" + fmt(spec.t_from) + ", " + fmt(spec.t_to) + ") s");
+    throw InputError(shown(run.path()) + ": no snapshot in [" + fmt(spec.t_from) + ", " + fmt(spec.t_to) + ") s");
   res.steady = steady.result();
   res.steady_samples = steady.samples;
   for (const auto& t : tr) res.transient.push_back(t.result());

@@ -1,8 +1,8 @@
 #include "analysis/table_export.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -12,9 +12,9 @@
 
 #include "analysis/result_writer.hpp"
 #include "analysis/run_input.hpp"
-#include "checkpoints/run_file.hpp"
 #include "checkpoints/h5.hpp"
 #include "checkpoints/output_guard.hpp"
+#include "checkpoints/run_file.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/text.hpp"
 
@@ -58,7 +58,7 @@ std::unique_ptr<h5::Dataset> try_dataset(const h5::File& f, const std::string& p
 }  // namespace
 
 ExportInfo export_csv(const std::string& file, const std::string& path, const std::string& out, bool replace) {
-  if (!std::filesystem::exists(file)) throw InputError(file + ": no such file");
+  if (!std::filesystem::exists(file)) throw InputError(shown(file) + ": no such file");
   std::vector<Column> cols;
   std::uint64_t rows = 0;
   std::unique_ptr<h5::File> f;
@@ -73,9 +73,10 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
     for (const Format& k : {Format{"format_version", "run file", run_file_format_version},
                             Format{"result_format_version", "result file", result_format_version}})
       if (f->root().has_attr(k.attr) && f->root().attr_int64(k.attr) > k.supported)
-        throw InputError(file + ": " + k.what + " format version " + std::to_string(f->root().attr_int64(k.attr)) +
-                         " is newer than this program supports (" + std::to_string(k.supported) + ")");
-    if (!f->exists(path)) throw InputError(file + ": no dataset or group '" + path + "'");
+        throw InputError(shown(file) + ": " + k.what + " format version " +
+                         std::to_string(f->root().attr_int64(k.attr)) + " is newer than this program supports (" +
+                         std::to_string(k.supported) + ")");
+    if (!f->exists(path)) throw InputError(shown(file) + ": no dataset or group " + shown_quoted(path));
     if (auto ds = try_dataset(*f, path)) {
       const std::string base = path.substr(path.find_last_of('/') + 1);
       rows = ds->rows();
@@ -91,7 +92,7 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
           all.push_back({name, std::move(d), 0});
         }
       }
-      if (all.empty()) throw InputError(file + ": group '" + path + "' holds no dataset");
+      if (all.empty()) throw InputError(shown(file) + ": group " + shown_quoted(path) + " holds no dataset");
       int best = 0;
       for (const auto& [len, n] : lengths)
         if (n >= best) {
@@ -147,7 +148,7 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
 void export_xdmf(const std::string& run_file, const std::string& out, bool replace) {
   const RunInput run(run_file);
   const std::vector<double> t = run.reader().snapshot_times();
-  if (t.empty()) throw InputError(run_file + ": /snapshots is empty; nothing to describe in XDMF");
+  if (t.empty()) throw InputError(shown(run_file) + ": /snapshots is empty; nothing to describe in XDMF");
   const std::size_t n = run.reader().snapshot_diameters().size();
   const std::filesystem::path out_dir = std::filesystem::absolute(out).parent_path();
   std::string h5 = std::filesystem::relative(std::filesystem::absolute(run_file), out_dir).string();

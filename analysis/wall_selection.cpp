@@ -1,6 +1,7 @@
 #include "analysis/wall_selection.hpp"
 
 #include "engine/core/error.hpp"
+#include "engine/core/text.hpp"
 
 namespace shearcell::analysis {
 
@@ -19,13 +20,13 @@ Wall parse_wall(std::string_view name) {
   if (name == "bottom") return Wall::bottom;
   if (name == "inner") return Wall::inner;
   if (name == "outer") return Wall::outer;
-  throw InputError("--wall = '" + std::string(name) + "': must be one of top, bottom, inner, outer");
+  throw InputError("--wall = " + shown_quoted(name) + ": must be one of top, bottom, inner, outer");
 }
 
 bool parse_glued(std::string_view name) {
   if (name == "include") return true;
   if (name == "exclude") return false;
-  throw InputError("--glued = '" + std::string(name) + "': must be include or exclude");
+  throw InputError("--glued = " + shown_quoted(name) + ": must be include or exclude");
 }
 
 std::string to_string(Wall wall) {

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "checkpoints/h5.hpp"
+#include "engine/core/text.hpp"
 
 namespace fs = std::filesystem;
 
@@ -165,6 +166,12 @@ std::vector<Row> config_rows() {
       {cmd, run, 2, "[run", "[run\nseed = 1\n"},
       {cmd, run, 2, "[]", "[]\n"},
       {cmd, run, 2, "= 1", "[run]\n= 1\n"},
+      // invisible characters: a leading byte-order mark, a no-break space in a number
+      {cmd, run, 2, "config.ini:1: starts with a UTF-8 byte-order mark (\\xEF\\xBB\\xBF)",
+       "\xEF\xBB\xBF[cell]\nnu = 0.4\n"},
+      {cmd, run, 2, "cell.nu = 0.4<U+00A0>0",
+       "[cell]\nnu = 0.4\xC2\xA0"
+       "0\n"},
       {cmd, run, 2, "run.seed", "[run]\nseed = 1\nseed = 2\n"},
       // includes
       {cmd, run, 4, "nowhere.ini", "include = nowhere.ini\n"},
@@ -418,10 +425,16 @@ void replace_all(std::string& s, const std::string& from, const std::string& to)
   for (std::size_t p = 0; (p = s.find(from, p)) != std::string::npos; p += to.size()) s.replace(p, from.size(), to);
 }
 
+// A table cell: newlines as ⏎, invisible characters (a BOM, a no-break space) escaped as in the
+// programs' messages.
 std::string cell(std::string s) {
   replace_all(s, "|", "\\|");
   std::string out;
-  for (char c : s) out += c == '\n' ? std::string("⏎") : std::string(1, c);
+  for (std::size_t start = 0, nl = 0; nl != std::string::npos; start = nl + 1) {
+    nl = s.find('\n', start);
+    out += text_detail::escaped(s.substr(start, nl == std::string::npos ? nl : nl - start), s.size() * 12);
+    if (nl != std::string::npos) out += "⏎";
+  }
   return "`` " + out + " ``";
 }
 

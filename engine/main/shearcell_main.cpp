@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <boost/program_options.hpp>
+#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <filesystem>
@@ -12,6 +13,7 @@
 
 #include "engine/app/commands.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/text.hpp"
 
 namespace po = boost::program_options;
 using namespace shearcell;
@@ -39,16 +41,26 @@ on (e.g. inelastic collapse, a particle left the cell); 4 a file could not be re
 75 stopped by SIGINT/SIGTERM after writing a checkpoint (requeue and `shearcell resume DIR`).
 )";
 
-// --until is checked before anything is read or written (resume opens the run file for appending).
-double until_value(const po::variables_map& vm) {
-  const double t = vm["until"].as<double>();
-  if (!std::isfinite(t)) throw InputError("--until " + std::to_string(t) + ": must be a finite time in s");
-  return t;
+// Every message goes out as one short line (engine/core/text.hpp).
+int print_error(const std::string& msg, int status) {
+  std::cerr << one_line("shearcell: " + msg) << "\n";
+  return status;
 }
 
-int usage_error(const std::string& msg) {
-  std::cerr << "shearcell: " << msg << " (see shearcell --help)\n";
-  return 2;
+int usage_error(const std::string& msg) { return print_error(msg + " (see shearcell --help)", 2); }
+
+// --until is checked before anything is read or written (resume opens the run file for appending).
+// Read as text, not by Boost, whose message would echo the whole value.
+double until_value(const po::variables_map& vm) {
+  const std::string text = vm["until"].as<std::string>();
+  std::string_view v = text;
+  if (v.size() > 1 && v[0] == '+' && v[1] != '-') v.remove_prefix(1);
+  double t = 0.0;
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), t);
+  if (v.empty() || ec != std::errc{} || end != v.data() + v.size())
+    throw po::error("the argument (" + shown_quoted(text) + ") for option '--until' is invalid");
+  if (!std::isfinite(t)) throw InputError("--until " + std::to_string(t) + ": must be a finite time in s");
+  return t;
 }
 
 }  // namespace
@@ -78,7 +90,7 @@ int main(int argc, char** argv) {
     if (cmd == "run") {
       po::options_description desc;
       desc.add_options()("config", po::value<std::string>())("set", po::value<std::vector<std::string>>()->composing())(
-          "out", po::value<std::string>())("until", po::value<double>());
+          "out", po::value<std::string>())("until", po::value<std::string>());
       po::positional_options_description pos;
       pos.add("config", 1);
       po::variables_map vm;
@@ -94,7 +106,7 @@ int main(int argc, char** argv) {
     }
     if (cmd == "resume") {
       po::options_description desc;
-      desc.add_options()("dir", po::value<std::string>())("until", po::value<double>());
+      desc.add_options()("dir", po::value<std::string>())("until", po::value<std::string>());
       po::positional_options_description pos;
       pos.add("dir", 1);
       po::variables_map vm;
@@ -115,20 +127,18 @@ int main(int argc, char** argv) {
       if (!vm.count("path")) return usage_error("info: missing DIR or FILE");
       return command_info(vm["path"].as<std::string>(), vm["json"].as<bool>(), std::cout);
     }
-    return usage_error("unknown command '" + cmd + "' (commands: run, resume, info, keys)");
+    return usage_error("unknown command " + shown_quoted(cmd) + " (commands: run, resume, info, keys)");
+  } catch (const po::unknown_option& e) {
+    return usage_error("unrecognised option " + shown_quoted(e.get_option_name()));
   } catch (const po::error& e) {
     return usage_error(e.what());
   } catch (const InputError& e) {
-    std::cerr << "shearcell: " << e.what() << "\n";
-    return 2;
+    return print_error(e.what(), 2);
   } catch (const SimulationError& e) {
-    std::cerr << "shearcell: simulation stopped: " << e.what() << "\n";
-    return 3;
+    return print_error(std::string("simulation stopped: ") + e.what(), 3);
   } catch (const FileError& e) {
-    std::cerr << "shearcell: " << e.what() << "\n";
-    return 4;
+    return print_error(e.what(), 4);
   } catch (const std::exception& e) {
-    std::cerr << "shearcell: internal error: " << e.what() << "\n";
-    return 1;
+    return print_error(std::string("internal error: ") + e.what(), 1);
   }
 }

@@ -23,6 +23,7 @@
 #include <type_traits>
 
 #include "engine/core/error.hpp"
+#include "engine/core/text.hpp"
 #include "engine/core/units.hpp"
 
 namespace shearcell {
@@ -110,9 +111,11 @@ std::optional<T> parse_number(std::string_view s) {
   return x;
 }
 
-std::string show(std::string_view value) { return value.empty() ? "''" : std::string(value); }
+// A user's value in a message: escaped and cut (engine/core/text.hpp), '' when empty.
+std::string show(std::string_view value) { return shown(value); }
 
-// Where a setting came from, appended to messages: " [recipes/gb.ini]", " [--set]".
+// Where a setting came from, appended to messages: " [recipes/gb.ini]", " [--set]". Origins are
+// already shown (file names through show()).
 std::string where(const std::string& origin) { return origin.empty() ? "" : " [" + origin + "]"; }
 
 std::string unit_note(std::string_view unit) {
@@ -520,7 +523,7 @@ std::string sections_hint(std::string_view section) {
 }
 
 std::string unknown_key_message(std::string_view key, std::string_view value, const std::string& origin) {
-  const std::string head = "unknown key " + std::string(key) + " = " + show(value) + where(origin) + ": ";
+  const std::string head = "unknown key " + show(key) + " = " + show(value) + where(origin) + ": ";
   const auto dot = key.find('.');
   if (dot == std::string_view::npos) {
     std::vector<std::string> full;
@@ -532,7 +535,7 @@ std::string unknown_key_message(std::string_view key, std::string_view value, co
   }
   const std::string_view section = key.substr(0, dot);
   if (std::find(section_names.begin(), section_names.end(), section) == section_names.end())
-    return head + "no section [" + std::string(section) + "]; " + sections_hint(section);
+    return head + "no section [" + show(section) + "]; " + sections_hint(section);
   std::vector<std::string> names;
   std::string valid;
   for (const KeyDef& k : key_defs()) {
@@ -550,7 +553,7 @@ std::string unknown_key_message(std::string_view key, std::string_view value, co
 
 struct Setting {
   std::string value;
-  std::string origin;  // file, "--set", or empty for in-memory text
+  std::string origin;  // file (as shown), "--set", or empty for in-memory text
 };
 using Settings = std::map<std::string, Setting>;
 
@@ -570,27 +573,27 @@ class Reader {
   explicit Reader(Settings& out) : out_(out) {}
 
   void read_file(const fs::path& path, const std::string& label) {
+    const std::string name = show(label);
     std::error_code ec;
     const fs::path canonical = fs::weakly_canonical(path, ec);
     const fs::path id = ec ? path : canonical;
     for (std::size_t i = 0; i < open_.size(); ++i) {
       if (open_[i].first != id) continue;
       std::string chain;
-      for (std::size_t j = i; j < open_.size(); ++j) chain += open_[j].second + " -> ";
-      throw InputError("include cycle: " + chain + label);
+      for (std::size_t j = i; j < open_.size(); ++j) chain += show(open_[j].second) + " -> ";
+      throw InputError("include cycle: " + chain + name);
     }
-    if (!fs::exists(path, ec)) throw FileError("cannot read config file " + label + ": no such file");
-    if (fs::is_directory(path, ec))
-      throw FileError("cannot read config file " + label + ": it is a directory");
+    if (!fs::exists(path, ec)) throw FileError("cannot read config file " + name + ": no such file");
+    if (fs::is_directory(path, ec)) throw FileError("cannot read config file " + name + ": it is a directory");
     // A device (include = /dev/zero, a terminal) would be read forever or block; pipes, as in
     // `shearcell run <(...)`, are fine.
     if (fs::is_character_file(path, ec) || fs::is_block_file(path, ec))
-      throw FileError("cannot read config file " + label + ": it is a device, not a file");
+      throw FileError("cannot read config file " + name + ": it is a device, not a file");
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw FileError("cannot read config file " + label + ": " + std::strerror(errno));
+    if (!in) throw FileError("cannot read config file " + name + ": " + std::strerror(errno));
     std::ostringstream text;
     text << in.rdbuf();
-    if (!in) throw FileError("cannot read config file " + label);
+    if (!in) throw FileError("cannot read config file " + name);
     open_.emplace_back(id, label);
     read_text(text.str(), label, path.parent_path());
     open_.pop_back();
@@ -599,6 +602,12 @@ class Reader {
   // Checks the structure line by line (for messages with line numbers, and to take out the
   // include lines), then lets Boost extract the key/value pairs.
   void read_text(const std::string& text, const std::string& label, const fs::path& dir) {
+    const std::string file = label.empty() ? "" : show(label);
+    const auto line_at = [&](int number) { return (file.empty() ? "line " : file + ":") + std::to_string(number); };
+    // Refused like any byte the parser does not understand, but named: most editors hide it.
+    if (text.compare(0, 3, "\xEF\xBB\xBF") == 0)
+      throw InputError(line_at(1) +
+                       ": starts with a UTF-8 byte-order mark (\\xEF\\xBB\\xBF); save the file without it");
     // Binary data (an HDF5 file given as CONFIG): say so rather than echo the bytes.
     int text_line = 1;
     for (const char c : text) {
@@ -606,8 +615,8 @@ class Reader {
       if ((static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r' && c != '\n') || c == 0x7f) {
         char code[8];
         std::snprintf(code, sizeof code, "0x%02x", static_cast<unsigned>(static_cast<unsigned char>(c)));
-        throw InputError((label.empty() ? "line " : label + ":") + std::to_string(text_line) +
-                         ": not a text file (control character " + code + "); expected an INI configuration");
+        throw InputError(line_at(text_line) + ": not a text file (control character " + code +
+                         "); expected an INI configuration");
       }
     }
     std::istringstream in(text);
@@ -615,24 +624,23 @@ class Reader {
     std::vector<std::string> includes;
     bool in_section = false, body = false;
     for (int number = 1; std::getline(in, line); ++number) {
-      const std::string at = (label.empty() ? "line " : label + ":") + std::to_string(number);
+      const std::string at = line_at(number);
       std::string_view s = line;
       s = trim(s.substr(0, s.find('#')));  // '#' starts a comment, as for Boost
       if (!s.empty() && s.front() == '[') {
         const std::string_view section = s.back() == ']' ? s.substr(1, s.size() - 2) : std::string_view{};
         if (s.back() != ']' || section.empty())
-          throw InputError(at + ": malformed section header '" + std::string(s) + "': expected [section]");
+          throw InputError(at + ": malformed section header " + shown_quoted(s) + ": expected [section]");
         if (std::find(section_names.begin(), section_names.end(), section) == section_names.end())
-          throw InputError(at + ": unknown section [" + std::string(section) +
-                           "]: " + sections_hint(section));
+          throw InputError(at + ": unknown section [" + show(section) + "]: " + sections_hint(section));
         in_section = body = true;
       } else if (!s.empty()) {
         const auto eq = s.find('=');
         const std::string_view name =
             eq == std::string_view::npos ? std::string_view{} : trim(s.substr(0, eq));
         if (name.empty())
-          throw InputError(at + ": malformed line '" + std::string(s) +
-                           "': expected [section], key = value, or a # comment");
+          throw InputError(at + ": malformed line " + shown_quoted(s) +
+                           ": expected [section], key = value, or a # comment");
         const std::string_view value = trim(s.substr(eq + 1));
         if (name == "include") {
           if (body)
@@ -661,15 +669,14 @@ class Reader {
       const auto parsed = po::parse_config_file(boost_in, registered_options(), /*allow_unregistered=*/true);
       for (const po::option& o : parsed.options) {
         const std::string value = o.value.empty() ? std::string() : o.value.front();
-        if (o.unregistered) throw InputError(unknown_key_message(o.string_key, value, label));
-        const auto [it, fresh] = own.emplace(o.string_key, Setting{value, label});
+        if (o.unregistered) throw InputError(unknown_key_message(o.string_key, value, file));
+        const auto [it, fresh] = own.emplace(o.string_key, Setting{value, file});
         if (!fresh)
-          throw InputError(o.string_key + " = " + show(value) + where(label) +
-                           ": duplicate key (already set to " + show(it->second.value) +
-                           " in the same file)");
+          throw InputError(o.string_key + " = " + show(value) + where(file) + ": duplicate key (already set to " +
+                           show(it->second.value) + " in the same file)");
       }
     } catch (const po::error& e) {
-      throw InputError((label.empty() ? std::string("config") : label) + ": " + e.what());
+      throw InputError((file.empty() ? std::string("config") : file) + ": " + e.what());
     }
     for (auto& [key, setting] : own) out_[key] = std::move(setting);
   }
