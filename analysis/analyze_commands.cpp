@@ -31,7 +31,7 @@ namespace shearcell::analysis {
 
 namespace {
 
-const char* const usage_text = R"(shearcell-analyze — offline analysis of shearcell run files (docs/analysis.md)
+const char* const usage_text = R"(shearcell-analyze - offline analysis of shearcell run files (docs/analysis.md)
 
 usage: shearcell-analyze SUBCOMMAND RUNFILE... [options] [--out FILE] [--summary json]
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -315,6 +316,66 @@ TEST_F(ErrorLines, FileNamesWithNewlines) {
   expect_one_short_line(run({analyze(), "energy", "R/run.h5", "--out", "a\nb/x.h5"}), 4, "shearcell-analyze",
                         {"a\\x0Ab/x.h5: cannot write the result: a\\x0Ab does not exist"});
   fs::remove(dir_ / "t\nx.h5");
+}
+
+// Our own words are ASCII, so escaping never garbles them: every string literal in the
+// programs' sources (comments may use any character).
+TEST(OwnMessages, EveryStringLiteralIsAscii) {
+  std::vector<std::string> found;
+  for (const char* folder : {"engine", "analysis", "checkpoints"})
+    for (const auto& e : fs::recursive_directory_iterator(fs::path(SHEARCELL_SOURCE_DIR) / folder)) {
+      const std::string ext = e.path().extension().string();
+      if (ext != ".cpp" && ext != ".hpp") continue;
+      const std::string s = slurp(e.path());
+      enum { code, line_comment, block_comment, string_lit, char_lit, raw } state = code;
+      std::string raw_end;
+      int line = 1;
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        const char ch = s[i];
+        if (ch == '\n') ++line;
+        switch (state) {
+          case code:
+            if (s.compare(i, 2, "//") == 0)
+              state = line_comment;
+            else if (s.compare(i, 2, "/*") == 0)
+              state = block_comment;
+            else if (ch == 'R' && i + 1 < s.size() && s[i + 1] == '"' &&
+                     (i == 0 || !std::isalnum(static_cast<unsigned char>(s[i - 1])))) {
+              const std::size_t open = s.find('(', i);
+              raw_end = ")" + s.substr(i + 2, open - i - 2) + "\"";
+              state = raw;
+              i = open;
+            } else if (ch == '"')
+              state = string_lit;
+            else if (ch == '\'' && !(i > 0 && std::isxdigit(static_cast<unsigned char>(s[i - 1]))))
+              state = char_lit;
+            break;
+          case line_comment:
+            if (ch == '\n') state = code;
+            break;
+          case block_comment:
+            if (s.compare(i, 2, "*/") == 0) state = code, ++i;
+            break;
+          case string_lit:
+          case char_lit:
+            if (ch == '\\')
+              ++i;
+            else if (ch == (state == string_lit ? '"' : '\''))
+              state = code;
+            else if (static_cast<unsigned char>(ch) >= 0x80)
+              found.push_back(e.path().string() + ":" + std::to_string(line));
+            break;
+          case raw:
+            if (s.compare(i, raw_end.size(), raw_end) == 0)
+              state = code, i += raw_end.size() - 1;
+            else if (static_cast<unsigned char>(ch) >= 0x80)
+              found.push_back(e.path().string() + ":" + std::to_string(line));
+            break;
+        }
+      }
+    }
+  found.erase(std::unique(found.begin(), found.end()), found.end());
+  EXPECT_TRUE(found.empty()) << ::testing::PrintToString(found);
 }
 
 }  // namespace

@@ -20,7 +20,7 @@ using namespace shearcell;
 
 namespace {
 
-const char* kUsage = R"(shearcell — event-driven simulation of sheared granular matter in a Couette cell
+const char* kUsage = R"(shearcell - event-driven simulation of sheared granular matter in a Couette cell
 
 usage:
   shearcell run CONFIG.ini [--set section.key=value]... --out DIR [--until T]
