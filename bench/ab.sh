@@ -8,16 +8,18 @@
 # a state whose working set is about the cache's size (N ~ 3e4 here) is measured under pressure
 # and its ratio is noisier.
 #
-#   bench/ab.sh A_BIN B_BIN RUN_DIR UNTIL      # e.g. build-main/bin/shearcell build/bin/shearcell /tmp/warm 12
+#   bench/ab.sh A_BIN B_BIN RUN_DIR UNTIL [B_RUN_DIR]  # e.g. build-main/bin/shearcell build/bin/shearcell /tmp/warm 12
 #
 # RUN_DIR: a run directory (e.g. from `shearcell run ... --out RUN_DIR`); it is not modified.
+# B_RUN_DIR: B resumes this one instead, e.g. the same run written by B itself when the two builds
+# write different run files (a new storage layout: the same state, each in its own format).
 # UNTIL: the simulated time each resume runs to. Rates are collisions per CPU second of each
 # resume (startup included: make UNTIL long enough for it not to matter).
 set -euo pipefail
-[[ $# == 4 ]] || { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
-A=$1 B=$2 DIR=$3 UNTIL=$4
+[[ $# == 4 || $# == 5 ]] || { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+A=$1 B=$2 DIR=$3 UNTIL=$4 DIR_B=${5:-$3}
 for b in "$A" "$B"; do [[ -x $b ]] || { echo "ab.sh: $b is not an executable" >&2; exit 2; }; done
-[[ -d $DIR ]] || { echo "ab.sh: $DIR is not a run directory" >&2; exit 2; }
+for d in "$DIR" "$DIR_B"; do [[ -d $d ]] || { echo "ab.sh: $d is not a run directory" >&2; exit 2; }; done
 command -v jq >/dev/null || { echo "ab.sh: needs jq" >&2; exit 2; }
 command -v taskset >/dev/null || { echo "ab.sh: needs taskset (Debian package util-linux)" >&2; exit 2; }
 [[ -x /usr/bin/time ]] || { echo "ab.sh: needs /usr/bin/time (Debian package time)" >&2; exit 2; }
@@ -29,10 +31,11 @@ awk -v u="$UNTIL" -v t="$t_dir" 'BEGIN {exit !(u + 0 == u && u > t)}' ||
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/shearcell-ab.XXXXXX")
 trap 'rm -rf "$WORK"' EXIT
 
-# rate BIN CORE TAG: resume a copy of DIR on CORE; prints collisions per CPU second.
+# rate BIN CORE TAG: resume a copy of DIR (B: of DIR_B) on CORE; prints collisions per CPU second.
 rate() {
-  local bin=$1 core=$2 tag=$3 c0 c1
-  cp -r "$DIR" "$WORK/$tag"
+  local bin=$1 core=$2 tag=$3 c0 c1 dir=$DIR
+  [[ $bin == "$B" ]] && dir=$DIR_B
+  cp -r "$dir" "$WORK/$tag"
   c0=$("$bin" info "$WORK/$tag" --json | jq .collisions)
   taskset -c "$core" /usr/bin/time -f "%U %S" -o "$WORK/$tag.time" "$bin" resume "$WORK/$tag" --until "$UNTIL" \
     >"$WORK/$tag.log" 2>&1 || { echo "ab.sh: $bin failed:" >&2; tail -3 "$WORK/$tag.log" >&2; return 1; }

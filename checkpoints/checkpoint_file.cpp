@@ -276,8 +276,15 @@ LoadedCheckpoint CheckpointStore::load_newest_valid() const {
       out.skipped.push_back({e.path, err.what()});
     }
   }
+  // One short line for all of them: each file's name and what was wrong, without its path again.
   std::string reasons;
-  for (const auto& s : out.skipped) reasons += (reasons.empty() ? "" : "; ") + s.reason;
+  for (const auto& s : out.skipped) {
+    std::string why = s.reason;
+    const std::string prefix = s.path.string() + ": ";
+    if (why.rfind(prefix, 0) == 0) why.erase(0, prefix.size());
+    if (const auto cut = why.find(" (stored "); cut != std::string::npos) why.erase(cut, why.find(')', cut) + 1 - cut);
+    reasons += (reasons.empty() ? "" : "; ") + s.path.filename().string() + ": " + why;
+  }
   throw FileError(dir_.string() + ": no valid checkpoint (" + reasons + ")");
 }
 

@@ -201,8 +201,7 @@ TEST(CheckpointIo, NoValidCheckpointIsAnError) {
   store.save(sample(1));
   std::ofstream(store.dir() / "ckpt-000001.h5", std::ios::trunc) << "x";
   const std::string msg = file_error([&] { (void)store.load_newest_valid(); });
-  EXPECT_EQ(msg, (dir / "checkpoints").string() + ": no valid checkpoint (" +
-                     (store.dir() / "ckpt-000001.h5").string() + ": not an HDF5 file)");
+  EXPECT_EQ(msg, (dir / "checkpoints").string() + ": no valid checkpoint (ckpt-000001.h5: not an HDF5 file)");
 }
 
 TEST(CheckpointIo, OtherHdf5FilesAreNotCheckpoints) {

@@ -478,8 +478,8 @@ int resume_run(const RunOptions& o) {
   } catch (const FileError& e) {
     // Starting again would cut everything the run file holds: only on request (--from-start).
     std::ostringstream m;
-    m << e.what() << ": not resumed; `shearcell resume " << o.out_dir << " --from-start` runs it again from t = "
-      << stored.run.start_time << " s, keeping this run.h5 aside";
+    m << e.what() << ": not resumed; resume with --from-start to run it again from t = " << stored.run.start_time
+      << " s, keeping this run.h5 aside";
     throw FileError(m.str());
   }
   for (const auto& s : loaded->skipped)
