@@ -36,7 +36,7 @@ settings=(--set run.seed=7 --set run.checkpoint_every=0.05 --set run.checkpoint_
 RANDOM=$seed
 
 # The reference: one uninterrupted run to the survivors' final time.
-"$bin" run "$config" "${settings[@]}" --out "$work/reference" --until 0.4 >/dev/null 2>&1
+"$bin" run "$config" "${settings[@]}" --out "$work/reference" --until 1.2 >/dev/null 2>&1
 
 # Every dataset of two run files equal (h5py, array by array).
 same_run() {
@@ -57,11 +57,12 @@ failed=0
 printf '%-6s %-8s %-6s %-6s %-10s %s\n' trial delay_ms first second resumed result
 for ((k = 1; k <= trials; ++k)); do
   d="$work/trial-$k"
-  delay_ms=$((RANDOM % 400))  # 0 .. 0.4 s: during the packing, the first checkpoint or the run
-  "$bin" run "$config" "${settings[@]}" --out "$d" --until 0.25 >"$work/a-$k.log" 2>&1 &
+  # 0 .. 0.4 s: during the first one's packing, its first checkpoint or its run (about 1 s)
+  delay_ms=$((RANDOM % 400))
+  "$bin" run "$config" "${settings[@]}" --out "$d" --until 1 >"$work/a-$k.log" 2>&1 &
   pa=$!
   sleep "$(printf '0.%03d' "$delay_ms")"
-  "$bin" run "$config" "${settings[@]}" --out "$d" --until 0.25 >"$work/b-$k.log" 2>&1 &
+  "$bin" run "$config" "${settings[@]}" --out "$d" --until 1 >"$work/b-$k.log" 2>&1 &
   pb=$!
   sa=0; wait $pa || sa=$?
   sb=0; wait $pb || sb=$?
@@ -74,7 +75,7 @@ for ((k = 1; k <= trials; ++k)); do
   fi
   resumed=-
   if [[ $result == ok ]]; then
-    resumed=0; "$bin" resume "$d" --until 0.4 >"$work/r-$k.log" 2>&1 || resumed=$?
+    resumed=0; "$bin" resume "$d" --until 1.2 >"$work/r-$k.log" 2>&1 || resumed=$?
     if [[ $resumed != 0 ]]; then
       result="FAIL: resume exit $resumed"
     else
