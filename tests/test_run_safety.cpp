@@ -113,7 +113,7 @@ TEST_F(RunSafety, ResumeWithoutCheckpointsRefusesAndKeepsTheWholeRunFile) {
   ASSERT_EQ(run("a", 0.5).status, 0);
   const std::string before = bytes_of(path("a/run.h5"));
   fs::remove_all(path("a/checkpoints"));
-  for (const std::string args : {"--until 0.2", ""}) {
+  for (const char* args : {"--until 0.2", ""}) {
     const auto r = resume("a", args);
     EXPECT_EQ(r.status, 4) << r.output;
     EXPECT_EQ(lines(r.output), 1) << r.output;
@@ -157,7 +157,7 @@ TEST_F(RunSafety, ASecondRunIntoARunningOneIsRefusedWithinASecondNamingThePid) {
                        " --until 1.5",
                    path("first.log"));
   std::this_thread::sleep_for(150ms);  // the first is packing: no run.h5 yet
-  for (const std::string cmd : {bin() + " run " + cfg() + " --out " + path("a").string() + " --until 0.5",
+  for (const std::string& cmd : {bin() + " run " + cfg() + " --out " + path("a").string() + " --until 0.5",
                                 bin() + " resume " + path("a").string() + " --until 0.5"}) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto r = run_command(cmd);
@@ -231,7 +231,7 @@ TEST_F(RunSafety, ALiveRunIsReadWithoutFalseAlarms) {
   std::this_thread::sleep_for(1500ms);
   int reads = 0;
   for (int k = 0; k < 12 && live.running(); ++k) {
-    for (const std::string cmd :
+    for (const std::string& cmd :
          {analyze_bin() + " stress " + path("live/run.h5").string() + " --summary json",
           analyze_bin() + " profiles " + path("live/run.h5").string() + " --source snapshots --summary json",
           bin() + " info " + path("live").string() + " --json"}) {
