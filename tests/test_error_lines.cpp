@@ -106,7 +106,7 @@ TEST(OneLine, NothingInvisibleAndNothingLong) {
   EXPECT_EQ(one_line("a: b\nc"), "a: b\\x0Ac");
   const std::string long_message = "x: " + std::string(5000, 'y') + "\n";
   const std::string l = one_line(long_message);
-  EXPECT_LE(l.size(), 330u);
+  EXPECT_LE(l.size(), 530u);  // 500 characters and the note of the length
   EXPECT_NE(l.find("(5004 bytes)"), std::string::npos) << l;
   // Messages made of shown() values pass unchanged.
   const std::string m = "cell.nu = " +
