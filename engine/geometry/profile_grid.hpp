@@ -1,8 +1,8 @@
 #pragma once
 // The bins of the profiles (SPEC §6) for a fixed set of spheres: slabs in y and shells about the
 // cell's axis, and for each sphere its exact volume in every bin it reaches and the bins of its
-// centre. The online profiles (engine/observers/run_observers.hpp) and the profiles re-binned
-// from snapshots (analysis/snapshot_profiles.hpp) bin with it alike; each keeps its own sums.
+// centre. The profiles' accumulator (profile_accumulator.hpp), online and re-binned from
+// snapshots alike, bins with it.
 //
 // Per sphere and sample: the slabs' volumes from the closed forms of sphere_volume.hpp, the
 // shells' from the Chebyshev tables of ShellVolumes (within 2e-13 of the exact value, relative to

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
+#include <utility>
 
 #include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
@@ -44,160 +46,54 @@ void SeriesObserver::sample(double t, const SampleView& ps) {
   out_.append_series(row);
 }
 
-std::vector<double> profile_y_edges(const Scene& s, int bins) {
-  std::vector<double> e(static_cast<std::size_t>(bins) + 1);
-  for (int k = 0; k <= bins; ++k) e[k] = s.height * k / bins;
-  return e;
-}
-std::vector<double> profile_r_edges(const Scene& s, int bins) {
-  std::vector<double> e(static_cast<std::size_t>(bins) + 1);
-  for (int k = 0; k <= bins; ++k) e[k] = s.r_inner + (s.r_outer - s.r_inner) * k / bins;
-  return e;
+std::vector<double> profile_y_edges(const Scene& s, int bins) { return profile_edges(0.0, s.height, bins); }
+std::vector<double> profile_r_edges(const Scene& s, int bins) { return profile_edges(s.r_inner, s.r_outer, bins); }
+
+ProfileCell profile_cell(const Scene& s) { return {s.r_inner, s.r_outer, s.y_top, s.top_omega}; }
+
+double bottom_height_at(const Scene& s, std::span<const ControllerRow> steps, double t) {
+  return s.bottom_mode == BottomMode::stress ? controller_bottom_at(steps, t) : s.bottom_at(t);
 }
 
-void ProfileObserver::Family::resize(std::size_t n) {
-  for (auto* v : {&nu, &vol, &vtheta, &vscaled, &dsum, &count, &inside}) v->assign(n, 0.0);
+ProfileWindow profile_window(const ProfileWindowMeans& m) {
+  ProfileWindow w;
+  w.t_from = m.t_from;
+  w.t_to = m.t_to;
+  w.n_samples = m.samples;
+  for (const auto& [from, to] : {std::pair{&m.y, &w.y}, std::pair{&m.r, &w.r}}) {
+    to->nu = from->nu;
+    to->vtheta = from->vtheta;
+    to->vtheta_scaled = from->vtheta_scaled;
+    to->d = from->d;
+    to->count = from->count;
+  }
+  return w;
 }
-void ProfileObserver::Family::clear() { resize(nu.size()); }
 
 ProfileObserver::ProfileObserver(RunFileWriter& out, const Scene& scene, std::vector<double> y_edges,
                                  std::vector<double> r_edges, double window, double dt,
                                  std::function<double(double)> bottom)
-    : out_(out), scene_(scene), y_edges_(std::move(y_edges)), r_edges_(std::move(r_edges)), window_(window),
-      dt_(dt), bottom_(std::move(bottom)) {
-  y_.resize(y_edges_.size() - 1);
-  r_.resize(r_edges_.size() - 1);
-}
+    : out_(out),
+      dt_(dt),
+      bottom_(std::move(bottom)),
+      acc_(std::move(y_edges), std::move(r_edges), profile_cell(scene), window) {}
 
 void ProfileObserver::sample(double t, const SampleView& ps) {
-  // Sample k belongs to window floor(t / window); a sample in a new window closes the previous.
-  const auto w = static_cast<std::int64_t>(std::floor(t / window_ * (1.0 + 1e-12)));
-  if (w != window_index_) {
-    if (window_index_ >= 0 && samples_ > 0) emit();
-    window_index_ = w;
-    samples_ = 0;
-    y_.clear();
-    r_.clear();
-  }
-  const double yb = bottom_(t);
-  const std::size_t ny = y_.nu.size(), nr = r_.nu.size();
-  vy_.assign(ny, 0.0);
-  vr_.assign(nr, 0.0);
-  auto& vy = vy_;
-  auto& vr = vr_;
-  if (!grid_ || grid_->spheres() != ps.size()) {
-    std::vector<double> radii;
-    for (const Particle& p : ps.stored()) radii.push_back(p.radius);
-    grid_ = std::make_unique<ProfileGrid>(y_edges_, r_edges_, radii);
-  }
-  // In blocks of particles, three passes each: what every particle's bins need of its motion
-  // (a square root and two divisions), its volumes in at most two bins per family, the sums in
-  // particle order. Short loops of independent iterations let the processor overlap particles,
-  // where one long iteration per particle waited on each particle's chain in turn.
-  const std::span<const Particle> stored = ps.stored();
-  for (std::size_t base = 0; base < stored.size(); base += kBlock) {
-    const std::size_t m = std::min(kBlock, stored.size() - base);
-    for (std::size_t k = 0; k < m; ++k) {
-      const Particle& p = stored[base + k];
-      const Vec3 c = p.position_at(ps.time());  // the particle streamed to the view's time
-      const double rho = axis_distance(c);
-      const double vtheta = rho > 0.0 ? (p.v.x() * c.z() - p.v.z() * c.x()) / rho : 0.0;
-      block_[k] = {c.y(), rho, vtheta,
-                   rho > 0.0 && scene_.top_omega != 0.0 ? vtheta / (scene_.top_omega * rho) : 0.0};
-    }
-    for (std::size_t k = 0; k < m; ++k)
-      two_[k] = grid_->two_bins(base + k, block_[k].y, block_[k].rho, ty_[k], tr_[k]);
-    for (std::size_t k = 0; k < m; ++k) {
-      const std::size_t i = base + k;
-      const double vtheta = block_[k].vtheta, scaled = block_[k].scaled;
-      const double d = 2.0 * stored[i].radius;
-      const auto add = [&](Family& f, std::vector<double>& v, int bin, double volume) {
-        const auto b = static_cast<std::size_t>(bin);
-        v[b] += volume;
-        f.vtheta[b] += volume * vtheta;
-        f.vscaled[b] += volume * scaled;
-      };
-      const auto count = [&](Family& f, int bin, std::size_t bins) {
-        if (bin < 0 || static_cast<std::size_t>(bin) >= bins) return;
-        f.dsum[static_cast<std::size_t>(bin)] += d;
-        f.count[static_cast<std::size_t>(bin)] += 1.0;
-      };
-      if (two_[k]) {
-        // Without the lists: the same sums (a bin of zero volume adds +0).
-        for (int j = 0; j < 2; ++j) add(y_, vy, ty_[k].bin[j], ty_[k].volume[j]);
-        for (int j = 0; j < 2; ++j) add(r_, vr, tr_[k].bin[j], tr_[k].volume[j]);
-        count(y_, ty_[k].centre, ny);
-        count(r_, tr_[k].centre, nr);
-        continue;
-      }
-      grid_->volumes(i, block_[k].y, block_[k].rho, in_y_, in_r_);
-      for (const BinVolume& b : in_y_) add(y_, vy, b.iy, b.volume);
-      for (const BinVolume& b : in_r_) add(r_, vr, b.ir, b.volume);
-      count(y_, grid_->y_bin(block_[k].y), ny);
-      count(r_, grid_->r_bin(block_[k].rho), nr);
-    }
-  }
-  // Bin volumes inside the cell at this instant.
-  const double area = scene_.annulus_area();
-  for (std::size_t k = 0; k < ny; ++k) {
-    const double lo = std::max(y_edges_[k], yb), hi = std::min(y_edges_[k + 1], scene_.y_top);
-    const double v = hi > lo ? area * (hi - lo) : 0.0;
-    // A bin wholly outside the cell at this instant has no volume fraction: the sample is skipped.
-    if (v > 0.0) {
-      y_.nu[k] += vy[k] / v;
-      y_.inside[k] += 1.0;
-    }
-    y_.vol[k] += vy[k];
-  }
-  const double height = scene_.y_top - yb;
-  for (std::size_t k = 0; k < nr; ++k) {
-    const double v = units::pi * (r_edges_[k + 1] * r_edges_[k + 1] - r_edges_[k] * r_edges_[k]) * height;
-    if (v > 0.0) {
-      r_.nu[k] += vr[k] / v;
-      r_.inside[k] += 1.0;
-    }
-    r_.vol[k] += vr[k];
-  }
-  ++samples_;
+  // A sample in a new window closes the previous one. The particles are streamed to the view's
+  // time (the engine's sample time t).
+  if (const auto left = acc_.enter(t)) out_.append_profile(profile_window(*left));
+  acc_.add(ps.time(), bottom_(t), ps.stored());
 }
 
 void ProfileObserver::close_complete_window(double t) {
-  if (window_index_ < 0 || samples_ == 0) return;
-  // The window's last sample is the last multiple of dt before its end.
-  const double end = static_cast<double>(window_index_ + 1) * window_;
-  if (t + dt_ < end * (1.0 - 1e-12)) return;
-  emit();
-  ++window_index_;
-  samples_ = 0;
-  y_.clear();
-  r_.clear();
-}
-
-void ProfileObserver::emit() {
-  ProfileWindow w;
-  w.t_from = static_cast<double>(window_index_) * window_;
-  w.t_to = w.t_from + window_;
-  w.n_samples = samples_;
-  auto fill = [&](const Family& f, ProfileBins& out) {
-    const std::size_t n = f.nu.size();
-    for (auto* v : {&out.nu, &out.vtheta, &out.vtheta_scaled, &out.d, &out.count}) v->assign(n, 0.0);
-    for (std::size_t k = 0; k < n; ++k) {
-      out.nu[k] = f.inside[k] > 0.0 ? f.nu[k] / f.inside[k] : std::numeric_limits<double>::quiet_NaN();
-      out.vtheta[k] = f.vol[k] > 0.0 ? f.vtheta[k] / f.vol[k] : 0.0;
-      out.vtheta_scaled[k] = f.vol[k] > 0.0 ? f.vscaled[k] / f.vol[k] : 0.0;
-      out.d[k] = f.count[k] > 0.0 ? f.dsum[k] / f.count[k] : 0.0;
-      out.count[k] = f.count[k] / static_cast<double>(samples_);
-    }
-  };
-  fill(y_, w.y);
-  fill(r_, w.r);
-  out_.append_profile(w);
+  if (acc_.window() < 0 || acc_.samples() == 0 || !acc_.sampled_to_end(t, dt_)) return;
+  if (const auto done = acc_.close()) out_.append_profile(profile_window(*done));
 }
 
 void ProfileObserver::save(CheckpointData& data) const {
-  data.i64["profile.window_index"] = {window_index_};
-  data.i64["profile.samples"] = {samples_};
-  for (const auto& [name, f] : {std::pair{"y", &y_}, std::pair{"r", &r_}}) {
+  data.i64["profile.window_index"] = {acc_.window()};
+  data.i64["profile.samples"] = {acc_.samples()};
+  for (const auto& [name, f] : {std::pair{"y", &acc_.y_sums()}, std::pair{"r", &acc_.r_sums()}}) {
     const std::string p = std::string("profile.") + name + ".";
     data.f64[p + "nu"] = f->nu;
     data.f64[p + "vol"] = f->vol;
@@ -220,22 +116,23 @@ void ProfileObserver::load(const CheckpointData& data) {
     if (it == data.i64.end() || it->second.empty()) throw FileError("checkpoint: missing profile field '" + name + "'");
     return it->second[0];
   };
-  window_index_ = i64("profile.window_index");
-  samples_ = i64("profile.samples");
-  for (const auto& [name, f] : {std::pair{"y", &y_}, std::pair{"r", &r_}}) {
+  const std::int64_t window = i64("profile.window_index"), samples = i64("profile.samples");
+  ProfileAccumulator::Sums y, r;
+  for (const auto& [name, f, bins] :
+       {std::tuple{"y", &y, acc_.y_sums().nu.size()}, std::tuple{"r", &r, acc_.r_sums().nu.size()}}) {
     const std::string p = std::string("profile.") + name + ".";
-    const std::size_t n = f->nu.size();
     for (auto [field, v] : {std::pair{"nu", &f->nu}, std::pair{"vol", &f->vol}, std::pair{"vtheta", &f->vtheta},
                             std::pair{"vscaled", &f->vscaled}, std::pair{"dsum", &f->dsum}, std::pair{"count", &f->count}}) {
       *v = f64(p + field);
-      if (v->size() != n)
+      if (v->size() != bins)
         throw FileError("checkpoint: profile field '" + p + field + "' has " + std::to_string(v->size()) +
-                        " bins, the configuration " + std::to_string(n));
+                        " bins, the configuration " + std::to_string(bins));
     }
     // Checkpoints of version 0.1.0 before the per-bin sample counts: every sample counted.
     const auto it = data.f64.find(p + "inside");
-    f->inside = it != data.f64.end() ? it->second : std::vector<double>(n, static_cast<double>(samples_));
+    f->inside = it != data.f64.end() ? it->second : std::vector<double>(bins, static_cast<double>(samples));
   }
+  acc_.restore(window, samples, std::move(y), std::move(r));
 }
 
 void SnapshotObserver::sample(double t, const SampleView& ps) {

@@ -6,11 +6,12 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/geometry/profile_grid.hpp"
+#include "engine/geometry/profile_accumulator.hpp"
 #include "engine/observers/observer.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/totals.hpp"
@@ -45,13 +46,13 @@ class SeriesObserver final : public Observer {
   std::function<double(double)> bottom_;
 };
 
-// Volume fraction (exact sphere volumes per bin), mean tangential velocity, mean diameter and
-// counts per fixed y bin and radial shell, averaged over windows of `window` seconds sampled
-// every `dt`. Bins span the cell at rest; a bin cut by the moving bottom counts only its part
-// inside the cell at that instant.
+// The online profiles (SPEC §6): the windows of a ProfileAccumulator (its rule: bins, window
+// of a sample, sums, means), sampled every `dt`, each written to /profiles when its last sample
+// is in.
 class ProfileObserver final : public Observer {
  public:
-  // bottom(t): the bottom wall's position at time t.
+  // bottom(t): the bottom wall's position at time t (bottom_height_at of the scene and its
+  // controller's steps so far).
   ProfileObserver(RunFileWriter& out, const Scene& scene, std::vector<double> y_edges, std::vector<double> r_edges,
                   double window, double dt, std::function<double(double)> bottom);
   double sample_interval() const override { return dt_; }
@@ -62,52 +63,28 @@ class ProfileObserver final : public Observer {
   void load(const CheckpointData& data);
 
  private:
-  struct Family {
-    std::vector<double> nu, vol, vtheta, vscaled, dsum, count;
-    std::vector<double> inside;  // samples at which the bin had volume inside the cell
-    void resize(std::size_t n);
-    void clear();
-  };
-  void emit();
-
   RunFileWriter& out_;
-  const Scene& scene_;
-  std::vector<double> y_edges_, r_edges_;
-  double window_, dt_;
+  double dt_;
   std::function<double(double)> bottom_;
-  std::int64_t window_index_ = -1;
-  std::int64_t samples_ = 0;
-  Family y_, r_;
-  // The bins for the run's particles (built at the first sample) and one particle's volumes in them.
-  std::unique_ptr<ProfileGrid> grid_;
-  std::vector<BinVolume> in_y_, in_r_;
-  std::vector<double> vy_, vr_;
-  // One block of particles in sample(): the centre's height and distance from the axis, v_theta
-  // and v_theta / (Omega_top rho); the volumes in two bins per family where that suffices.
-  static constexpr std::size_t kBlock = 256;
-  struct Motion {
-    double y, rho, vtheta, scaled;
-  };
-  std::array<Motion, kBlock> block_{};
-  std::array<TwoBins, kBlock> ty_{}, tr_{};
-  std::array<bool, kBlock> two_{};
+  ProfileAccumulator acc_;
 };
 
 // The stress-controlled wall's steps (/controller); it also tells the other observers where the
-// wall is: from t_k on it moves from yb_k with velocity vb_k.
+// wall is: from t_k on it moves from yb_k with velocity vb_k (controller_bottom_at of its last step,
+// as the re-binning reads the /controller log).
 class ControllerObserver final : public Observer {
  public:
   explicit ControllerObserver(RunFileWriter& out) : out_(out) {}
   void on_controller(const ControllerStep& s) override {
     out_.append_controller({s.t, s.yb, s.vb, s.sigma});
-    last_ = s;
+    set_last(s);
   }
-  void set_last(const ControllerStep& s) { last_ = s; }
-  double position(double t) const { return last_.yb + last_.vb * (t - last_.t); }
+  void set_last(const ControllerStep& s) { last_ = {s.t, s.yb, s.vb, s.sigma}; }
+  double position(double t) const { return controller_bottom_at({&last_, 1}, t); }
 
  private:
   RunFileWriter& out_;
-  ControllerStep last_;
+  ControllerRow last_;
 };
 
 class SnapshotObserver final : public Observer {
@@ -121,8 +98,21 @@ class SnapshotObserver final : public Observer {
   double dt_;
 };
 
-// The bin edges of the online profiles for a scene and configuration.
+// The bin edges of the online profiles for a scene and configuration (profile_edges of [0, H]
+// and [R_i, R_o]).
 std::vector<double> profile_y_edges(const Scene& scene, int bins);
 std::vector<double> profile_r_edges(const Scene& scene, int bins);
+
+// The profiles' view of a scene's cell.
+ProfileCell profile_cell(const Scene& scene);
+
+// The bottom wall's height at time t, for the observers and the re-binning from snapshots alike:
+// a stress-controlled wall's from its controller's steps up to t (controller_bottom_at: the last
+// step at or before t and its velocity since), any other wall's from the scene's law
+// (Scene::bottom_at: 0, or the oscillation with the engine's reduced phase).
+double bottom_height_at(const Scene& scene, std::span<const ControllerRow> steps, double t);
+
+// One window's means as /profiles stores them.
+ProfileWindow profile_window(const ProfileWindowMeans& means);
 
 }  // namespace shearcell
