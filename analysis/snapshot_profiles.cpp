@@ -3,22 +3,23 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <span>
 #include <sstream>
 
 #include "analysis/format.hpp"
 #include "analysis/run_input.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/text.hpp"
-#include "engine/core/units.hpp"
-#include "engine/dynamics/contact_functions.hpp"
-#include "engine/geometry/profile_grid.hpp"
+#include "engine/geometry/profile_accumulator.hpp"
+#include "engine/observers/run_observers.hpp"
+#include "engine/scene/scene.hpp"
 
 namespace shearcell::analysis {
 
 namespace {
 
 constexpr int twelfths = 12;
-
 
 // Weighted bin-by-bin mean of profile bins, skipping non-finite values.
 struct BinsMean {
@@ -67,58 +68,11 @@ int twelfth_of(double t, double t0, double t1) {
   return std::clamp(k, 0, twelfths - 1);
 }
 
-// Sums over the samples of one pool (a window, or the snapshots of the steady range or of a
-// twelfth) for one family of bins, with the online observer's conventions: nu is the mean of
-// the per-sample volume fraction, v_theta and v_theta/(Omega rho) are weighted by the solid
-// volume, d is the mean over the centres in the bin, count the centres per sample.
-struct FamilySums {
-  std::vector<double> nu, nu_n, vt, vs, vol, dsum, count;
-  explicit FamilySums(std::size_t n) : nu(n), nu_n(n), vt(n), vs(n), vol(n), dsum(n), count(n) {}
-  ProfileBins mean(std::int64_t samples) const {
-    ProfileBins b;
-    const double nan = std::nan("");
-    for (std::size_t i = 0; i < nu.size(); ++i) {
-      b.nu.push_back(nu_n[i] > 0.0 ? nu[i] / nu_n[i] : nan);
-      b.vtheta.push_back(vol[i] > 0.0 ? vt[i] / vol[i] : nan);
-      b.vtheta_scaled.push_back(vol[i] > 0.0 ? vs[i] / vol[i] : nan);
-      b.d.push_back(count[i] > 0.0 ? dsum[i] / count[i] : nan);
-      b.count.push_back(samples > 0 ? count[i] / static_cast<double>(samples) : nan);
-    }
-    return b;
-  }
-};
-
-// One snapshot binned: per bin the solid volume, volume x v_theta, volume x v_theta/(Omega rho),
-// the diameters and number of the centres in it, and the bin's volume inside the cell.
-struct SampleFamily {
-  std::vector<double> vol, vt, vs, dsum, count, cell;
-  explicit SampleFamily(std::size_t n) : vol(n), vt(n), vs(n), dsum(n), count(n), cell(n) {}
-  void add_to(FamilySums& f) const {
-    for (std::size_t i = 0; i < vol.size(); ++i) {
-      if (cell[i] > 0.0) {
-        f.nu[i] += vol[i] / cell[i];
-        f.nu_n[i] += 1.0;
-      }
-      f.vt[i] += vt[i];
-      f.vs[i] += vs[i];
-      f.vol[i] += vol[i];
-      f.dsum[i] += dsum[i];
-      f.count[i] += count[i];
-    }
-  }
-};
-
 // One snapshot's joint (y bin, shell) sums: weight, weight x v_theta, weight x v_theta/(Omega rho),
 // centres.
 struct SampleJoint {
   std::vector<double> w, vt, vs, count;
   explicit SampleJoint(std::size_t n) : w(n), vt(n), vs(n), count(n) {}
-};
-
-struct SampleBins {
-  SampleFamily y, r;
-  SampleJoint yr;
-  SampleBins(std::size_t ny, std::size_t nr) : y(ny), r(nr), yr(ny * nr) {}
 };
 
 // The steady range's joint sums over its snapshots.
@@ -148,35 +102,50 @@ struct JointSums {
   }
 };
 
-struct PoolSums {
-  FamilySums y, r;
-  std::int64_t samples = 0;
+// One snapshot's joint sums, with the accumulator's bins and motion: a sphere's weight in bin
+// (iy, ir) is its volume in slab iy times its share of its volume in shell ir.
+void bin_joint(const ProfileAccumulator& acc, std::span<const Particle> ps, double t, SampleJoint& out) {
+  const ProfileGrid& grid = *acc.grid();
+  const std::size_t ny = acc.y_edges().size() - 1, nr = acc.r_edges().size() - 1;
+  for (auto* v : {&out.w, &out.vt, &out.vs, &out.count}) std::fill(v->begin(), v->end(), 0.0);
+  std::vector<BinVolume> in_y, in_r;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    const ProfileAccumulator::Motion m = acc.motion(ps[i].position_at(t), ps[i].v);
+    grid.volumes(i, m.y, m.rho, in_y, in_r);
+    double in_shells = 0.0;
+    for (const BinVolume& b : in_r) in_shells += b.volume;
+    if (in_shells > 0.0)
+      for (const BinVolume& by : in_y)
+        for (const BinVolume& br : in_r) {
+          const double w = by.volume * (br.volume / in_shells);
+          const std::size_t j = static_cast<std::size_t>(by.iy) * nr + static_cast<std::size_t>(br.ir);
+          out.w[j] += w;
+          out.vt[j] += w * m.vtheta;
+          out.vs[j] += w * m.scaled;
+        }
+    const int iy = grid.y_bin(m.y), ir = grid.r_bin(m.rho);
+    if (iy >= 0 && static_cast<std::size_t>(iy) < ny && ir >= 0 && static_cast<std::size_t>(ir) < nr)
+      out.count[static_cast<std::size_t>(iy) * nr + static_cast<std::size_t>(ir)] += 1.0;
+  }
+}
+
+// A pool of snapshots (the steady range, a twelfth): the accumulator's sums over its samples and
+// the times they span.
+struct Pool {
+  ProfileAccumulator acc;
   double t_from = std::numeric_limits<double>::infinity(), t_to = -std::numeric_limits<double>::infinity();
-  PoolSums(std::size_t ny, std::size_t nr) : y(ny), r(nr) {}
-  void add(const SampleBins& b, double t) {
-    b.y.add_to(y);
-    b.r.add_to(r);
-    ++samples;
+  void add(double t, double yb, std::span<const Particle> ps) {
+    acc.add(t, yb, ps);
     t_from = std::min(t_from, t);
     t_to = std::max(t_to, t);
   }
   ProfileWindow result() const {
-    ProfileWindow w;
-    w.t_from = samples ? t_from : std::nan("");
-    w.t_to = samples ? t_to : std::nan("");
-    w.n_samples = samples;
-    w.y = y.mean(samples);
-    w.r = r.mean(samples);
+    ProfileWindow w = profile_window(acc.means());
+    w.t_from = acc.samples() ? t_from : std::nan("");
+    w.t_to = acc.samples() ? t_to : std::nan("");
     return w;
   }
 };
-
-std::vector<double> linspace(double a, double b, int n) {
-  std::vector<double> e(n + 1);
-  for (int i = 0; i <= n; ++i) e[i] = a + (b - a) * i / n;
-  e[n] = b;
-  return e;
-}
 
 // The steady and transient averages of whole windows (online, or snapshots grouped in windows):
 // steady = the windows inside [spec.t_from, spec.t_to); twelfth k = the windows whose centre lies
@@ -232,138 +201,88 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   const std::vector<double> times = rd.snapshot_times();
   if (times.empty()) throw InputError(shown(run.path()) + ": /snapshots is empty; no profile to re-bin");
   const std::vector<double> diam = rd.snapshot_diameters();
-  const double H = h.y_top, ri = h.r_inner, ro = h.r_outer, omega = h.top_omega;
-  const double base = units::pi * (ro * ro - ri * ri);
   ProfileResult res;
-  res.y_edges = linspace(0.0, H, spec.ybins);
-  res.r_edges = linspace(ri, ro, spec.rbins);
+  res.y_edges = profile_edges(0.0, h.y_top, spec.ybins);
+  res.r_edges = profile_edges(h.r_inner, h.r_outer, spec.rbins);
+  // The bottom wall where the observers have it: the scene's law, or the controller's log.
+  Scene wall;
+  wall.bottom_mode = h.bottom_mode == "oscillating" ? BottomMode::oscillating
+                     : h.bottom_mode == "stress"    ? BottomMode::stress
+                                                    : BottomMode::fixed;
+  wall.amplitude = h.bottom_amplitude;
+  wall.angular_frequency = h.bottom_angular_frequency;
+  wall.phase = h.bottom_phase;
   std::vector<ControllerRow> ctl;
-  if (h.bottom_mode == "stress") ctl = rd.controller();
-  const auto bottom = [&](double t) {
-    // The engine's oscillation law (its reduced phase), or the controller's log.
-    if (h.bottom_mode == "oscillating")
-      return h.bottom_amplitude * std::sin(reduced_phase(h.bottom_angular_frequency, t, h.bottom_phase));
-    return controller_bottom_at(ctl, t);
-  };
+  if (wall.bottom_mode == BottomMode::stress) ctl = rd.controller();
+  const auto bottom = [&](double t) { return bottom_height_at(wall, ctl, t); };
   const double t0 = h.t_start, t1 = h.t_end;
   const double eps = 1e-9 * std::max(1.0, std::abs(t1));
   const std::size_t ny = spec.ybins, nr = spec.rbins;
 
+  // The online profiles' rule; the grid built once, shared by every pool's copy.
+  ProfileAccumulator binning(res.y_edges, res.r_edges, {h.r_inner, h.r_outer, h.y_top, h.top_omega},
+                             spec.window > 0.0 ? spec.window : 1.0);
   std::vector<double> radii(diam.size());
   std::transform(diam.begin(), diam.end(), radii.begin(), [](double d) { return 0.5 * d; });
-  const ProfileGrid grid(res.y_edges, res.r_edges, radii);  // the online profiles' binning
-  std::vector<BinVolume> in_y, in_r;
-  SampleBins sb(ny, nr);
-  const auto bin_snapshot = [&](std::size_t k) {
-    for (SampleFamily* f : {&sb.y, &sb.r})
-      for (auto* v : {&f->vol, &f->vt, &f->vs, &f->dsum, &f->count}) std::fill(v->begin(), v->end(), 0.0);
-    for (auto* v : {&sb.yr.w, &sb.yr.vt, &sb.yr.vs, &sb.yr.count}) std::fill(v->begin(), v->end(), 0.0);
+  binning.use_radii(radii);
+  // Snapshot k as stored particles at its time (each at p.r).
+  std::vector<Particle> ps;
+  const auto load = [&](std::size_t k) {
     const Snapshot s = rd.snapshot(k);
-    const std::size_t n = std::min(diam.size(), s.r.size() / 3);
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec3 c(s.r[3 * i], s.r[3 * i + 1], s.r[3 * i + 2]);
-      const double rho = axis_distance(c);
-      const double vt = rho > 0.0 ? (s.v[3 * i] * c.z() - s.v[3 * i + 2] * c.x()) / rho : 0.0;
-      const double vs = omega == 0.0 ? std::nan("") : rho > 0.0 ? vt / (omega * rho) : 0.0;
-      grid.volumes(i, c, rho, in_y, in_r);
-      for (const BinVolume& b : in_y) {
-        sb.y.vol[b.iy] += b.volume;
-        sb.y.vt[b.iy] += b.volume * vt;
-        sb.y.vs[b.iy] += b.volume * vs;
-      }
-      for (const BinVolume& b : in_r) {
-        sb.r.vol[b.ir] += b.volume;
-        sb.r.vt[b.ir] += b.volume * vt;
-        sb.r.vs[b.ir] += b.volume * vs;
-      }
-      // Joint weights: slab share x shell share of the sphere's volume (in the shells).
-      double in_shells = 0.0;
-      for (const BinVolume& b : in_r) in_shells += b.volume;
-      if (in_shells > 0.0)
-        for (const BinVolume& by : in_y)
-          for (const BinVolume& br : in_r) {
-            const double w = by.volume * (br.volume / in_shells);
-            const std::size_t j = static_cast<std::size_t>(by.iy) * nr + static_cast<std::size_t>(br.ir);
-            sb.yr.w[j] += w;
-            sb.yr.vt[j] += w * vt;
-            sb.yr.vs[j] += w * vs;
-          }
-      const int iy = grid.y_bin(c.y());
-      if (iy >= 0 && static_cast<std::size_t>(iy) < ny) {
-        sb.y.dsum[iy] += diam[i];
-        sb.y.count[iy] += 1.0;
-      }
-      const int ir = grid.r_bin(rho);
-      if (ir >= 0 && static_cast<std::size_t>(ir) < nr) {
-        sb.r.dsum[ir] += diam[i];
-        sb.r.count[ir] += 1.0;
-      }
-      if (iy >= 0 && static_cast<std::size_t>(iy) < ny && ir >= 0 && static_cast<std::size_t>(ir) < nr)
-        sb.yr.count[static_cast<std::size_t>(iy) * nr + static_cast<std::size_t>(ir)] += 1.0;
+    ps.resize(std::min(diam.size(), s.r.size() / 3));
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      ps[i].r = Vec3(s.r[3 * i], s.r[3 * i + 1], s.r[3 * i + 2]);
+      ps[i].v = Vec3(s.v[3 * i], s.v[3 * i + 1], s.v[3 * i + 2]);
+      ps[i].t = times[k];
+      ps[i].radius = radii[i];
     }
-    const double yb = bottom(times[k]);
-    for (std::size_t i = 0; i < ny; ++i) {
-      const double lo = std::max(res.y_edges[i], yb), hi = std::min(res.y_edges[i + 1], H);
-      sb.y.cell[i] = hi > lo ? base * (hi - lo) : 0.0;
-    }
-    for (std::size_t i = 0; i < nr; ++i)
-      sb.r.cell[i] = units::pi * (res.r_edges[i + 1] * res.r_edges[i + 1] - res.r_edges[i] * res.r_edges[i]) *
-                     std::max(0.0, H - yb);
   };
-
+  const auto steady_range = [&](double t) { return t >= spec.t_from - eps && t < spec.t_to - eps; };
+  SampleJoint sample_joint(ny * nr);
   JointSums joint(ny * nr);
+
   if (spec.window > 0.0) {
-    // Windows as the online profiles: sample t belongs to window floor(t / T).
-    const double T = spec.window;
-    std::int64_t cur = std::numeric_limits<std::int64_t>::min();
-    PoolSums pool(ny, nr);
-    const auto close = [&] {
-      if (pool.samples == 0) return;
-      const double from = static_cast<double>(cur) * T, to = static_cast<double>(cur + 1) * T;
-      if (from >= t0 - eps && to <= t1 + eps) {
-        ProfileWindow w = pool.result();
-        w.t_from = from;
-        w.t_to = to;
-        res.windows.push_back(std::move(w));
-      }
-      pool = PoolSums(ny, nr);
+    // Windows as the online profiles; only whole windows inside the run count.
+    ProfileAccumulator acc = binning;
+    const auto whole = [&](std::int64_t w) { return acc.window_from(w) >= t0 - eps && acc.window_to(w) <= t1 + eps; };
+    const auto keep = [&](const std::optional<ProfileWindowMeans>& m) {
+      if (m && whole(m->window)) res.windows.push_back(profile_window(*m));
     };
     for (std::size_t k = 0; k < times.size(); ++k) {
-      const auto w = static_cast<std::int64_t>(std::floor(times[k] / T + 1e-9));
-      if (w != cur) {
-        close();
-        cur = w;
+      keep(acc.enter(times[k]));
+      if (!whole(acc.window())) continue;  // a partial window: not binned
+      load(k);
+      acc.add(times[k], bottom(times[k]), ps);
+      if (steady_range(times[k])) {
+        bin_joint(acc, ps, times[k], sample_joint);
+        joint.add(sample_joint);
       }
-      const double from = static_cast<double>(w) * T, to = static_cast<double>(w + 1) * T;
-      if (!(from >= t0 - eps && to <= t1 + eps)) continue;  // a partial window: not binned
-      bin_snapshot(k);
-      pool.add(sb, times[k]);
-      if (times[k] >= spec.t_from - eps && times[k] < spec.t_to - eps) joint.add(sb.yr);
     }
-    close();
+    keep(acc.close());
     if (res.windows.empty())
-      throw InputError(shown(run.path()) + ": no whole window of --window " + fmt(T) +
+      throw InputError(shown(run.path()) + ": no whole window of --window " + fmt(spec.window) +
                        " s with a snapshot in the run [" + fmt(t0) + ", " + fmt(t1) + "] s");
     average_windows(res.windows, spec, t0, t1, run.path(), res);
     res.joint = joint.result();
     return res;
   }
 
-  PoolSums steady(ny, nr);
-  std::vector<PoolSums> tr(twelfths, PoolSums(ny, nr));
+  Pool steady{binning};
+  std::vector<Pool> tr(twelfths, Pool{binning});
   for (std::size_t k = 0; k < times.size(); ++k) {
-    const double t = times[k];
-    bin_snapshot(k);
-    if (t >= spec.t_from - eps && t < spec.t_to - eps) {
-      steady.add(sb, t);
-      joint.add(sb.yr);
+    const double t = times[k], yb = bottom(t);
+    load(k);
+    if (steady_range(t)) {
+      steady.add(t, yb, ps);
+      bin_joint(binning, ps, t, sample_joint);
+      joint.add(sample_joint);
     }
-    tr[twelfth_of(t, t0, t1)].add(sb, t);
+    tr[twelfth_of(t, t0, t1)].add(t, yb, ps);
   }
-  if (steady.samples == 0)
+  if (steady.acc.samples() == 0)
     throw InputError(shown(run.path()) + ": no snapshot in [" + fmt(spec.t_from) + ", " + fmt(spec.t_to) + ") s");
   res.steady = steady.result();
-  res.steady_samples = steady.samples;
+  res.steady_samples = steady.acc.samples();
   for (const auto& t : tr) res.transient.push_back(t.result());
   res.joint = joint.result();
   return res;

@@ -4,25 +4,19 @@
 //  * online: the run's /profiles windows; a window counts for the steady profile when it lies
 //    inside [t_from, t_to), for twelfth k when its centre lies in that twelfth; windows are
 //    averaged weighted by their n_samples (bin by bin, skipping undefined values).
-//  * snapshots: re-binned from /snapshots with the sphere volumes of the online profiles
-//    (engine/geometry/profile_grid.hpp: closed forms in y, tables within 2e-13 of the exact
-//    value in rho): y bins = ybins equal slabs of [0, H] (over the whole
-//    annulus), shells = rbins equal shells of [R_i, R_o] (over the whole height). Per snapshot
-//    nu = solid volume in the bin / the bin's volume inside the cell at that instant (a moving
-//    bottom wall at y_b cuts the slabs; y_b from the oscillation law or the /controller log).
-//    The conventions are the online observer's (engine/observers/run_observers.cpp):
-//      nu     mean over the samples of the per-sample volume fraction (samples in which the bin
-//             lies wholly outside the cell have no volume fraction and are skipped);
-//      vtheta (v_x z - v_z x)/rho weighted by the solid volume in the bin, pooled over samples;
-//      vtheta_scaled  v_theta/(Omega_top rho), the same weighting (undefined when Omega_top = 0);
-//      d      mean diameter of the particles whose centre is in the bin, pooled over samples;
-//      count  mean number of centres per sample.
+//  * snapshots: re-binned from /snapshots by the online profiles' rule
+//    (engine/geometry/profile_accumulator.hpp: the bins, the window of a sample, the sums of a
+//    sample in the observer's order, the means): y bins = ybins equal slabs of [0, H] (over the
+//    whole annulus), shells = rbins equal shells of [R_i, R_o] (over the whole height); the bottom
+//    wall at y_b(t) from bottom_height_at (engine/observers/run_observers.hpp), the observers'
+//    function: the oscillation law, or the /controller log. nu, v_theta, v_theta/(Omega_top rho)
+//    (NaN when Omega_top = 0), d and count as the accumulator defines them.
 //    Without a window, every snapshot is one sample of one pool: the steady profile pools the
 //    snapshots with t in [t_from, t_to), twelfth k those with t in it. With window T > 0 the
-//    snapshots are grouped like the online profiles: window k = [k T, (k+1) T) holds the
-//    samples with floor(t / T) = k (within 1e-9 of a window), only windows wholly inside the
-//    run's [t_start, t_end] count, and the windows are then averaged exactly as the online ones
-//    (so with snapshot_dt = profile_dt and the same bins the two agree to rounding).
+//    snapshots are grouped like the online profiles, by the accumulator's window_of; only
+//    windows wholly inside the run's [t_start, t_end] count, and the windows are then averaged
+//    exactly as the online ones (so with snapshot_dt = profile_dt and the same bins the windows
+//    are /profiles' bit for bit).
 //    Joint (y bin, shell) velocity profiles of the steady range (the paper's fig. wide_01, second
 //    row: y profiles inside each cylindrical shell), pooled over its snapshots: a sphere's weight
 //    in bin (iy, ir) is its volume in slab iy times its volume in shell ir over its volume (its
