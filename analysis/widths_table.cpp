@@ -14,6 +14,7 @@
 #endif
 
 #include "engine/core/error.hpp"
+#include "engine/core/simd.hpp"
 
 namespace shearcell::analysis {
 
@@ -190,7 +191,12 @@ __attribute__((target("avx2"))) bool pair_sweep_avx2(double a, double b, double 
   }
   return _mm256_movemask_pd(bad) != 0;
 }
-const bool has_avx2 = __builtin_cpu_supports("avx2");
+// The process's one choice of vector instructions (engine/core/simd.hpp), read on first use (a bad
+// SHEARCELL_SIMD is then one error line, not a failure before main).
+bool use_avx2() {
+  static const bool avx2 = simd() != Simd::scalar;
+  return avx2;
+}
 #endif
 
 inline bool pair_sweep(double a, double b, double wn, double wt, bool adj, std::size_t j0, std::size_t j1,
@@ -198,7 +204,7 @@ inline bool pair_sweep(double a, double b, double wn, double wt, bool adj, std::
   std::size_t j = j0;
   bool unsafe = false;
 #if defined(__x86_64__) && defined(__GNUC__)
-  if (has_avx2) unsafe = pair_sweep_avx2(a, b, wn, wt, adj, j, j1, sc, lim, xn, xt, zz);
+  if (use_avx2()) unsafe = pair_sweep_avx2(a, b, wn, wt, adj, j, j1, sc, lim, xn, xt, zz);
 #endif
 #if defined(__SSE2__)
   // t = u - 1/2 rounded to an integer is floor(u) = k; |t - k| = |f - 1/2| <= 1/2 - margin.
@@ -422,6 +428,7 @@ struct WidthsTableBuilder::Thread {
 };
 
 WidthsTableBuilder::WidthsTableBuilder(const CellGeometry& cell, const WidthsSpec& spec) : cell_(cell), spec_(spec) {
+  (void)simd();  // the choice made here, in this thread: a bad SHEARCELL_SIMD is an error line, not a worker's throw
   if (spec_.sectors.empty()) throw InputError("widths: the list of sector counts is empty");
   if (spec_.dts.empty()) throw InputError("widths: the list of averaging times is empty");
   std::sort(spec_.sectors.begin(), spec_.sectors.end());

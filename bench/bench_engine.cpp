@@ -158,13 +158,13 @@ BENCHMARK(BM_PairContact);
 // capacity; ~1.3 particles per cell, as there), the runs' cells random in a grid of 8192 cells
 // (within the caches): Arg(0) the scalar reference, Arg(1) the AVX-512 kernel. Items: runs.
 void BM_GatherCellRuns(benchmark::State& state) {
-  const PairKernel kernel = state.range(0) == 0 ? PairKernel::scalar : PairKernel::avx512;
+  const Simd kernel = state.range(0) == 0 ? Simd::scalar : Simd::avx512;
   if (!cpu_has(kernel)) {
     state.SkipWithError("this CPU has no AVX-512");
     return;
   }
-  const PairKernel saved = pair_kernel();
-  set_pair_kernel(kernel);
+  const Simd saved = simd();
+  set_simd(kernel);
   constexpr int cells = 8192, cap = 8;
   Rng rng(13);
   std::vector<std::int32_t> rows(static_cast<std::size_t>(cells * cap));
@@ -193,7 +193,7 @@ void BM_GatherCellRuns(benchmark::State& state) {
     gathered += static_cast<std::size_t>(n);
     benchmark::DoNotOptimize(out.data());
   }
-  set_pair_kernel(saved);
+  set_simd(saved);
   state.SetItemsProcessed(9 * state.iterations());
   state.counters["candidates"] = static_cast<double>(gathered) / static_cast<double>(state.iterations());
 }

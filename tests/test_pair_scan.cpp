@@ -30,17 +30,17 @@ constexpr double kNever = std::numeric_limits<double>::infinity();
 // Restores the kernel in use when a test ends.
 class KernelScope {
  public:
-  KernelScope() : saved_(pair_kernel()) {}
-  ~KernelScope() { set_pair_kernel(saved_); }
+  KernelScope() : saved_(simd()) {}
+  ~KernelScope() { set_simd(saved_); }
 
  private:
-  PairKernel saved_;
+  Simd saved_;
 };
 
-PairHit scan_with(PairKernel kernel, bool periodic, const std::vector<Particle>& ps, const Particle& a,
+PairHit scan_with(Simd kernel, bool periodic, const std::vector<Particle>& ps, const Particle& a,
                   const PairCandidates& c) {
   KernelScope scope;
-  set_pair_kernel(kernel);
+  set_simd(kernel);
   return periodic ? scan_pairs<true>(ps.data(), a, c) : scan_pairs<false>(ps.data(), a, c);
 }
 
@@ -115,8 +115,8 @@ Case random_case(std::mt19937_64& rng, bool periodic, int count) {
 }
 
 void check_kernels(bool periodic) {
-  if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2: only the scalar kernel runs";
-  const bool wide = cpu_has_avx512();
+  if (!cpu_has(Simd::avx2)) GTEST_SKIP() << "this CPU has no AVX2: only the scalar kernel runs";
+  const bool wide = cpu_has(Simd::avx512);
   std::mt19937_64 rng(20261213);
   int found = 0, ties = 0;
   for (int trial = 0; trial < 20000; ++trial) {
@@ -124,9 +124,9 @@ void check_kernels(bool periodic) {
     const Case c = random_case(rng, periodic, count);
     const Particle& a = c.particles[static_cast<std::size_t>(c.owner)];
     const PairCandidates pc{c.entries.data(), count, {c.box[0], c.box[1], c.box[2]}};
-    const PairHit s = scan_with(PairKernel::scalar, periodic, c.particles, a, pc);
-    for (const PairKernel kernel : {PairKernel::avx2, PairKernel::avx512}) {
-      if (kernel == PairKernel::avx512 && !wide) continue;
+    const PairHit s = scan_with(Simd::scalar, periodic, c.particles, a, pc);
+    for (const Simd kernel : {Simd::avx2, Simd::avx512}) {
+      if (kernel == Simd::avx512 && !wide) continue;
       const PairHit v = scan_with(kernel, periodic, c.particles, a, pc);
       ASSERT_EQ(s.partner, v.partner) << "trial " << trial << " (seed 20261213), kernel " << static_cast<int>(kernel);
       if (s.partner >= 0) {
@@ -166,7 +166,7 @@ TEST(PairScan, EqualTimesGoToTheSmallerId) {
   std::vector<Particle> ps(12);
   for (Particle& p : ps) p = Particle::sphere(1.0, Vec3(2.0, 0.0, 0.0), Vec3(-1.0, 0.0, 0.0));
   ps[0] = Particle::sphere(1.0, Vec3::Zero(), Vec3::Zero());
-  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx2, PairKernel::avx512}) {
+  for (const Simd kernel : {Simd::scalar, Simd::avx2, Simd::avx512}) {
     if (!cpu_has(kernel)) continue;
     for (int first = 1; first < 12; ++first) {
       std::vector<std::uint32_t> e;
@@ -209,11 +209,11 @@ TEST(PairScan, ShellSearchKernelsAgreeAndMatchTheDistances) {
     const ShellCandidates c{entries.data(), count, {me.c[0], me.c[1], me.c[2]}, {box[0], box[1], box[2]},
                             me.radius + 0.5 + 1e-9, self, trial % 3 == 0};
     std::vector<std::uint32_t> reference(entries.size() + 1);
-    set_pair_kernel(PairKernel::scalar);
+    set_simd(Simd::scalar);
     const int n = find_shells(centres.data(), c, reference.data());
     reference.resize(static_cast<std::size_t>(n));
-    if (cpu_has_avx512()) {
-      set_pair_kernel(PairKernel::avx512);
+    if (cpu_has(Simd::avx512)) {
+      set_simd(Simd::avx512);
       std::vector<std::uint32_t> in_place = entries;
       ShellCandidates same = c;
       same.entry = in_place.data();
@@ -231,9 +231,9 @@ TEST(PairScan, ShellSearchKernelsAgreeAndMatchTheDistances) {
       for (std::size_t j = 0; j < centres.size(); ++j) wide[j * kStride] = centres[j];
       ShellCandidates strided = c;
       strided.stride = kStride;
-      for (const PairKernel k : {PairKernel::scalar, PairKernel::avx512}) {
+      for (const Simd k : {Simd::scalar, Simd::avx512}) {
         if (!cpu_has(k)) continue;
-        set_pair_kernel(k);
+        set_simd(k);
         std::vector<std::uint32_t> out(entries.size() + 1);
         const int m = find_shells(wide.data(), strided, out.data());
         out.resize(static_cast<std::size_t>(m));
@@ -273,9 +273,9 @@ TEST(PairScan, ShellSearchKernelsAgreeAndMatchTheDistances) {
 TEST(PairScan, CellRunsGatherExactlyTheirRowsMembersInOrder) {
   KernelScope scope;
   std::mt19937_64 rng(17);
-  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx512}) {
+  for (const Simd kernel : {Simd::scalar, Simd::avx512}) {
     if (!cpu_has(kernel)) continue;
-    set_pair_kernel(kernel);
+    set_simd(kernel);
     for (const int cap : {4, 8, 16}) {
       ASSERT_TRUE(cell_runs_fit(cap));
       const int cells = 40;
@@ -325,12 +325,12 @@ TEST(PairScan, CellRunsGatherExactlyTheirRowsMembersInOrder) {
 // Couette cell with glued particles and the oscillating bottom; both in boxes beyond the caches;
 // the periodic cell lists).
 void expect_same_run(const Config& config, std::uint64_t events) {
-  if (!cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
+  if (!cpu_has(Simd::avx2)) GTEST_SKIP() << "this CPU has no AVX2";
   KernelScope scope;
   std::vector<EngineState> end;
-  for (const PairKernel kernel : {PairKernel::scalar, PairKernel::avx2, PairKernel::avx512}) {
+  for (const Simd kernel : {Simd::scalar, Simd::avx2, Simd::avx512}) {
     if (!cpu_has(kernel)) continue;
-    set_pair_kernel(kernel);
+    set_simd(kernel);
     Simulation sim(config);
     sim.run_events(events);
     end.push_back(sim.state());

@@ -31,28 +31,6 @@ inline bool better(double t, std::int32_t j, const PairHit& best) {
   return t < best.t || (t == best.t && j < best.partner);
 }
 
-// The widest the CPU has, or the one SHEARCELL_PAIR_KERNEL names (an unknown name, or one the
-// CPU lacks, is an InputError rather than a silent fallback: the switch is for comparisons).
-PairKernel initial_kernel() {
-  const char* env = std::getenv("SHEARCELL_PAIR_KERNEL");
-  if (env && *env) {
-    PairKernel k;
-    if (std::strcmp(env, "scalar") == 0) k = PairKernel::scalar;
-    else if (std::strcmp(env, "avx2") == 0) k = PairKernel::avx2;
-    else if (std::strcmp(env, "avx512") == 0) k = PairKernel::avx512;
-    else throw InputError(std::string("SHEARCELL_PAIR_KERNEL = '") + env + "': must be scalar, avx2 or avx512");
-    if (!cpu_has(k)) throw InputError(std::string("SHEARCELL_PAIR_KERNEL = ") + env + ": this CPU lacks its instructions");
-    return k;
-  }
-  if (cpu_has_avx512()) return PairKernel::avx512;
-  return cpu_has_avx2() ? PairKernel::avx2 : PairKernel::scalar;
-}
-
-PairKernel& kernel_in_use() {
-  static PairKernel kernel = initial_kernel();
-  return kernel;
-}
-
 #if defined(__x86_64__)
 // Four candidates' first cache lines [r_x r_y r_z t | v_x v_y v_z radius], transposed to one
 // register per field.
@@ -384,38 +362,6 @@ __attribute__((target("avx512f,avx512vl"))) int gather_cell_runs_avx512(const Ce
 
 }  // namespace
 
-bool cpu_has_avx2() {
-#if defined(__x86_64__)
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
-
-bool cpu_has_avx512() {
-#if defined(__x86_64__)
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl");
-#else
-  return false;
-#endif
-}
-
-bool cpu_has(PairKernel kernel) {
-  switch (kernel) {
-    case PairKernel::scalar: return true;
-    case PairKernel::avx2: return cpu_has_avx2();
-    case PairKernel::avx512: return cpu_has_avx512();
-  }
-  return false;
-}
-
-PairKernel pair_kernel() { return kernel_in_use(); }
-
-void set_pair_kernel(PairKernel kernel) {
-  if (!cpu_has(kernel)) throw InputError("pair kernel: this CPU lacks the instructions of the one asked for");
-  kernel_in_use() = kernel;
-}
-
 template <bool Periodic>
 PairHit scan_pairs_scalar(const Particle* ps, const Particle& a, const PairCandidates& c) {
   const double a_vmax = std::max(std::max(std::abs(a.v[0]), std::abs(a.v[1])), std::abs(a.v[2]));
@@ -460,10 +406,10 @@ PairHit scan_pairs_scalar(const Particle* ps, const Particle& a, const PairCandi
 template <bool Periodic>
 PairHit scan_pairs(const Particle* ps, const Particle& a, const PairCandidates& c) {
 #if defined(__x86_64__)
-  switch (kernel_in_use()) {
-    case PairKernel::avx512: return scan_avx512<Periodic>(ps, a, c);
-    case PairKernel::avx2: return scan_avx2<Periodic>(ps, a, c);
-    case PairKernel::scalar: break;
+  switch (simd()) {
+    case Simd::avx512: return scan_avx512<Periodic>(ps, a, c);
+    case Simd::avx2: return scan_avx2<Periodic>(ps, a, c);
+    case Simd::scalar: break;
   }
 #endif
   return scan_pairs_scalar<Periodic>(ps, a, c);
@@ -488,7 +434,7 @@ int find_shells_scalar(const ShellCentre* centres, const ShellCandidates& c, std
 
 int find_shells(const ShellCentre* centres, const ShellCandidates& c, std::uint32_t* out) {
 #if defined(__x86_64__)
-  if (kernel_in_use() == PairKernel::avx512) return find_shells_avx512(centres, c, out);
+  if (simd() == Simd::avx512) return find_shells_avx512(centres, c, out);
 #endif
   return find_shells_scalar(centres, c, out);
 }
@@ -505,7 +451,7 @@ int gather_cell_runs_scalar(const CellRuns& r, std::uint32_t* out) {
 
 int gather_cell_runs(const CellRuns& r, std::uint32_t* out) {
 #if defined(__x86_64__)
-  if (kernel_in_use() == PairKernel::avx512) {
+  if (simd() == Simd::avx512) {
     const bool coded = r.shift != 0;
     if (r.cap == 4) return coded ? gather_cell_runs_avx512<4, true>(r, out) : gather_cell_runs_avx512<4, false>(r, out);
     if (r.cap == 8) return coded ? gather_cell_runs_avx512<8, true>(r, out) : gather_cell_runs_avx512<8, false>(r, out);

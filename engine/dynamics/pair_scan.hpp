@@ -18,6 +18,7 @@
 // against a brute-force prediction, and whole runs with each kernel against each other.
 #include <cstdint>
 
+#include "engine/core/simd.hpp"
 #include "engine/particles/particle.hpp"
 
 namespace shearcell {
@@ -46,18 +47,7 @@ struct PairHit {
   std::int32_t partner;
 };
 
-enum class PairKernel { scalar, avx2, avx512 };
-
-// The kernel in use: the widest the CPU has (AVX-512 F+VL, else AVX2, else scalar), unless the
-// environment variable SHEARCELL_PAIR_KERNEL=scalar|avx2|avx512 names another (comparisons; an
-// unknown name or one the CPU lacks throws InputError).
-PairKernel pair_kernel();
-// Choose the kernel for the rest of the process (tests compare whole runs with each). Asking
-// for one the CPU lacks throws InputError.
-void set_pair_kernel(PairKernel kernel);
-bool cpu_has(PairKernel kernel);
-bool cpu_has_avx2();
-bool cpu_has_avx512();
+// The kernels follow the process's one choice of vector instructions (engine/core/simd.hpp).
 
 template <bool Periodic>
 PairHit scan_pairs(const Particle* particles, const Particle& a, const PairCandidates& c);
@@ -85,9 +75,9 @@ struct ShellCandidates {
 };
 // The entries that pass, in their order, written to out[0, n) (out may be c.entry itself: entry
 // k is read before out[n <= k] is written); returns n. Scalar, or AVX-512 eight at a time (the
-// same IEEE operations, so the same entries), as pair_kernel() says (AVX2 takes the scalar path).
+// same IEEE operations, so the same entries), as simd() says (AVX2 takes the scalar path).
 int find_shells(const ShellCentre* centres, const ShellCandidates& c, std::uint32_t* out);
-// The reference, whatever pair_kernel() says.
+// The reference, whatever simd() says.
 int find_shells_scalar(const ShellCentre* centres, const ShellCandidates& c, std::uint32_t* out);
 
 // Runs of three consecutive grid cells along x, whose members a prediction or a shell rebuild
@@ -104,7 +94,7 @@ struct CellRuns {
 };
 // The runs' entries appended to out in order (run by run, cell by cell, row order); returns how
 // many. With shift 0 the entries are the ids (the codes must be 0). Writes up to 16 entries past
-// them (out needs that room). For the AVX-512 kernel (pair_kernel() == avx512) and rows of
+// them (out needs that room). For the AVX-512 kernel (simd() == avx512) and rows of
 // cell_runs_fit entries: the real entries of a row picked by a mask from its count and compressed
 // in a register (otherwise as the reference).
 int gather_cell_runs(const CellRuns& runs, std::uint32_t* out);
@@ -112,7 +102,7 @@ inline bool cell_runs_fit(int cap) { return cap == 4 || cap == 8 || cap == 16; }
 // The reference (writes only the entries it appends).
 int gather_cell_runs_scalar(const CellRuns& runs, std::uint32_t* out);
 
-// The reference kernel, whatever pair_kernel() says.
+// The reference kernel, whatever simd() says.
 template <bool Periodic>
 PairHit scan_pairs_scalar(const Particle* particles, const Particle& a, const PairCandidates& c);
 

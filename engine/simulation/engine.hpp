@@ -1080,7 +1080,7 @@ class Engine final : public EngineBase {
   std::vector<std::uint32_t> cand_;
   // Runs of three cells gathered at once (gather_cell_runs: the AVX-512 kernel; the others copy
   // cell by cell as before). The candidates and their order are the same either way.
-  bool runs_ = pair_kernel() == PairKernel::avx512;
+  bool runs_ = simd() == Simd::avx512;
   // Prefetch while gathering: the particle array exceeds what the caches hold.
   bool gather_ = false;
 
