@@ -26,12 +26,16 @@ struct FileCheck {
 };
 
 // Datasets whose values must be non-decreasing (times) and those that may hold NaN: a profile
-// bin's volume fraction when the bin was never inside the cell (docs/run-file.md).
+// bin's volume fraction when the bin was never inside the cell, and the scaled velocity when
+// Omega_top = 0 (docs/run-file.md).
 bool is_time_column(const std::string& path) {
   return path == "/log/walls/t" || path == "/series/t" || path == "/controller/t" || path == "/snapshots/t" ||
          path == "/profiles/t_from" || path == "/profiles/t_to";
 }
-bool may_be_nan(const std::string& path) { return path == "/profiles/y_nu" || path == "/profiles/r_nu"; }
+bool may_be_nan(const std::string& path) {
+  return path == "/profiles/y_nu" || path == "/profiles/r_nu" || path == "/profiles/y_vtheta_scaled" ||
+         path == "/profiles/r_vtheta_scaled";
+}
 
 // Reads every row of a dataset in blocks (checksums are verified by the reads) and checks that
 // its numbers are finite and, for a time column, in order.
