@@ -348,7 +348,7 @@ TEST(Config, BadInputsThrowOneLineErrorsNamingKeyAndValue) {
       {"[cell]\nbox = 10,-1,10\n", {}, {"cell.box", "10,-1,10", "Lx,Ly,Lz"}},
       {"[cell]\nbox = 10,x,10\n", {}, {"cell.box", "10,x,10", "Lx,Ly,Lz"}},
       {"[particles]\nn = 0\n", {}, {"particles.n", "0", "[1, "}},
-      {"[particles]\nd_min = 0\n", {}, {"particles.d_min", "0", "> 0"}},
+      {"[particles]\nd_min = 0\n", {}, {"particles.d_min", "0", ">= 1e-09"}},
       {"[particles]\ntemperature = -1\n", {}, {"particles.temperature", "-1", ">= 0", "<d>^2/s^2"}},
       {"[particles]\nepsilon = 1.1\n", {}, {"particles.epsilon", "1.1", "[0, 1]"}},
       {"[particles]\nmu = -0.1\n", {}, {"particles.mu", "-0.1", ">= 0"}},

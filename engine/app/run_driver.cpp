@@ -261,8 +261,8 @@ double end_time(const Config& c, const RunOptions& o) {
     throw InputError("--until " + std::to_string(*o.until) + ": must be a finite time in s");
   if (o.until && *o.until > c.latest_time()) {
     std::ostringstream msg;
-    msg << "--until " << *o.until << ": beyond the " << c.latest_time()
-        << " s this run's sampling intervals can count (2^52 of the shortest)";
+    msg << "--until " << *o.until << ": beyond the " << c.latest_time() << " s this run can reach ("
+        << c.latest_time_reason() << ")";
     throw InputError(msg.str());
   }
   return o.until ? *o.until : c.run.start_time + c.run.duration;

@@ -23,6 +23,7 @@
 #include <type_traits>
 
 #include "engine/core/error.hpp"
+#include "engine/core/numerical_range.hpp"
 #include "engine/core/units.hpp"
 
 namespace shearcell {
@@ -46,11 +47,50 @@ std::string_view wall_name(WallId w) { return wall_names[static_cast<int>(w)]; }
 
 double Config::wall_period() const { return 2.0 * units::pi / bottom.angular_frequency; }
 
-double Config::latest_time() const {
-  double dt = std::min(output.series_dt, output.profile_dt);
-  if (output.snapshot_dt > 0.0) dt = std::min(dt, output.snapshot_dt);
-  if (bottom.mode == BottomMode::stress) dt = std::min(dt, bottom.dtau);
+namespace {
+double counted_until(const Config& c) {
+  double dt = std::min(c.output.series_dt, c.output.profile_dt);
+  if (c.output.snapshot_dt > 0.0) dt = std::min(dt, c.output.snapshot_dt);
+  if (c.bottom.mode == BottomMode::stress) dt = std::min(dt, c.bottom.dtau);
   return std::ldexp(dt, 52);
+}
+}  // namespace
+
+double Config::latest_time() const {
+  return std::min(counted_until(*this), numerical_range::precise_until(fastest_speed()));
+}
+
+std::string Config::latest_time_reason() const {
+  if (counted_until(*this) <= numerical_range::precise_until(fastest_speed()))
+    return "2^52 of its shortest sampling interval";
+  char text[128];
+  std::snprintf(text, sizeof text, "where ulp(t) times its fastest speed, %.3g <d>/s, exceeds the 1e-9 <d> contacts are kept to",
+                fastest_speed());
+  return text;
+}
+
+std::vector<Config::Speed> Config::speeds() const {
+  using L = long double;
+  std::vector<Speed> v;
+  if (cell.geometry == Geometry::couette) {
+    const L ro = cell.r_outer;
+    v.push_back({"top-wall speed |Omega| R_o", "top.omega", "cell.r_outer", std::abs(L(top.omega)) * ro,
+                 top.glued > 0 ? L(top.omega) * L(top.omega) * ro : 0.0L});
+    v.push_back({"bottom-wall speed |Omega| R_o", "bottom.omega", "cell.r_outer", std::abs(L(bottom.omega)) * ro, 0.0L});
+    if (bottom.mode == BottomMode::oscillating) {
+      const L a = bottom.amplitude, w = bottom.angular_frequency;
+      v.push_back({"oscillating-bottom speed A omega", "bottom.angular_frequency", "bottom.amplitude", a * w, a * w * w});
+    }
+    if (bottom.mode == BottomMode::stress) v.push_back({"stress-wall speed", "bottom.vmax", "bottom.dtau", bottom.vmax, 0.0L});
+  }
+  v.push_back({"initial thermal speed sqrt(3 T)", "particles.temperature", "", std::sqrt(3.0L * particles.temperature), 0.0L});
+  return v;
+}
+
+double Config::fastest_speed() const {
+  long double fastest = 0.0L;
+  for (const Speed& s : speeds()) fastest = std::max(fastest, s.value);
+  return static_cast<double>(fastest);
 }
 
 namespace {
@@ -404,14 +444,16 @@ std::vector<KeyDef> make_key_defs() {
       real_key("cell.height", "<d>", non_negative,
                "cell height H at rest (bottom wall at y = 0, top at y = H); 0 = from cell.nu: "
                "H = V_free / (nu pi (R_o^2 - R_i^2)); an oscillating bottom needs H > particles.d_max + "
-               "bottom.amplitude",
+               "bottom.amplitude, and the particles must fit above y = bottom.amplitude (docs/walls.md)",
                SHEARCELL_FIELD(cell.height)));
   k.back().range = "0 or > particles.d_max";
   k.push_back(box_key());
 
   k.push_back(int_key("particles.n", "count", {Range::closed, 1.0}, "number of free particles N",
                       SHEARCELL_FIELD(particles.n)));
-  k.push_back(real_key("particles.d_min", "<d>", positive,
+  // At least the contact resolution: a smaller sphere cannot be resolved at all, and its mass,
+  // moment of inertia and spin jumps (~1/d) leave the doubles' range as d -> 0.
+  k.push_back(real_key("particles.d_min", "<d>", {Range::closed, numerical_range::contact_resolution},
                        "smallest diameter; diameters are uniform in [d_min, d_max] (equal: monodisperse), "
                        "whose mean should be 1",
                        SHEARCELL_FIELD(particles.d_min)));
@@ -731,6 +773,82 @@ Derived resolve_derived(Config& c) {
   return d;
 }
 
+// Derived values in messages, also beyond the doubles (long double): 1.2e309.
+std::string format_derived(long double x) {
+  std::array<char, 32> buf;
+  std::snprintf(buf.data(), buf.size(), "%.3Lg", x);
+  return buf.data();
+}
+
+std::string article(const std::string& noun) { return std::string("aeiou").find(noun[0]) != std::string::npos ? "an " : "a "; }
+
+// A time 2^k s as "65536 s (2^16)".
+std::string power_of_two(double t) {
+  int e = 0;
+  std::frexp(t, &e);
+  std::array<char, 32> buf;
+  std::snprintf(buf.data(), buf.size(), "%.6g", t);
+  return std::string(buf.data()) + " s (2^" + std::to_string(e - 1) + ")";
+}
+
+// The key a derived speed is blamed on: its own key, or the other one when only that was given.
+const std::string& speed_key(const Config::Speed& s, const Checker& chk) {
+  return !s.other_key.empty() && chk.is_set(s.other_key) && !chk.is_set(s.key) ? s.other_key : s.key;
+}
+
+[[noreturn]] void fail_key(const Config& c, const std::string& key, const std::string& reason, const Checker& chk) {
+  const KeyDef* k = find_key(key);
+  chk.fail(key, chk.value_of(key, k->get(c)), reason, k->unit);
+}
+
+// The scene's speeds must stay where the engine's arithmetic holds (a top.omega of 1e308 gave
+// NaN impulses, and with glued particles an infinite curvature bound in the root search), and the
+// run's end where contact times still resolve to 1e-9 <d> at the fastest of them: a contact is
+// placed to ulp(t) V (docs/reliability.md §5, measured up to t = 1e10 s).
+void check_speeds(const Config& c, const Checker& chk) {
+  namespace nr = numerical_range;
+  const std::vector<Config::Speed> speeds = c.speeds();
+  for (const Config::Speed& s : speeds) {
+    const std::string& key = speed_key(s, chk);
+    if (!(s.value <= nr::max_speed))
+      fail_key(c, key,
+               "gives " + article(s.what) + s.what + " = " + format_derived(s.value) +
+                   " <d>/s, more than the 1e100 <d>/s the engine's arithmetic holds (it squares speeds; "
+                   "docs/reliability.md, section 5)",
+               chk);
+    if (!(s.acceleration <= nr::max_acceleration))
+      fail_key(c, key,
+               "gives " + article(s.what) + s.what + " = " + format_derived(s.value) + " <d>/s with an acceleration of " +
+                   format_derived(s.acceleration) +
+                   " <d>/s^2, more than the 1e200 <d>/s^2 the root searches' bounds hold (docs/reliability.md, "
+                   "section 5)",
+               chk);
+  }
+  const double end = c.run.start_time + c.run.duration;
+  const double v = c.fastest_speed();
+  const double until = nr::precise_until(v);
+  if (end < until) return;
+  const Config::Speed& fastest = *std::max_element(
+      speeds.begin(), speeds.end(), [](const Config::Speed& a, const Config::Speed& b) { return a.value < b.value; });
+  const double u = nr::ulp(end);
+  const std::string place = "ulp(t) V = " + format_derived(static_cast<long double>(u) * v) +
+                            " <d>, more than the 1e-9 <d> the engine keeps contacts to (docs/reliability.md, section 5)";
+  const bool time_given = chk.is_set("run.start_time") || chk.is_set("run.duration");
+  if (!time_given && (chk.is_set(fastest.key) || (!fastest.other_key.empty() && chk.is_set(fastest.other_key))))
+    fail_key(c, speed_key(fastest, chk),
+             "gives " + article(fastest.what) + fastest.what + " = " + format_derived(v) + " <d>/s, at which the run's end t = " +
+                 format_derived(end) + " s (ulp(t) = " + format_derived(u) + " s) places contacts only to " + place +
+                 ": at this speed a run must end before " + power_of_two(until),
+             chk);
+  const std::string key = c.run.start_time >= c.run.duration ? "run.start_time" : "run.duration";
+  fail_key(c, key,
+           "the run ends at t = " + format_derived(end) + " s, where times resolve to ulp(t) = " + format_derived(u) +
+               " s; at the scene's fastest speed V = " + format_derived(v) + " <d>/s (its " + fastest.what + ", " +
+               fastest.key + ") contacts are placed only to " + place + ": the run must end before " +
+               power_of_two(until) + " at this speed",
+           chk);
+}
+
 // The derived values must be usable numbers, and a run must be able to count its sampling
 // intervals: a frequency near the largest double gives a period whose intervals fall below the
 // smallest normal double (or to 0) and a bottom.vmax of inf, which the configuration could not
@@ -778,6 +896,7 @@ void check_derived(const Config& c, const Derived& derived, const Checker& chk) 
                  ": choose another " + v.source + " or set " + v.key,
              v.source_unit);
   }
+  check_speeds(c, chk);
 }
 
 void check_cross(const Config& c, const Checker& chk) {

@@ -106,10 +106,27 @@ struct Config {
 
   // Derived quantities.
   double wall_period() const;  // T_w = 2 pi / bottom.angular_frequency
+  // The scene's characteristic speeds (docs/reliability.md §5): in the Couette cell the top and
+  // bottom walls' surface speeds |Omega| R_o, the oscillating bottom's A omega, the
+  // stress-controlled bottom's bottom.vmax; everywhere the initial thermal speed sqrt(3 T). In
+  // long double, so that a product beyond the doubles still shows its size in a message.
+  struct Speed {
+    std::string what;  // e.g. "top-wall speed |Omega| R_o"
+    std::string key, other_key;  // the keys it comes from (other_key may be empty)
+    long double value = 0.0L;         // <d>/s
+    long double acceleration = 0.0L;  // <d>/s^2 the engine's root searches bound: A omega^2, Omega^2 R_o
+  };
+  std::vector<Speed> speeds() const;
+  // The fastest of speeds() (<d>/s); 0 when nothing moves.
+  double fastest_speed() const;
   // The latest time a run may reach: sample and controller times are k dt with a whole k, exact
   // in a double up to 2^52 intervals of the shortest of series_dt, profile_dt, snapshot_dt (when
-  // on) and, with a stress-controlled bottom, bottom.dtau.
+  // on) and, with a stress-controlled bottom, bottom.dtau; and contact times round to ulp(t),
+  // which at the fastest speed V must place contacts within 1e-9 <d>: t < 2^(k + 53) with
+  // k = floor(log2(1e-9 / V)) (numerical_range::precise_until; 2^16 s at V = 120 <d>/s).
   double latest_time() const;
+  // Which of the two bounds latest_time() is, in words, for messages.
+  std::string latest_time_reason() const;
 
   // Field by field (exact doubles): what the to_ini round trip and restart checks compare.
   bool operator==(const Config&) const = default;
