@@ -254,7 +254,7 @@ TEST(RootFinder, RejectsBadArguments) {
   EXPECT_THROW(earliest_root(f, 0.0, -1.0, 1, 0, 1e-12), std::invalid_argument);
   EXPECT_THROW(earliest_root(f, 0.0, 1.0, -1, 0, 1e-12), std::invalid_argument);
   EXPECT_THROW(earliest_root(f, 0.0, 1.0, 1, 0, 0.0), std::invalid_argument);
-  EXPECT_THROW(earliest_root(f, 0.0, INFINITY, 1, 0, 1e-12), std::invalid_argument);
+  EXPECT_THROW(earliest_root(f, 0.0, INFINITY, 1, 0, 1e-12), SimulationError);
   auto nan = [](double) { return GapSample{NAN, 0}; };
   EXPECT_THROW(earliest_root(nan, 0.0, 1.0, 1, 1, 1e-12), SimulationError);
 }

@@ -35,7 +35,7 @@ std::string format_g(double x) {
 
 void throw_no_convergence(double t, double value, double slope, double t_lo, double t_hi, double F1,
                           double F2, double tolerance) {
-  throw SimulationError("earliest_root: no convergence after " + std::to_string(max_evaluations) +
+  throw RootSearchError("earliest_root: no convergence after " + std::to_string(max_evaluations) +
                         " evaluations at t = " + format_g(t) + " (gap " + format_g(value) +
                         ", slope " + format_g(slope) + ") on [" + format_g(t_lo) + ", " +
                         format_g(t_hi) + "], |f'| <= " + format_g(F1) + ", f'' >= -" +
@@ -43,7 +43,7 @@ void throw_no_convergence(double t, double value, double slope, double t_lo, dou
 }
 
 void throw_not_finite(double t, double value, double slope) {
-  throw SimulationError("earliest_root: contact function is not finite at t = " + format_g(t) +
+  throw RootSearchError("earliest_root: contact function is not finite at t = " + format_g(t) +
                         " (gap " + format_g(value) + ", slope " + format_g(slope) + ")");
 }
 
@@ -52,10 +52,18 @@ void check_arguments(double t_lo, double t_hi, double F1, double F2, double tole
     throw std::invalid_argument(std::string("earliest_root: ") + what + " = " + format_g(v) +
                                 ": must be " + expected);
   };
-  if (!std::isfinite(t_lo)) bad("t_lo", t_lo, "finite");
-  if (!(t_hi >= t_lo) || !std::isfinite(t_hi)) bad("t_hi", t_hi, "finite and >= t_lo");
+  // Numbers out of the doubles' range (a state or scene beyond what they hold): the simulation
+  // cannot go on. The slope bound may be +inf (no bound): the steps then only use the curvature.
+  auto not_finite = [&](const char* what, double v) {
+    throw RootSearchError(std::string("earliest_root: ") + what + " = " + format_g(v) + " is not finite");
+  };
+  if (!std::isfinite(t_lo)) not_finite("t_lo", t_lo);
+  if (!std::isfinite(t_hi)) not_finite("t_hi", t_hi);
+  if (std::isnan(F1)) not_finite("fprime_bound", F1);
+  if (!std::isfinite(F2)) not_finite("fsecond_bound", F2);
+  if (!(t_hi >= t_lo)) bad("t_hi", t_hi, ">= t_lo");
   if (!(F1 >= 0.0)) bad("fprime_bound", F1, ">= 0");
-  if (!(F2 >= 0.0) || !std::isfinite(F2)) bad("fsecond_bound", F2, "finite and >= 0");
+  if (!(F2 >= 0.0)) bad("fsecond_bound", F2, ">= 0");
   if (!(tolerance > 0.0) || !std::isfinite(tolerance))
     bad("tolerance", tolerance, "finite and > 0 (in <d>)");
 }

@@ -49,6 +49,12 @@ struct RootSearchStats {
   int evaluations = 0;  // calls of the contact function
 };
 
+// A search that met numbers it cannot work with (a non-finite bound, interval end or gap) or did
+// not converge: the simulation cannot go on. The engine adds which particle, event and time.
+struct RootSearchError : SimulationError {
+  using SimulationError::SimulationError;
+};
+
 namespace root_detail {
 
 inline constexpr int max_evaluations = 1'000'000;
@@ -79,8 +85,10 @@ void check_arguments(double t_lo, double t_hi, double F1, double F2, double tole
 //    is never reported;
 //  * t_lo itself is returned only if f(t_lo) <= tolerance and f'(t_lo) < 0 ("overlapping and
 //    approaching collides now"); a pair in contact but separating at t_lo is not re-collided.
-// Throws SimulationError if more than root_detail::max_evaluations evaluations are needed (which
-// valid bounds make unreachable in practice) rather than hanging.
+// Throws RootSearchError (a SimulationError) if more than root_detail::max_evaluations evaluations
+// are needed (which valid bounds make unreachable in practice) rather than hanging, or if a bound,
+// an interval end or the function is not finite; std::invalid_argument for arguments no numbers
+// can produce (negative bounds, t_hi < t_lo, a tolerance outside (0, inf)).
 template <class F>
 std::optional<double> earliest_root(F&& f, double t_lo, double t_hi, double fprime_bound,
                                     double fsecond_bound, double tolerance,
