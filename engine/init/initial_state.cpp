@@ -1,7 +1,10 @@
 #include "engine/init/initial_state.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <iomanip>
+#include <iostream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -25,6 +28,34 @@ namespace {
 
 constexpr double kMargin = 1e-6;      // the relaxation's inflation: gaps >= kMargin / 2 afterwards
 constexpr double kOpenMargin = 1e-2;  // the second relaxation's, for a nearly jammed packing
+constexpr long kMaxSteps = 200000;    // the first relaxation's steps
+
+// A line on stderr while the first relaxation takes long: after 2 s, then every 5 s (a packing near
+// the packer's reach in a small cell can take minutes before it converges or gives up). The second
+// relaxation of a nearly jammed packing (open_gaps) has a budget of seconds and gives up silently.
+class Progress {
+ public:
+  Progress(std::size_t n, double fraction, bool on) : n_(n), fraction_(fraction), on_(on) {}
+  void step(long step, long max_steps, double overlap) {
+    if (!on_ || (step & 63) != 0) return;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (elapsed < next_) return;
+    next_ = elapsed + 5.0;
+    std::ostringstream m;
+    m.precision(3);
+    m << "shearcell: packing " << n_ << " particles at a volume fraction of " << fraction_ << ": relaxation step "
+      << step << " of at most " << max_steps << ", largest overlap " << overlap << " <d> (" << std::fixed
+      << std::setprecision(0) << elapsed << " s)\n";
+    std::cerr << m.str();
+  }
+
+ private:
+  std::size_t n_;
+  double fraction_;
+  bool on_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  double next_ = 2.0;
+};
 
 // Randomised lattice sites relaxed to zero overlap (FIRE) in the scene's container.
 class Packer {
@@ -121,7 +152,8 @@ class Packer {
   // Relaxes the spheres inflated by 1 + margin until their overlaps are below half the margin;
   // returns the steps taken, or after max_steps throws InputError (fail) or returns -1 with the
   // positions wherever the relaxation got to.
-  long minimise(double margin = kMargin, long max_steps = 200000, bool fail = true) {
+  long minimise(double margin = kMargin, long max_steps = kMaxSteps, bool fail = true) {
+    Progress progress(n_, target_fraction(), fail);
     const double inflate = 1.0 + margin;
     const double accept = 0.5 * margin * 2.0 * *std::min_element(radius_.begin(), radius_.end());
     std::vector<Vec3> vel(n_, Vec3::Zero()), force(n_);
@@ -134,6 +166,7 @@ class Packer {
       // Done when the inflated spheres overlap by less than half the margin: the true spheres
       // are then apart by at least half the margin (forces of 1e-16 cannot resolve the rest).
       if (overlap <= accept) return step;
+      progress.step(step, max_steps, overlap);
       double power = 0.0, v2 = 0.0, f2 = 0.0;
       for (std::size_t i = 0; i < n_; ++i) {
         power += force[i].dot(vel[i]);
@@ -361,7 +394,23 @@ std::vector<Particle> make_particles(const std::vector<double>& diameters) {
 
 }  // namespace
 
+void check_packing_reach(const Scene& scene, double v_free, const std::string& source) {
+  const bool periodic = scene.geometry == Geometry::periodic;
+  const double reach = periodic ? kPackingReachPeriodic : kPackingReachCouette;
+  const double fraction = v_free / scene.packing_volume();
+  if (fraction <= reach) return;
+  std::ostringstream m;
+  m.precision(3);
+  m << source << ": infeasible packing: the free particles would fill a volume fraction of " << fraction << " of the "
+    << (periodic ? "box" : scene.y_bottom_start != 0.0 ? "cell above the bottom wall at run.start_time" : "cell")
+    << ", more than the " << reach << " the packing reaches in " << (periodic ? "a periodic box" : "the Couette cell")
+    << " (measured: docs/config.md, Dense packings); lower cell.nu"
+    << (periodic ? " or enlarge cell.box" : " or raise cell.height");
+  throw InputError(m.str());
+}
+
 std::vector<Particle> random_packing(const Scene& scene, const std::vector<double>& diameters, Rng& rng) {
+  check_packing_reach(scene, solid_volume(diameters), scene.volume_source);
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.relax(rng, spacing);
@@ -373,6 +422,7 @@ std::vector<Particle> random_packing(const Scene& scene, const std::vector<doubl
 std::vector<Particle> initial_particles(const Scene& scene, const std::vector<double>& diameters,
                                         double temperature, Rng& rng,
                                         const std::function<std::vector<Obstacle>(Rng&)>& draw_obstacles) {
+  check_packing_reach(scene, solid_volume(diameters), scene.volume_source);
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.randomise(rng, spacing);
@@ -387,6 +437,7 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
 void relax_positions(const Scene& scene, const std::vector<double>& diameters, std::vector<Vec3>& positions,
                      std::vector<Obstacle> obstacles) {
   if (positions.size() != diameters.size()) throw std::logic_error("relax_positions: one position per diameter");
+  check_packing_reach(scene, solid_volume(diameters), scene.volume_source);
   Packer packer(scene, diameters);
   packer.set_positions(std::move(positions));
   packer.set_obstacles(std::move(obstacles));

@@ -3,6 +3,7 @@
 // given granular temperature and zero total momentum.
 #include <functional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "engine/core/rng.hpp"
@@ -37,6 +38,18 @@ struct Obstacle {
 std::vector<Particle> initial_particles(const Scene& scene, const std::vector<double>& diameters,
                                         double temperature, Rng& rng,
                                         const std::function<std::vector<Obstacle>(Rng&)>& draw_obstacles);
+
+// The densest packings the packer reaches (the randomised lattice relaxed by FIRE within its
+// 200000 steps), measured in the Couette cell and the periodic box (docs/config.md, Dense
+// packings). Above them it cannot remove the overlaps, and found so only after minutes of
+// relaxation (cell.nu = 0.70 in the default cell: 3.5 minutes); random_packing,
+// initial_particles and relax_positions refuse such a packing before they start.
+constexpr double kPackingReachCouette = 0.58;
+constexpr double kPackingReachPeriodic = 0.64;
+// Throws InputError ("infeasible packing: ...") when the free particles' volume solid_volume
+// would fill more of the scene's packing volume than the packer's reach there. `source` names
+// what sets that volume in the message (e.g. "cell.nu = 0.7").
+void check_packing_reach(const Scene& scene, double solid_volume, const std::string& source);
 
 // Removes the overlaps of spheres of the given diameters at `positions` (in place), kept clear of
 // the obstacles: the deterministic relaxation of initial_particles (no random draws), from these

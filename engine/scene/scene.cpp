@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
+#include "engine/core/error.hpp"
+#include "engine/core/numerical_range.hpp"
 #include "engine/core/units.hpp"
 #include "engine/dynamics/contact_functions.hpp"
 
@@ -34,12 +38,29 @@ double Scene::bottom_at(double t) const {
 }
 
 Scene make_scene(const Config& c, const std::vector<double>& diameters) {
+  return make_scene(c, solid_volume(diameters));
+}
+
+double expected_solid_volume(const Config& c) {
+  const double a = c.particles.d_min, b = c.particles.d_max;
+  // <d^3> of the uniform distribution on [a, b]: (b^4 - a^4) / (4 (b - a)) = (a + b)(a^2 + b^2) / 4.
+  const double d3 = a == b ? a * a * a : (a + b) * (a * a + b * b) / 4.0;
+  return static_cast<double>(c.particles.n) * units::pi / 6.0 * d3;
+}
+
+Scene make_scene(const Config& c, double v_free) {
   Scene s;
   s.geometry = c.cell.geometry;
   s.d_max = c.particles.d_max;
-  const double v_free = solid_volume(diameters);
+  const auto shown = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", x);
+    return std::string(buf);
+  };
+  s.volume_source = "cell.nu = " + shown(c.cell.nu);
   if (c.cell.geometry == Geometry::periodic) {
     if (c.cell.box[0] > 0.0) {
+      s.volume_source = "cell.box = " + shown(c.cell.box[0]) + "," + shown(c.cell.box[1]) + "," + shown(c.cell.box[2]);
       s.box = Vec3(c.cell.box[0], c.cell.box[1], c.cell.box[2]);
     } else {
       const double side = std::cbrt(v_free / c.cell.nu);
@@ -49,6 +70,7 @@ Scene make_scene(const Config& c, const std::vector<double>& diameters) {
     s.r_inner = c.cell.r_inner;
     s.r_outer = c.cell.r_outer;
     s.height = c.cell.height > 0.0 ? c.cell.height : v_free / (c.cell.nu * s.annulus_area());
+    if (c.cell.height > 0.0) s.volume_source = "cell.height = " + shown(c.cell.height);
     s.y_top = s.height;
     s.top_omega = c.top.omega;
     s.bottom_omega = c.bottom.omega;
@@ -65,6 +87,11 @@ Scene make_scene(const Config& c, const std::vector<double>& diameters) {
     if (c.bottom.mode == BottomMode::oscillating) s.y_bottom_start = s.bottom_at(c.run.start_time);
     s.glued = c.top.glued;
   }
+  for (const Config::Speed& v : c.speeds())
+    if (v.value >= s.fastest_speed) {
+      s.fastest_speed = static_cast<double>(v.value);
+      s.fastest_speed_what = v.what;
+    }
   s.root_tolerance = c.run.root_tolerance;
   s.particle_law = ContactLaw(c.particles.material);
   s.top_law = ContactLaw(c.top.material);
@@ -73,6 +100,73 @@ Scene make_scene(const Config& c, const std::vector<double>& diameters) {
   s.outer_law = ContactLaw(c.outer);
   s.tc = c.run.tc;
   return s;
+}
+
+}  // namespace shearcell
+
+namespace shearcell {
+
+namespace {
+
+std::string number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+}  // namespace
+
+void check_scene(const Config& c, const Scene& s, double v_free, double reach) {
+  namespace nr = numerical_range;
+  const std::string d_max = number(s.d_max);
+  const auto far = [](double extent) {
+    return "where positions resolve only to ulp(x) = " + number(nr::ulp(extent)) +
+           " <d>, more than the 1e-9 <d> contacts are kept to: coordinates must stay below 2^23 = 8388608 <d> "
+           "(docs/reliability.md, section 5)";
+  };
+  if (s.geometry == Geometry::periodic) {
+    for (int a = 0; a < 3; ++a)
+      if (!(s.box[a] < nr::max_coordinate)) {
+        throw InputError(s.volume_source + ": gives a periodic box side of " + number(s.box[a]) + " <d>, " +
+                         far(s.box[a]));
+      }
+    return;
+  }
+  // The height from cell.nu (a given cell.height is checked with the configuration).
+  const bool oscillating = s.bottom_mode == BottomMode::oscillating;
+  const std::string& height_from = s.volume_source;
+  if (!(c.cell.height > 0.0) && !(std::isfinite(s.height) && s.height > s.d_max))
+    throw InputError(height_from + ": gives a cell height H = V_free / (nu pi (R_o^2 - R_i^2)) = " +
+                     number(s.height) + " <d> (" + std::to_string(c.particles.n) + " particles, R_i = " +
+                     number(s.r_inner) + ", R_o = " + number(s.r_outer) + "): must be > particles.d_max = " + d_max +
+                     " <d>");
+  // The grid reaches d_max beyond the walls, and below the rest position to the oscillation's
+  // trough or, for the stress-controlled wall, a whole height.
+  if (!(s.r_outer + s.d_max < nr::max_coordinate))
+    throw InputError("cell.r_outer = " + number(s.r_outer) + ": the cell reaches |x| = " +
+                     number(s.r_outer + s.d_max) + " <d>, " + far(s.r_outer + s.d_max) + " (in <d>)");
+  const double depth = s.bottom_mode == BottomMode::stress ? s.height : s.amplitude;
+  if (!(s.y_top + s.d_max < nr::max_coordinate && depth + s.d_max < nr::max_coordinate)) {
+    const double extent = std::max(s.y_top, depth) + s.d_max;
+    const std::string what = oscillating && s.amplitude > s.y_top ? "bottom.amplitude = " + number(s.amplitude)
+                                                                  : height_from;
+    throw InputError(what + ": the cell reaches |y| = " + number(extent) + " <d>, " + far(extent));
+  }
+  // At its highest the oscillating bottom squeezes the particles into the cell's height above
+  // y = A; a run packed at that phase starts there, and every period the wall comes up to it.
+  // (A room of at most d_max holds no particle at all.)
+  if (oscillating && s.amplitude > 0.0) {
+    const double room = s.height - s.amplitude;
+    const double fraction = room > s.d_max ? v_free / (s.annulus_area() * room) : INFINITY;
+    if (!(fraction <= reach))
+      throw InputError("bottom.amplitude = " + number(s.amplitude) + ": at its highest, y = A, the oscillating "
+                       "bottom leaves the particles H - A = " + number(room) + " <d> of the cell height H = " +
+                       number(s.height) + " <d> (from " + height_from + "), " +
+                       (room > s.d_max ? "a volume fraction of " + number(fraction) + ", more than the " +
+                                             number(reach) + " the packing reaches in the Couette cell"
+                                       : "no room for a particle of particles.d_max = " + d_max + " <d>") +
+                       " (docs/walls.md, Bottom wall modes): lower bottom.amplitude or cell.nu (in <d>)");
+  }
 }
 
 }  // namespace shearcell

@@ -2,6 +2,7 @@
 // The physical scene a configuration describes: geometry, wall motion and the contact laws of
 // every kind of surface. Built once from the Config; the engine reads it, never changes it.
 #include <array>
+#include <string>
 #include <vector>
 
 #include "engine/collision/contact_law.hpp"
@@ -27,6 +28,11 @@ struct Scene {
   int glued = 0;  // particles glued on the top wall
   double root_tolerance = 1e-12;  // <d>: earliest-root tolerance (oscillating wall, glued spheres)
   double d_max = 1.0;  // largest free-particle diameter: the contact range of the cell grid
+  // What sets the packing volume, for messages: "cell.nu = 0.4", "cell.height = 12", "cell.box = 8,8,8".
+  std::string volume_source;
+  // The fastest of Config::speeds() (<d>/s) and what it is, for messages.
+  double fastest_speed = 0.0;
+  std::string fastest_speed_what;
 
   ContactLaw particle_law, top_law, bottom_law, inner_law, outer_law;
   double tc = 0.0;  // TC model time (s), 0 = off
@@ -54,5 +60,19 @@ double solid_volume(const std::vector<double>& diameters);
 // The scene for a configuration and the drawn diameters (the cell height comes from nu unless
 // cell.height is given; the periodic cube from nu unless cell.box is given).
 Scene make_scene(const Config& config, const std::vector<double>& diameters);
+// The same for a given volume of the free particles.
+Scene make_scene(const Config& config, double solid_volume);
+// The volume N (pi/6) <d^3> that particles.n diameters uniform in [d_min, d_max] fill on average:
+// the scene a configuration gives before its diameters are drawn (the memory estimate).
+double expected_solid_volume(const Config& config);
+
+// Refuses (InputError, one line naming the key, its value and the derived value) a scene whose
+// derived quantities the engine cannot hold, before anything is packed: a cell height from cell.nu
+// that leaves no room for a particle (and an oscillating bottom's amplitude); coordinates beyond
+// numerical_range::max_coordinate, where positions no longer resolve 1e-9 <d>; an oscillating
+// bottom that at its highest, y = A, would squeeze the particles above the volume fraction the
+// packing reaches in the cell (kPackingReachCouette, engine/init/initial_state.hpp), where they
+// cannot all fit. solid_volume: the free particles' volume; packing_reach_couette: that fraction.
+void check_scene(const Config& config, const Scene& scene, double solid_volume, double packing_reach_couette);
 
 }  // namespace shearcell

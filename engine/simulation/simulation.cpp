@@ -3,12 +3,15 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <new>
 #include <sstream>
 #include <string_view>
 
 #include "engine/core/error.hpp"
+#include "engine/core/machine_memory.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/simulation/engine.hpp"
+#include "engine/simulation/memory_estimate.hpp"
 
 namespace shearcell {
 
@@ -128,9 +131,12 @@ std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
 }  // namespace
 
 Simulation::Simulation(const Config& config) : config_(config) {
+  // What the scene's derived quantities and size allow, before anything is drawn or packed.
+  check_memory(config);
   Rng rng(config.run.seed);
   const std::vector<double> d = draw_diameters(config, rng);
   scene_ = make_scene(config, d);
+  check_scene(config, scene_, solid_volume(d), kPackingReachCouette);
   EngineState state;
   state.time = config.run.start_time;
   // The glued particles are drawn after the free particles; the packing keeps clear of them
@@ -143,12 +149,19 @@ Simulation::Simulation(const Config& config) : config_(config) {
       obstacles.push_back({glued_centre(g, scene_.top_omega, state.time), g.radius});
     return obstacles;
   };
-  state.particles = initial_particles(scene_, d, config.particles.temperature, rng, draw_glued);
-  for (Particle& p : state.particles) p.t = state.time;
-  state.totals.measure_from = state.time;
-  state.controller.origin = state.time;
-  state.rng_state = rng.state();
-  engine_ = make_engine(scene_, std::move(state));
+  try {
+    state.particles = initial_particles(scene_, d, config.particles.temperature, rng, draw_glued);
+    for (Particle& p : state.particles) p.t = state.time;
+    state.totals.measure_from = state.time;
+    state.controller.origin = state.time;
+    state.rng_state = rng.state();
+    engine_ = make_engine(scene_, std::move(state));
+  } catch (const std::bad_alloc&) {
+    // Beyond what check_memory's estimate foresaw (a limit it cannot see).
+    const MemoryEstimate m = estimate_memory(config, scene_);
+    throw InputError("particles.n = " + std::to_string(config.particles.n) + ": out of memory while packing and "
+                     "building the run (estimated " + format_bytes(m.bytes) + "; " + memory_limit().what + ")");
+  }
 }
 
 Simulation::Simulation(const Config& config, EngineState state) : config_(config) {
@@ -156,6 +169,7 @@ Simulation::Simulation(const Config& config, EngineState state) : config_(config
   d.reserve(state.particles.size());
   for (const Particle& p : state.particles) d.push_back(2.0 * p.radius);
   scene_ = make_scene(config, d);
+  check_scene(config, scene_, solid_volume(d), kPackingReachCouette);
   engine_ = make_engine(scene_, std::move(state));
 }
 
