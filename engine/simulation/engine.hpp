@@ -19,6 +19,7 @@
 
 #include "engine/collision/collision_rule.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/numerical_range.hpp"
 #include "engine/core/prefetch.hpp"
 #include "engine/dynamics/free_flight.hpp"
 #include "engine/dynamics/pair_scan.hpp"
@@ -129,6 +130,21 @@ class Engine final : public EngineBase {
       if constexpr (Glued)
         glued_ = GluedSpheres(glued, scene.top_omega, scene.y_top, scene.r_inner, 0.5 * scene.d_max,
                               scene.root_tolerance);
+    }
+    // A state from elsewhere (init.from, a checkpoint with a valid checksum) may hold speeds no
+    // configuration allows: the engine's squares of them would overflow (docs/reliability.md §5).
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+      const Particle& p = particles[i];
+      const double speed = std::max(std::hypot(p.v.x(), p.v.y(), p.v.z()),
+                                    p.radius * std::hypot(p.w.x(), p.w.y(), p.w.z()));
+      if (!(speed <= numerical_range::max_speed)) {
+        std::ostringstream msg;
+        msg.precision(3);
+        msg << "state: particle " << i << " moves at " << speed
+            << " <d>/s (its velocity, or its spin times its radius), more than the 1e+100 <d>/s the engine's "
+               "arithmetic holds (docs/reliability.md, section 5)";
+        throw FileError(msg.str());
+      }
     }
     if (Periodic && particles.size() >= (std::size_t{1} << (32 - kImageBits)))
       throw InputError("particles.n = " + std::to_string(particles.size()) + ": a periodic box holds at most " +
@@ -294,11 +310,24 @@ class Engine final : public EngineBase {
   }
   // The walls' and glued spheres' earliest contact with the stored state a of particle i, whose
   // flight window is [t_in, t_out].
+  // A root search that meets numbers it cannot work with stops the run naming the particle.
   void predict_surfaces(const Particle& a, std::int32_t i, double t_in, double t_out, Event& best) const {
     consider(best, Event{top_.predict(a), EventKind::wall, i, static_cast<int>(WallId::top), 0});
-    consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
+    if constexpr (kWindow) {
+      try {
+        predict_searched(a, i, t_in, t_out, best);
+      } catch (const RootSearchError& e) {
+        failed_prediction(i, e.what());
+      }
+    } else {
+      consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
+    }
     consider(best, Event{inner_.predict(a), EventKind::wall, i, static_cast<int>(WallId::inner), 0});
     consider(best, Event{outer_.predict(a), EventKind::wall, i, static_cast<int>(WallId::outer), 0});
+  }
+  // The contacts found by root searches: an oscillating bottom, glued spheres.
+  void predict_searched(const Particle& a, std::int32_t i, double t_in, double t_out, Event& best) const {
+    consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
     if constexpr (Glued) {
       const GluedPrediction g = glued_.predict(a, t_in, t_out, time);
       if (g.index >= 0) consider(best, Event{g.t, EventKind::glued, i, g.index, 0});
@@ -341,11 +370,14 @@ class Engine final : public EngineBase {
     // zero relative velocity is no approach, so the kernel never returns it.
     const PairHit hit = scan_pairs<Periodic>(ps, a, PairCandidates{out, n_cand, {box_[0], box_[1], box_[2]}});
     if (hit.partner >= 0) consider(best, Event{hit.t, EventKind::pair, i, hit.partner, ps[hit.partner].counter});
+    if (best.kind == EventKind::none) [[unlikely]]
+      check_some_event(i);
     queue_.set(i, best);
   }
 
   void process(const Event& ev) {
     const Event e = ev;  // the queue slot is overwritten below
+    executing_ = e.kind;  // for the messages of failed predictions
     if constexpr (Shells) {
       // A large box: what the predictions after this event read first, requested together.
       if (gather_) {
@@ -418,12 +450,19 @@ class Engine final : public EngineBase {
     Vec3 j1;
     if constexpr (Smooth) {
       j1 = collide_pair_elastic_smooth(a, b, n);
+      if (!finite(a.v, b.v, j1)) [[unlikely]]
+        non_finite_collision(i, j, t, j1);
     } else {
       const bool tc = scene_.tc > 0.0 && (t - a.t_collision < scene_.tc || t - b.t_collision < scene_.tc);
       const CollisionResult r = collide_pair(a, b, n, scene_.particle_law, tc);
       j1 = r.impulse;
+      const double ke_after = 0.5 * (a.mass * a.v.squaredNorm() + b.mass * b.v.squaredNorm());
+      // Velocities, spins, impulse and energies finite (their squares in ke_after, the spins' sum
+      // in the energy-free check): nothing non-finite is booked or predicted from.
+      if (!(finite(a.w, b.w, j1) && finite(ke_after + r.dissipated))) [[unlikely]]
+        non_finite_collision(i, j, t, j1);
       totals.dissipated_pp += r.dissipated;
-      ke_now_ += 0.5 * (a.mass * a.v.squaredNorm() + b.mass * b.v.squaredNorm()) - ke_before;
+      ke_now_ += ke_after - ke_before;
     }
     totals.virial += dr.dot(j1);
     a.t_collision = b.t_collision = t;
@@ -436,13 +475,18 @@ class Engine final : public EngineBase {
 
   // Particle i against an infinitely massive surface: the collision rule, the bookkeeping of
   // energy and angular impulse (about the cell axis, at the contact point), the TC model.
-  CollisionResult hit_surface(Particle& p, const SurfaceContact& c, const ContactLaw& law, double t,
-                              double* work, double* dissipated, double* torque) {
+  // `i`: p's id; `partner`: what it hits, coded as guard_collision's (for messages).
+  CollisionResult hit_surface(std::int32_t i, std::int32_t partner, Particle& p, const SurfaceContact& c,
+                              const ContactLaw& law, double t, double* work, double* dissipated, double* torque) {
     const double e_before = 0.5 * (p.mass * p.v.squaredNorm() + p.inertia * p.w.squaredNorm());
     const double ke_before = 0.5 * p.mass * p.v.squaredNorm();
     const bool tc = scene_.tc > 0.0 && t - p.t_collision < scene_.tc;
     const CollisionResult r = collide_with_surface(p, c.normal, c.velocity, law, tc);
     const double e_after = 0.5 * (p.mass * p.v.squaredNorm() + p.inertia * p.w.squaredNorm());
+    // Velocity, spin (their squares in e_after), impulse and energies finite, before anything is
+    // booked or logged.
+    if (!(finite(r.impulse) && finite(e_after + e_before + r.dissipated))) [[unlikely]]
+      non_finite_collision(i, partner, t, r.impulse);
     if constexpr (!Smooth) {
       totals.ke_integral += ke_now_ * (t - ke_time_);
       ke_time_ = t;
@@ -477,7 +521,7 @@ class Engine final : public EngineBase {
       case WallId::outer: c = outer_.contact(p); law = &scene_.outer_law; break;
     }
     const CollisionResult r =
-        hit_surface(p, c, *law, t, &totals.work[w], &totals.dissipated_wall[w], &totals.torque[w]);
+        hit_surface(i, -1 - w, p, c, *law, t, &totals.work[w], &totals.dissipated_wall[w], &totals.torque[w]);
     ++totals.wall_collisions[w];
     if constexpr (kStress)
       if (wall == WallId::bottom) controller.impulse += r.impulse.y();
@@ -503,7 +547,7 @@ class Engine final : public EngineBase {
     const Vec3 n = (p.r - centre).normalized();
     const Vec3 point = centre + s.radius * n;
     const SurfaceContact c{n, point, rotating_surface_velocity(omega, point)};
-    const CollisionResult r = hit_surface(p, c, scene_.particle_law, t, &totals.work_glued,
+    const CollisionResult r = hit_surface(i, -5 - g, p, c, scene_.particle_law, t, &totals.work_glued,
                                           &totals.dissipated_glued, &totals.torque_glued);
     ++totals.glued_collisions;
     constexpr int w = static_cast<int>(WallId::top);
@@ -887,6 +931,8 @@ class Engine final : public EngineBase {
     // subtracts 0 * 0 = +0.0 from each separation, which leaves it as it is, bit for bit.
     const PairHit hit = scan_pairs<true>(ps, a, PairCandidates{list, n, {box_[0], box_[1], box_[2]}});
     if (hit.partner >= 0) consider(best, Event{hit.t, EventKind::pair, i, hit.partner, ps[hit.partner].counter});
+    if (best.kind == EventKind::none) [[unlikely]]
+      check_some_event(i);
     queue_.set(i, best);
   }
 
@@ -961,6 +1007,104 @@ class Engine final : public EngineBase {
           }
         }
     for (std::int32_t j : redo_) predict(j);
+  }
+
+  // ---- numbers out of the doubles' range ------------------------------------------------------
+
+  // x - x is +0 for a finite x and NaN otherwise (no -ffinite-math-only: never folded).
+  static bool finite(double x) { return x - x == 0.0; }
+  static bool finite(const Vec3& a) { return (a - a).sum() == 0.0; }
+  static bool finite(const Vec3& a, const Vec3& b, const Vec3& c) { return (a - a + (b - b) + (c - c)).sum() == 0.0; }
+
+  // What most likely made a number non-finite: a scene faster than the doubles hold (a state from
+  // elsewhere can be; the configuration refuses such speeds), or else round-off.
+  std::string likely_cause() const {
+    std::ostringstream m;
+    m.precision(3);
+    if (!(scene_.fastest_speed <= numerical_range::max_speed))
+      m << "the scene's fastest speed, " << scene_.fastest_speed << " <d>/s (" << scene_.fastest_speed_what
+        << "), is beyond the 1e100 <d>/s the engine's doubles hold";
+    else
+      m << "the scene's fastest speed is " << scene_.fastest_speed << " <d>/s (" << scene_.fastest_speed_what
+        << "), well within what doubles hold: a state with far faster particles (init.from, a checkpoint), or "
+           "round-off: please report (configuration and run directory)";
+    return m.str();
+  }
+
+  // A collision of particle i with `partner` (guard_collision's code) at t whose outcome is not
+  // finite: stops the run before it is booked, logged or predicted from.
+  [[noreturn]] __attribute__((cold, noinline)) void non_finite_collision(std::int32_t i, std::int32_t partner,
+                                                                          double t, const Vec3& impulse) const {
+    std::ostringstream msg;
+    msg.precision(17);
+    const auto state = [&](std::int32_t k) {
+      const Particle& p = particles[static_cast<std::size_t>(k)];
+      msg << "particle " << k << " velocity (" << p.v.x() << ", " << p.v.y() << ", " << p.v.z() << "), spin ("
+          << p.w.x() << ", " << p.w.y() << ", " << p.w.z() << ")";
+    };
+    msg << "non-finite outcome of a collision of particle " << i << " with " << partner_name(partner) << " at t = " << t
+        << " s (event " << totals.events << ", a " << (partner >= 0 ? "pair" : partner >= -4 ? "wall" : "glued")
+        << " collision): ";
+    state(i);
+    if (partner >= 0) {
+      msg << "; ";
+      state(partner);
+    }
+    msg << "; impulse (" << impulse.x() << ", " << impulse.y() << ", " << impulse.z() << "); likely cause: ";
+    // A sphere far below the contact resolution (no configuration draws one): its spin jumps ~1/radius.
+    const auto tiny = [&](std::int32_t k) {
+      return k >= 0 && particles[static_cast<std::size_t>(k)].radius < 0.5 * numerical_range::contact_resolution;
+    };
+    if (tiny(i) || tiny(partner))
+      msg << "particle " << (tiny(i) ? i : partner) << "'s radius, "
+          << particles[static_cast<std::size_t>(tiny(i) ? i : partner)].radius
+          << " <d>, is below the contact resolution (a state from init.from or a checkpoint; the configuration "
+             "draws no diameter below particles.d_min >= 1e-9)";
+    else
+      msg << likely_cause();
+    throw SimulationError(msg.str());
+  }
+
+  // A particle moving faster than 1e-100 <d>/s always has an event (a cell crossing, a wrap, a shell
+  // exit, a wall of the closed cell), unless its predictions were not numbers (a contact time of NaN
+  // loses every comparison, so it is never chosen) -- except under a stress-controlled bottom,
+  // whose contacts are bounded by the controller interval: a particle falling straight down
+  // towards it may have none until the next step.
+  __attribute__((cold, noinline)) void check_some_event(std::int32_t i) const {
+    if constexpr (kStress) return;
+    const Particle& p = particles[static_cast<std::size_t>(i)];
+    if (p.v.squaredNorm() <= 1e-200) return;
+    std::ostringstream msg;
+    msg.precision(17);
+    msg << "no next event for particle " << i << " at t = " << time << " s (event " << totals.events << ", after a "
+        << event_kind_name(executing_) << " event) although it moves (velocity (" << p.v.x() << ", " << p.v.y()
+        << ", " << p.v.z() << ")): its contact times were not numbers; likely cause: " << likely_cause();
+    throw SimulationError(msg.str());
+  }
+
+  // A root search (oscillating bottom, glued spheres) that met numbers it cannot work with while
+  // predicting particle i's next event.
+  [[noreturn]] __attribute__((cold, noinline)) void failed_prediction(std::int32_t i, const char* what) const {
+    const Particle& p = particles[static_cast<std::size_t>(i)];
+    std::ostringstream msg;
+    msg.precision(17);
+    msg << "cannot predict the next wall or glued contact of particle " << i << " at t = " << time << " s (event "
+        << totals.events << ", after a " << event_kind_name(executing_) << " event; velocity (" << p.v.x() << ", "
+        << p.v.y() << ", " << p.v.z() << ")): " << what << "; likely cause: " << likely_cause();
+    throw SimulationError(msg.str());
+  }
+
+  static const char* event_kind_name(EventKind k) {
+    switch (k) {
+      case EventKind::pair: return "pair collision";
+      case EventKind::wall: return "wall collision";
+      case EventKind::glued: return "glued collision";
+      case EventKind::cell: return "cell crossing";
+      case EventKind::horizon: return "horizon";
+      case EventKind::shell: return "shell exit";
+      case EventKind::none: break;
+    }
+    return "start or controller";
   }
 
   // ---- inelastic-collapse guard (docs/walls.md) --------------------------------------------
@@ -1106,6 +1250,7 @@ class Engine final : public EngineBase {
   StressRule rule_;
   std::vector<std::int32_t> redo_;
   double ke_now_ = 0.0, ke_time_ = 0.0;
+  EventKind executing_ = EventKind::none;  // the event being executed (messages only)
   // Collapse guard (diagnostics only: never read by the dynamics).
   std::vector<double> last_collision_, last_interval_;
   std::vector<std::uint32_t> streak_;
