@@ -410,7 +410,7 @@ void check_packing_reach(const Scene& scene, double v_free, const std::string& s
 }
 
 std::vector<Particle> random_packing(const Scene& scene, const std::vector<double>& diameters, Rng& rng) {
-  check_packing_reach(scene, solid_volume(diameters), scene.volume_source);
+  check_packing_reach(scene, solid_volume(diameters), "the packing");
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.relax(rng, spacing);
@@ -422,7 +422,7 @@ std::vector<Particle> random_packing(const Scene& scene, const std::vector<doubl
 std::vector<Particle> initial_particles(const Scene& scene, const std::vector<double>& diameters,
                                         double temperature, Rng& rng,
                                         const std::function<std::vector<Obstacle>(Rng&)>& draw_obstacles) {
-  check_packing_reach(scene, solid_volume(diameters), scene.volume_source);
+  check_packing_reach(scene, solid_volume(diameters), "the packing");
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.randomise(rng, spacing);
@@ -437,7 +437,7 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
 void relax_positions(const Scene& scene, const std::vector<double>& diameters, std::vector<Vec3>& positions,
                      std::vector<Obstacle> obstacles) {
   if (positions.size() != diameters.size()) throw std::logic_error("relax_positions: one position per diameter");
-  check_packing_reach(scene, solid_volume(diameters), scene.volume_source);
+  check_packing_reach(scene, solid_volume(diameters), "the packing");
   Packer packer(scene, diameters);
   packer.set_positions(std::move(positions));
   packer.set_obstacles(std::move(obstacles));

@@ -43,7 +43,8 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
 // 200000 steps), measured in the Couette cell and the periodic box (docs/config.md, Dense
 // packings). Above them it cannot remove the overlaps, and found so only after minutes of
 // relaxation (cell.nu = 0.70 in the default cell: 3.5 minutes); random_packing,
-// initial_particles and relax_positions refuse such a packing before they start.
+// initial_particles and relax_positions refuse such a packing before they start (a new run's
+// Simulation asks first, naming the key: volume_source).
 constexpr double kPackingReachCouette = 0.58;
 constexpr double kPackingReachPeriodic = 0.64;
 // Throws InputError ("infeasible packing: ...") when the free particles' volume solid_volume

@@ -41,6 +41,18 @@ Scene make_scene(const Config& c, const std::vector<double>& diameters) {
   return make_scene(c, solid_volume(diameters));
 }
 
+std::string volume_source(const Config& c) {
+  const auto shown = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", x);
+    return std::string(buf);
+  };
+  if (c.cell.geometry == Geometry::periodic && c.cell.box[0] > 0.0)
+    return "cell.box = " + shown(c.cell.box[0]) + "," + shown(c.cell.box[1]) + "," + shown(c.cell.box[2]);
+  if (c.cell.geometry == Geometry::couette && c.cell.height > 0.0) return "cell.height = " + shown(c.cell.height);
+  return "cell.nu = " + shown(c.cell.nu);
+}
+
 double expected_solid_volume(const Config& c) {
   const double a = c.particles.d_min, b = c.particles.d_max;
   // <d^3> of the uniform distribution on [a, b]: (b^4 - a^4) / (4 (b - a)) = (a + b)(a^2 + b^2) / 4.
@@ -52,15 +64,8 @@ Scene make_scene(const Config& c, double v_free) {
   Scene s;
   s.geometry = c.cell.geometry;
   s.d_max = c.particles.d_max;
-  const auto shown = [](double x) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.10g", x);
-    return std::string(buf);
-  };
-  s.volume_source = "cell.nu = " + shown(c.cell.nu);
   if (c.cell.geometry == Geometry::periodic) {
     if (c.cell.box[0] > 0.0) {
-      s.volume_source = "cell.box = " + shown(c.cell.box[0]) + "," + shown(c.cell.box[1]) + "," + shown(c.cell.box[2]);
       s.box = Vec3(c.cell.box[0], c.cell.box[1], c.cell.box[2]);
     } else {
       const double side = std::cbrt(v_free / c.cell.nu);
@@ -70,7 +75,6 @@ Scene make_scene(const Config& c, double v_free) {
     s.r_inner = c.cell.r_inner;
     s.r_outer = c.cell.r_outer;
     s.height = c.cell.height > 0.0 ? c.cell.height : v_free / (c.cell.nu * s.annulus_area());
-    if (c.cell.height > 0.0) s.volume_source = "cell.height = " + shown(c.cell.height);
     s.y_top = s.height;
     s.top_omega = c.top.omega;
     s.bottom_omega = c.bottom.omega;
@@ -87,11 +91,6 @@ Scene make_scene(const Config& c, double v_free) {
     if (c.bottom.mode == BottomMode::oscillating) s.y_bottom_start = s.bottom_at(c.run.start_time);
     s.glued = c.top.glued;
   }
-  for (const Config::Speed& v : c.speeds())
-    if (v.value >= s.fastest_speed) {
-      s.fastest_speed = static_cast<double>(v.value);
-      s.fastest_speed_what = v.what;
-    }
   s.root_tolerance = c.run.root_tolerance;
   s.particle_law = ContactLaw(c.particles.material);
   s.top_law = ContactLaw(c.top.material);
@@ -127,14 +126,14 @@ void check_scene(const Config& c, const Scene& s, double v_free, double reach) {
   if (s.geometry == Geometry::periodic) {
     for (int a = 0; a < 3; ++a)
       if (!(s.box[a] < nr::max_coordinate)) {
-        throw InputError(s.volume_source + ": gives a periodic box side of " + number(s.box[a]) + " <d>, " +
+        throw InputError(volume_source(c) + ": gives a periodic box side of " + number(s.box[a]) + " <d>, " +
                          far(s.box[a]));
       }
     return;
   }
   // The height from cell.nu (a given cell.height is checked with the configuration).
   const bool oscillating = s.bottom_mode == BottomMode::oscillating;
-  const std::string& height_from = s.volume_source;
+  const std::string height_from = volume_source(c);
   if (!(c.cell.height > 0.0) && !(std::isfinite(s.height) && s.height > s.d_max))
     throw InputError(height_from + ": gives a cell height H = V_free / (nu pi (R_o^2 - R_i^2)) = " +
                      number(s.height) + " <d> (" + std::to_string(c.particles.n) + " particles, R_i = " +

@@ -28,11 +28,6 @@ struct Scene {
   int glued = 0;  // particles glued on the top wall
   double root_tolerance = 1e-12;  // <d>: earliest-root tolerance (oscillating wall, glued spheres)
   double d_max = 1.0;  // largest free-particle diameter: the contact range of the cell grid
-  // What sets the packing volume, for messages: "cell.nu = 0.4", "cell.height = 12", "cell.box = 8,8,8".
-  std::string volume_source;
-  // The fastest of Config::speeds() (<d>/s) and what it is, for messages.
-  double fastest_speed = 0.0;
-  std::string fastest_speed_what;
 
   ContactLaw particle_law, top_law, bottom_law, inner_law, outer_law;
   double tc = 0.0;  // TC model time (s), 0 = off
@@ -62,6 +57,9 @@ double solid_volume(const std::vector<double>& diameters);
 Scene make_scene(const Config& config, const std::vector<double>& diameters);
 // The same for a given volume of the free particles.
 Scene make_scene(const Config& config, double solid_volume);
+// What sets a scene's packing volume, for messages: "cell.nu = 0.4", "cell.height = 12",
+// "cell.box = 8,8,8".
+std::string volume_source(const Config& config);
 // The volume N (pi/6) <d^3> that particles.n diameters uniform in [d_min, d_max] fill on average:
 // the scene a configuration gives before its diameters are drawn (the memory estimate).
 double expected_solid_volume(const Config& config);

@@ -28,6 +28,7 @@
 #include "engine/scheduler/calendar_queue.hpp"
 #include "engine/scheduler/neighbour_lists.hpp"
 #include "engine/simulation/engine_base.hpp"
+#include "engine/simulation/engine_errors.hpp"
 #include "engine/walls/cylinder_wall.hpp"
 #include "engine/walls/glued_particles.hpp"
 #include "engine/walls/oscillating_wall.hpp"
@@ -317,7 +318,7 @@ class Engine final : public EngineBase {
       try {
         predict_searched(a, i, t_in, t_out, best);
       } catch (const RootSearchError& e) {
-        failed_prediction(i, e.what());
+        engine_errors::failed_prediction(i, a, time, totals.events, executing_, e.what(), scene_);
       }
     } else {
       consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
@@ -377,7 +378,7 @@ class Engine final : public EngineBase {
 
   void process(const Event& ev) {
     const Event e = ev;  // the queue slot is overwritten below
-    executing_ = e.kind;  // for the messages of failed predictions
+    if constexpr (kWindow) executing_ = e.kind;  // for failed_prediction's message
     if constexpr (Shells) {
       // A large box: what the predictions after this event read first, requested together.
       if (gather_) {
@@ -450,17 +451,18 @@ class Engine final : public EngineBase {
     Vec3 j1;
     if constexpr (Smooth) {
       j1 = collide_pair_elastic_smooth(a, b, n);
-      if (!finite(a.v, b.v, j1)) [[unlikely]]
-        non_finite_collision(i, j, t, j1);
+      // The velocities change by finite amounts exactly when the impulse is finite.
+      if (!finite(j1.sum())) [[unlikely]]
+        engine_errors::non_finite_collision(i, a, j, &b, t, totals.events, j1, scene_);
     } else {
       const bool tc = scene_.tc > 0.0 && (t - a.t_collision < scene_.tc || t - b.t_collision < scene_.tc);
       const CollisionResult r = collide_pair(a, b, n, scene_.particle_law, tc);
       j1 = r.impulse;
       const double ke_after = 0.5 * (a.mass * a.v.squaredNorm() + b.mass * b.v.squaredNorm());
-      // Velocities, spins, impulse and energies finite (their squares in ke_after, the spins' sum
-      // in the energy-free check): nothing non-finite is booked or predicted from.
-      if (!(finite(a.w, b.w, j1) && finite(ke_after + r.dissipated))) [[unlikely]]
-        non_finite_collision(i, j, t, j1);
+      // Velocities (their squares in ke_after; the impulse is finite with them), spins and the
+      // dissipated energy finite: nothing non-finite is booked or predicted from.
+      if (!finite(ke_after + r.dissipated + (a.w + b.w).sum())) [[unlikely]]
+        engine_errors::non_finite_collision(i, a, j, &b, t, totals.events, j1, scene_);
       totals.dissipated_pp += r.dissipated;
       ke_now_ += ke_after - ke_before;
     }
@@ -483,10 +485,10 @@ class Engine final : public EngineBase {
     const bool tc = scene_.tc > 0.0 && t - p.t_collision < scene_.tc;
     const CollisionResult r = collide_with_surface(p, c.normal, c.velocity, law, tc);
     const double e_after = 0.5 * (p.mass * p.v.squaredNorm() + p.inertia * p.w.squaredNorm());
-    // Velocity, spin (their squares in e_after), impulse and energies finite, before anything is
-    // booked or logged.
-    if (!(finite(r.impulse) && finite(e_after + e_before + r.dissipated))) [[unlikely]]
-      non_finite_collision(i, partner, t, r.impulse);
+    // Velocity and spin (their squares in e_after; the impulse is finite with the velocity) and the
+    // dissipated energy finite, before anything is booked or logged.
+    if (!finite(e_after + r.dissipated)) [[unlikely]]
+      engine_errors::non_finite_collision(i, p, partner, nullptr, t, totals.events, r.impulse, scene_);
     if constexpr (!Smooth) {
       totals.ke_integral += ke_now_ * (t - ke_time_);
       ke_time_ = t;
@@ -1009,61 +1011,12 @@ class Engine final : public EngineBase {
     for (std::int32_t j : redo_) predict(j);
   }
 
-  // ---- numbers out of the doubles' range ------------------------------------------------------
+  // ---- numbers out of the doubles' range (docs/walls.md) ---------------------------------
 
-  // x - x is +0 for a finite x and NaN otherwise (no -ffinite-math-only: never folded).
+  // x - x is +0 for a finite x and NaN otherwise (no -ffinite-math-only: never folded). A sum of
+  // numbers is finite exactly when each is: the speeds stay below 1e100 <d>/s, so no sum of finite
+  // ones overflows.
   static bool finite(double x) { return x - x == 0.0; }
-  static bool finite(const Vec3& a) { return (a - a).sum() == 0.0; }
-  static bool finite(const Vec3& a, const Vec3& b, const Vec3& c) { return (a - a + (b - b) + (c - c)).sum() == 0.0; }
-
-  // What most likely made a number non-finite: a scene faster than the doubles hold (a state from
-  // elsewhere can be; the configuration refuses such speeds), or else round-off.
-  std::string likely_cause() const {
-    std::ostringstream m;
-    m.precision(3);
-    if (!(scene_.fastest_speed <= numerical_range::max_speed))
-      m << "the scene's fastest speed, " << scene_.fastest_speed << " <d>/s (" << scene_.fastest_speed_what
-        << "), is beyond the 1e100 <d>/s the engine's doubles hold";
-    else
-      m << "the scene's fastest speed is " << scene_.fastest_speed << " <d>/s (" << scene_.fastest_speed_what
-        << "), well within what doubles hold: a state with far faster particles (init.from, a checkpoint), or "
-           "round-off: please report (configuration and run directory)";
-    return m.str();
-  }
-
-  // A collision of particle i with `partner` (guard_collision's code) at t whose outcome is not
-  // finite: stops the run before it is booked, logged or predicted from.
-  [[noreturn]] __attribute__((cold, noinline)) void non_finite_collision(std::int32_t i, std::int32_t partner,
-                                                                          double t, const Vec3& impulse) const {
-    std::ostringstream msg;
-    msg.precision(17);
-    const auto state = [&](std::int32_t k) {
-      const Particle& p = particles[static_cast<std::size_t>(k)];
-      msg << "particle " << k << " velocity (" << p.v.x() << ", " << p.v.y() << ", " << p.v.z() << "), spin ("
-          << p.w.x() << ", " << p.w.y() << ", " << p.w.z() << ")";
-    };
-    msg << "non-finite outcome of a collision of particle " << i << " with " << partner_name(partner) << " at t = " << t
-        << " s (event " << totals.events << ", a " << (partner >= 0 ? "pair" : partner >= -4 ? "wall" : "glued")
-        << " collision): ";
-    state(i);
-    if (partner >= 0) {
-      msg << "; ";
-      state(partner);
-    }
-    msg << "; impulse (" << impulse.x() << ", " << impulse.y() << ", " << impulse.z() << "); likely cause: ";
-    // A sphere far below the contact resolution (no configuration draws one): its spin jumps ~1/radius.
-    const auto tiny = [&](std::int32_t k) {
-      return k >= 0 && particles[static_cast<std::size_t>(k)].radius < 0.5 * numerical_range::contact_resolution;
-    };
-    if (tiny(i) || tiny(partner))
-      msg << "particle " << (tiny(i) ? i : partner) << "'s radius, "
-          << particles[static_cast<std::size_t>(tiny(i) ? i : partner)].radius
-          << " <d>, is below the contact resolution (a state from init.from or a checkpoint; the configuration "
-             "draws no diameter below particles.d_min >= 1e-9)";
-    else
-      msg << likely_cause();
-    throw SimulationError(msg.str());
-  }
 
   // A particle moving faster than 1e-100 <d>/s always has an event (a cell crossing, a wrap, a shell
   // exit, a wall of the closed cell), unless its predictions were not numbers (a contact time of NaN
@@ -1071,40 +1024,10 @@ class Engine final : public EngineBase {
   // whose contacts are bounded by the controller interval: a particle falling straight down
   // towards it may have none until the next step.
   __attribute__((cold, noinline)) void check_some_event(std::int32_t i) const {
-    if constexpr (kStress) return;
-    const Particle& p = particles[static_cast<std::size_t>(i)];
-    if (p.v.squaredNorm() <= 1e-200) return;
-    std::ostringstream msg;
-    msg.precision(17);
-    msg << "no next event for particle " << i << " at t = " << time << " s (event " << totals.events << ", after a "
-        << event_kind_name(executing_) << " event) although it moves (velocity (" << p.v.x() << ", " << p.v.y()
-        << ", " << p.v.z() << ")): its contact times were not numbers; likely cause: " << likely_cause();
-    throw SimulationError(msg.str());
-  }
-
-  // A root search (oscillating bottom, glued spheres) that met numbers it cannot work with while
-  // predicting particle i's next event.
-  [[noreturn]] __attribute__((cold, noinline)) void failed_prediction(std::int32_t i, const char* what) const {
-    const Particle& p = particles[static_cast<std::size_t>(i)];
-    std::ostringstream msg;
-    msg.precision(17);
-    msg << "cannot predict the next wall or glued contact of particle " << i << " at t = " << time << " s (event "
-        << totals.events << ", after a " << event_kind_name(executing_) << " event; velocity (" << p.v.x() << ", "
-        << p.v.y() << ", " << p.v.z() << ")): " << what << "; likely cause: " << likely_cause();
-    throw SimulationError(msg.str());
-  }
-
-  static const char* event_kind_name(EventKind k) {
-    switch (k) {
-      case EventKind::pair: return "pair collision";
-      case EventKind::wall: return "wall collision";
-      case EventKind::glued: return "glued collision";
-      case EventKind::cell: return "cell crossing";
-      case EventKind::horizon: return "horizon";
-      case EventKind::shell: return "shell exit";
-      case EventKind::none: break;
+    if constexpr (!kStress) {
+      const Particle& p = particles[static_cast<std::size_t>(i)];
+      if (!(p.v.squaredNorm() <= 1e-200)) engine_errors::no_event(i, p, time, totals.events, scene_);
     }
-    return "start or controller";
   }
 
   // ---- inelastic-collapse guard (docs/walls.md) --------------------------------------------
@@ -1173,11 +1096,7 @@ class Engine final : public EngineBase {
     return m.str();
   }
 
-  static std::string partner_name(std::int32_t partner) {
-    if (partner >= 0) return "particle " + std::to_string(partner);
-    if (partner >= -4) return std::string(wall_name(static_cast<WallId>(-1 - partner))) + " wall";
-    return "glued particle " + std::to_string(-5 - partner);
-  }
+  static std::string partner_name(std::int32_t partner) { return engine_errors::partner_name(partner); }
 
   // Whether three consecutive cells along x, in one image, are one run (neighbour_axis's
   // cells and images along x).
@@ -1250,13 +1169,15 @@ class Engine final : public EngineBase {
   StressRule rule_;
   std::vector<std::int32_t> redo_;
   double ke_now_ = 0.0, ke_time_ = 0.0;
-  EventKind executing_ = EventKind::none;  // the event being executed (messages only)
   // Collapse guard (diagnostics only: never read by the dynamics).
   std::vector<double> last_collision_, last_interval_;
   std::vector<std::uint32_t> streak_;
   std::array<std::int32_t, 64> recent_{};
   double rate_time_ = 0.0;
   std::uint64_t rate_events_ = 0;
+  // kWindow: the kind of event being executed, for failed_prediction's message (last: it is never
+  // read in the loop).
+  EventKind executing_ = EventKind::none;
 };
 
 }  // namespace shearcell

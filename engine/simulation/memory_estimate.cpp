@@ -41,7 +41,7 @@ void check_memory(const Config& c) {
   if (cells_dominate)
     key = scene.geometry == Geometry::couette && !(scene.height > 2.0 * scene.r_outer)
               ? "cell.r_outer = " + count(c.cell.r_outer)
-              : scene.volume_source;
+              : volume_source(c);
   const MemoryLimit limit = memory_limit();
   const double max_cells = static_cast<double>(std::numeric_limits<std::int32_t>::max());
   if (limit.bytes == 0 || m.bytes <= static_cast<double>(limit.bytes)) {

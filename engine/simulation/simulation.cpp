@@ -137,6 +137,7 @@ Simulation::Simulation(const Config& config) : config_(config) {
   const std::vector<double> d = draw_diameters(config, rng);
   scene_ = make_scene(config, d);
   check_scene(config, scene_, solid_volume(d), kPackingReachCouette);
+  check_packing_reach(scene_, solid_volume(d), volume_source(config));
   EngineState state;
   state.time = config.run.start_time;
   // The glued particles are drawn after the free particles; the packing keeps clear of them
