@@ -394,23 +394,52 @@ std::vector<Particle> make_particles(const std::vector<double>& diameters) {
 
 }  // namespace
 
+double packing_reach(const Scene& s, double height) {
+  if (s.geometry == Geometry::periodic) return kPackingReachPeriodic;
+  const double wall_per_volume = 2.0 / (s.r_outer - s.r_inner) + 2.0 / height;
+  return kPackingReachPeriodic - kPackingReachWallSlope * std::min(wall_per_volume, kPackingReachMaxWallPerVolume);
+}
+
 void check_packing_reach(const Scene& scene, double v_free, const std::string& source) {
   const bool periodic = scene.geometry == Geometry::periodic;
-  const double reach = periodic ? kPackingReachPeriodic : kPackingReachCouette;
+  const auto number = [](double x) {
+    std::ostringstream m;
+    m.precision(3);
+    m << x;
+    return m.str();
+  };
+  const std::string where = periodic ? "in a periodic box" : "in this Couette cell";
+  const std::string how = periodic ? " (measured: docs/config.md, Dense packings)"
+                                    : " (measured, less near walls: docs/config.md, Dense packings)";
+  const double height = periodic ? 0.0 : scene.y_top - scene.y_bottom_start;
   const double fraction = v_free / scene.packing_volume();
-  if (fraction <= reach) return;
-  std::ostringstream m;
-  m.precision(3);
-  m << source << ": infeasible packing: the free particles would fill a volume fraction of " << fraction << " of the "
-    << (periodic ? "box" : scene.y_bottom_start != 0.0 ? "cell above the bottom wall at run.start_time" : "cell")
-    << ", more than the " << reach << " the packing reaches in " << (periodic ? "a periodic box" : "the Couette cell")
-    << " (measured: docs/config.md, Dense packings); lower cell.nu"
-    << (periodic ? " or enlarge cell.box" : " or raise cell.height");
-  throw InputError(m.str());
+  const double reach = packing_reach(scene, height);
+  if (!(fraction <= reach))
+    throw InputError((source.empty() ? "" : source + ": ") +
+                     "infeasible packing: the free particles would fill a volume fraction of " +
+                     number(fraction) + " of the " +
+                     (periodic ? "box" : scene.y_bottom_start != 0.0 ? "cell above the bottom wall at run.start_time"
+                                                                    : "cell") +
+                     ", more than the " + number(reach) + " the packing reaches " + where + how + "; lower cell.nu" +
+                     (periodic ? " or enlarge cell.box" : " or raise cell.height"));
+  if (scene.bottom_mode != BottomMode::oscillating || !(scene.amplitude > 0.0)) return;
+  const double room = scene.height - scene.amplitude;
+  const double in_room = room > scene.d_max ? v_free / (scene.annulus_area() * room) : INFINITY;
+  const double room_reach = room > scene.d_max ? packing_reach(scene, room) : 0.0;
+  if (!(in_room <= room_reach))
+    throw InputError("bottom.amplitude = " + number(scene.amplitude) +
+                     ": at its highest, y = A, the oscillating bottom leaves the particles H - A = " + number(room) +
+                     " <d> of the cell height H = " + number(scene.height) + " <d>" +
+                     (source.empty() ? std::string() : " (from " + source + ")") + ", " +
+                     (room > scene.d_max ? "a volume fraction of " + number(in_room) + ", more than the " +
+                                               number(room_reach) + " the packing reaches there" + how
+                                         : "no room for a particle of particles.d_max = " + number(scene.d_max) +
+                                               " <d>") +
+                     ": lower bottom.amplitude or cell.nu (in <d>)");
 }
 
 std::vector<Particle> random_packing(const Scene& scene, const std::vector<double>& diameters, Rng& rng) {
-  check_packing_reach(scene, solid_volume(diameters), "the packing");
+  check_packing_reach(scene, solid_volume(diameters));
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.relax(rng, spacing);
@@ -422,7 +451,7 @@ std::vector<Particle> random_packing(const Scene& scene, const std::vector<doubl
 std::vector<Particle> initial_particles(const Scene& scene, const std::vector<double>& diameters,
                                         double temperature, Rng& rng,
                                         const std::function<std::vector<Obstacle>(Rng&)>& draw_obstacles) {
-  check_packing_reach(scene, solid_volume(diameters), "the packing");
+  check_packing_reach(scene, solid_volume(diameters));
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.randomise(rng, spacing);
@@ -437,7 +466,7 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
 void relax_positions(const Scene& scene, const std::vector<double>& diameters, std::vector<Vec3>& positions,
                      std::vector<Obstacle> obstacles) {
   if (positions.size() != diameters.size()) throw std::logic_error("relax_positions: one position per diameter");
-  check_packing_reach(scene, solid_volume(diameters), "the packing");
+  check_packing_reach(scene, solid_volume(diameters));
   Packer packer(scene, diameters);
   packer.set_positions(std::move(positions));
   packer.set_obstacles(std::move(obstacles));

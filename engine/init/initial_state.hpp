@@ -40,17 +40,26 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
                                         const std::function<std::vector<Obstacle>(Rng&)>& draw_obstacles);
 
 // The densest packings the packer reaches (the randomised lattice relaxed by FIRE within its
-// 200000 steps), measured in the Couette cell and the periodic box (docs/config.md, Dense
-// packings). Above them it cannot remove the overlaps, and found so only after minutes of
-// relaxation (cell.nu = 0.70 in the default cell: 3.5 minutes); random_packing,
-// initial_particles and relax_positions refuse such a packing before they start (a new run's
-// Simulation asks first, naming the key: volume_source).
-constexpr double kPackingReachCouette = 0.58;
+// 200000 steps), measured (docs/config.md, Dense packings): in the periodic box it packed 0.635
+// and failed at 0.64; walls leave a looser layer, so in the Couette cell it reaches less, the more
+// wall per volume: the default cell (S/V = 0.77 per <d>) packed 0.57 and failed at 0.575, one of
+// four times its height (S/V = 0.57) packed 0.58 and failed at 0.59. packing_reach is the line
+// through the failures, 0.64 - 0.084 <d> S/V, with S/V = 2/(R_o - R_i) + 2/h for a packing height
+// h, taken at most 0.773 per <d> (no cell with more wall was measured: a thinner one is not refused
+// below 0.575, though its packing may fail after minutes, with a progress line).
 constexpr double kPackingReachPeriodic = 0.64;
-// Throws InputError ("infeasible packing: ...") when the free particles' volume solid_volume
-// would fill more of the scene's packing volume than the packer's reach there. `source` names
-// what sets that volume in the message (e.g. "cell.nu = 0.7").
-void check_packing_reach(const Scene& scene, double solid_volume, const std::string& source);
+constexpr double kPackingReachWallSlope = 0.084;      // <d>
+constexpr double kPackingReachMaxWallPerVolume = 0.773;  // per <d>
+double packing_reach(const Scene& scene, double height);
+// Throws InputError ("infeasible packing: ...") when the free particles' volume solid_volume would
+// fill more of the scene's packing volume than packing_reach there, or, for an oscillating bottom,
+// of the room its highest position y = A leaves (a run packed at that phase starts there, and every
+// period the wall comes up to it), or when that room is no higher than particles.d_max. Above the
+// reach the packer cannot remove the overlaps, and found so only after minutes (cell.nu = 0.70 in
+// the default cell: 3.5 minutes). random_packing, initial_particles and relax_positions ask before
+// they start; a new run's Simulation asks first, naming in `source` what sets the volume
+// ("cell.nu = 0.7": volume_source).
+void check_packing_reach(const Scene& scene, double solid_volume, const std::string& source = "");
 
 // Removes the overlaps of spheres of the given diameters at `positions` (in place), kept clear of
 // the obstacles: the deterministic relaxation of initial_particles (no random draws), from these

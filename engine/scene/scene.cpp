@@ -115,7 +115,7 @@ std::string number(double x) {
 
 }  // namespace
 
-void check_scene(const Config& c, const Scene& s, double v_free, double reach) {
+void check_scene(const Config& c, const Scene& s) {
   namespace nr = numerical_range;
   const std::string d_max = number(s.d_max);
   const auto far = [](double extent) {
@@ -150,21 +150,6 @@ void check_scene(const Config& c, const Scene& s, double v_free, double reach) {
     const std::string what = oscillating && s.amplitude > s.y_top ? "bottom.amplitude = " + number(s.amplitude)
                                                                   : height_from;
     throw InputError(what + ": the cell reaches |y| = " + number(extent) + " <d>, " + far(extent));
-  }
-  // At its highest the oscillating bottom squeezes the particles into the cell's height above
-  // y = A; a run packed at that phase starts there, and every period the wall comes up to it.
-  // (A room of at most d_max holds no particle at all.)
-  if (oscillating && s.amplitude > 0.0) {
-    const double room = s.height - s.amplitude;
-    const double fraction = room > s.d_max ? v_free / (s.annulus_area() * room) : INFINITY;
-    if (!(fraction <= reach))
-      throw InputError("bottom.amplitude = " + number(s.amplitude) + ": at its highest, y = A, the oscillating "
-                       "bottom leaves the particles H - A = " + number(room) + " <d> of the cell height H = " +
-                       number(s.height) + " <d> (from " + height_from + "), " +
-                       (room > s.d_max ? "a volume fraction of " + number(fraction) + ", more than the " +
-                                             number(reach) + " the packing reaches in the Couette cell"
-                                       : "no room for a particle of particles.d_max = " + d_max + " <d>") +
-                       " (docs/walls.md, Bottom wall modes): lower bottom.amplitude or cell.nu (in <d>)");
   }
 }
 

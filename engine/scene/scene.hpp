@@ -66,11 +66,9 @@ double expected_solid_volume(const Config& config);
 
 // Refuses (InputError, one line naming the key, its value and the derived value) a scene whose
 // derived quantities the engine cannot hold, before anything is packed: a cell height from cell.nu
-// that leaves no room for a particle (and an oscillating bottom's amplitude); coordinates beyond
-// numerical_range::max_coordinate, where positions no longer resolve 1e-9 <d>; an oscillating
-// bottom that at its highest, y = A, would squeeze the particles above the volume fraction the
-// packing reaches in the cell (kPackingReachCouette, engine/init/initial_state.hpp), where they
-// cannot all fit. solid_volume: the free particles' volume; packing_reach_couette: that fraction.
-void check_scene(const Config& config, const Scene& scene, double solid_volume, double packing_reach_couette);
+// that leaves no room for a particle; coordinates beyond numerical_range::max_coordinate, where
+// positions no longer resolve 1e-9 <d>. (Whether the particles fit, also above an oscillating
+// bottom at its highest, is the packer's check_packing_reach.)
+void check_scene(const Config& config, const Scene& scene);
 
 }  // namespace shearcell

@@ -136,7 +136,7 @@ Simulation::Simulation(const Config& config) : config_(config) {
   Rng rng(config.run.seed);
   const std::vector<double> d = draw_diameters(config, rng);
   scene_ = make_scene(config, d);
-  check_scene(config, scene_, solid_volume(d), kPackingReachCouette);
+  check_scene(config, scene_);
   check_packing_reach(scene_, solid_volume(d), volume_source(config));
   EngineState state;
   state.time = config.run.start_time;
@@ -170,7 +170,7 @@ Simulation::Simulation(const Config& config, EngineState state) : config_(config
   d.reserve(state.particles.size());
   for (const Particle& p : state.particles) d.push_back(2.0 * p.radius);
   scene_ = make_scene(config, d);
-  check_scene(config, scene_, solid_volume(d), kPackingReachCouette);
+  check_scene(config, scene_);
   engine_ = make_engine(scene_, std::move(state));
 }
 
