@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <iomanip>
 #include <iostream>
 #include <limits>
@@ -33,9 +34,12 @@ constexpr long kMaxSteps = 200000;    // the first relaxation's steps
 // A line on stderr while the first relaxation takes long: after 2 s, then every 5 s (a packing near
 // the packer's reach in a small cell can take minutes before it converges or gives up). The second
 // relaxation of a nearly jammed packing (open_gaps) has a budget of seconds and gives up silently.
+// Test hook: SHEARCELL_TEST_PROGRESS_AFTER_S replaces the 2 s.
 class Progress {
  public:
-  Progress(std::size_t n, double fraction, bool on) : n_(n), fraction_(fraction), on_(on) {}
+  Progress(std::size_t n, double fraction, bool on) : n_(n), fraction_(fraction), on_(on) {
+    if (const char* after = std::getenv("SHEARCELL_TEST_PROGRESS_AFTER_S")) next_ = std::atof(after);
+  }
   void step(long step, long max_steps, double overlap) {
     if (!on_ || (step & 63) != 0) return;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
