@@ -325,6 +325,17 @@ TEST(DerivedLimits, ANonFiniteCollisionOutcomeStopsTheRunNamingTheParticle) {
     EXPECT_EQ(non_finite_datasets(e.path()), std::vector<std::string>{}) << e.path();
 }
 
+// A state from elsewhere (init.from, a resumed checkpoint) under an oscillating bottom that leaves it
+// no room at its highest is refused alike.
+TEST(DerivedLimits, AStateUnderAnAmplitudeThatDoesNotFitIsRefused) {
+  EditedState f = edited_state("room", [](CheckpointData&) {});
+  Config c = f.config;
+  c.bottom.mode = BottomMode::oscillating;
+  c.bottom.amplitude = 30.0;
+  EXPECT_NE(error_of<InputError>([&] { Simulation sim(c, f.state); }).find("bottom.amplitude = 30: at its highest"),
+            std::string::npos);
+}
+
 // A state moving faster than the engine's arithmetic holds: at 1e300 <d>/s every contact time of
 // the particle was NaN (the quadratics overflow), so it got no event at all and its infinite
 // energy went into the series and checkpoints. Refused when the engine is built.

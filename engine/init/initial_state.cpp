@@ -398,6 +398,15 @@ std::vector<Particle> make_particles(const std::vector<double>& diameters) {
 
 }  // namespace
 
+namespace {
+std::string number(double x) {
+  std::ostringstream m;
+  m.precision(3);
+  m << x;
+  return m.str();
+}
+}  // namespace
+
 double packing_reach(const Scene& s, double height) {
   if (s.geometry == Geometry::periodic) return kPackingReachPeriodic;
   const double wall_per_volume = 2.0 / (s.r_outer - s.r_inner) + 2.0 / height;
@@ -406,12 +415,6 @@ double packing_reach(const Scene& s, double height) {
 
 void check_packing_reach(const Scene& scene, double v_free, const std::string& source) {
   const bool periodic = scene.geometry == Geometry::periodic;
-  const auto number = [](double x) {
-    std::ostringstream m;
-    m.precision(3);
-    m << x;
-    return m.str();
-  };
   const std::string where = periodic ? "in a periodic box" : "in this Couette cell";
   const std::string how = periodic ? " (measured: docs/config.md, Dense packings)"
                                     : " (measured, less near walls: docs/config.md, Dense packings)";
@@ -426,7 +429,12 @@ void check_packing_reach(const Scene& scene, double v_free, const std::string& s
                                                                     : "cell") +
                      ", more than the " + number(reach) + " the packing reaches " + where + how + "; lower cell.nu" +
                      (periodic ? " or enlarge cell.box" : " or raise cell.height"));
+  check_bottom_room(scene, v_free, source);
+}
+
+void check_bottom_room(const Scene& scene, double v_free, const std::string& source) {
   if (scene.bottom_mode != BottomMode::oscillating || !(scene.amplitude > 0.0)) return;
+  const std::string how = " (measured, less near walls: docs/config.md, Dense packings)";
   const double room = scene.height - scene.amplitude;
   const double in_room = room > scene.d_max ? v_free / (scene.annulus_area() * room) : INFINITY;
   const double room_reach = room > scene.d_max ? packing_reach(scene, room) : 0.0;

@@ -52,14 +52,17 @@ constexpr double kPackingReachWallSlope = 0.084;      // <d>
 constexpr double kPackingReachMaxWallPerVolume = 0.773;  // per <d>
 double packing_reach(const Scene& scene, double height);
 // Throws InputError ("infeasible packing: ...") when the free particles' volume solid_volume would
-// fill more of the scene's packing volume than packing_reach there, or, for an oscillating bottom,
-// of the room its highest position y = A leaves (a run packed at that phase starts there, and every
-// period the wall comes up to it), or when that room is no higher than particles.d_max. Above the
-// reach the packer cannot remove the overlaps, and found so only after minutes (cell.nu = 0.70 in
-// the default cell: 3.5 minutes). random_packing, initial_particles and relax_positions ask before
-// they start; a new run's Simulation asks first, naming in `source` what sets the volume
-// ("cell.nu = 0.7": volume_source).
+// fill more of the scene's packing volume than packing_reach there, and then check_bottom_room.
+// Above the reach the packer cannot remove the overlaps, and found so only after minutes
+// (cell.nu = 0.70 in the default cell: 3.5 minutes). random_packing, initial_particles and
+// relax_positions ask before they start; a new run's Simulation asks first, naming in `source`
+// what sets the volume ("cell.nu = 0.7": volume_source).
 void check_packing_reach(const Scene& scene, double solid_volume, const std::string& source = "");
+// For an oscillating bottom: throws InputError when the room its highest position y = A leaves is
+// no higher than particles.d_max, or the particles would fill more of it than packing_reach there
+// (a run packed at that phase starts there, and every period the wall comes up to it). Also asked
+// for a state from elsewhere (Simulation(config, state)).
+void check_bottom_room(const Scene& scene, double solid_volume, const std::string& source = "");
 
 // Removes the overlaps of spheres of the given diameters at `positions` (in place), kept clear of
 // the obstacles: the deterministic relaxation of initial_particles (no random draws), from these

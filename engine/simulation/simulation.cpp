@@ -171,6 +171,7 @@ Simulation::Simulation(const Config& config, EngineState state) : config_(config
   for (const Particle& p : state.particles) d.push_back(2.0 * p.radius);
   scene_ = make_scene(config, d);
   check_scene(config, scene_);
+  check_bottom_room(scene_, solid_volume(d), volume_source(config));
   engine_ = make_engine(scene_, std::move(state));
 }
 
