@@ -1,7 +1,11 @@
 #include "engine/init/initial_state.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <iomanip>
+#include <iostream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -25,6 +29,37 @@ namespace {
 
 constexpr double kMargin = 1e-6;      // the relaxation's inflation: gaps >= kMargin / 2 afterwards
 constexpr double kOpenMargin = 1e-2;  // the second relaxation's, for a nearly jammed packing
+constexpr long kMaxSteps = 200000;    // the first relaxation's steps
+
+// A line on stderr while the first relaxation takes long: after 2 s, then every 5 s (a packing near
+// the packer's reach in a small cell can take minutes before it converges or gives up). The second
+// relaxation of a nearly jammed packing (open_gaps) has a budget of seconds and gives up silently.
+// Test hook: SHEARCELL_TEST_PROGRESS_AFTER_S replaces the 2 s.
+class Progress {
+ public:
+  Progress(std::size_t n, double fraction, bool on) : n_(n), fraction_(fraction), on_(on) {
+    if (const char* after = std::getenv("SHEARCELL_TEST_PROGRESS_AFTER_S")) next_ = std::atof(after);
+  }
+  void step(long step, long max_steps, double overlap) {
+    if (!on_ || (step & 63) != 0) return;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (elapsed < next_) return;
+    next_ = elapsed + 5.0;
+    std::ostringstream m;
+    m.precision(3);
+    m << "shearcell: packing " << n_ << " particles at a volume fraction of " << fraction_ << ": relaxation step "
+      << step << " of at most " << max_steps << ", largest overlap " << overlap << " <d> (" << std::fixed
+      << std::setprecision(0) << elapsed << " s)\n";
+    std::cerr << m.str();
+  }
+
+ private:
+  std::size_t n_;
+  double fraction_;
+  bool on_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  double next_ = 2.0;
+};
 
 // Randomised lattice sites relaxed to zero overlap (FIRE) in the scene's container.
 class Packer {
@@ -121,7 +156,8 @@ class Packer {
   // Relaxes the spheres inflated by 1 + margin until their overlaps are below half the margin;
   // returns the steps taken, or after max_steps throws InputError (fail) or returns -1 with the
   // positions wherever the relaxation got to.
-  long minimise(double margin = kMargin, long max_steps = 200000, bool fail = true) {
+  long minimise(double margin = kMargin, long max_steps = kMaxSteps, bool fail = true) {
+    Progress progress(n_, target_fraction(), fail);
     const double inflate = 1.0 + margin;
     const double accept = 0.5 * margin * 2.0 * *std::min_element(radius_.begin(), radius_.end());
     std::vector<Vec3> vel(n_, Vec3::Zero()), force(n_);
@@ -134,6 +170,7 @@ class Packer {
       // Done when the inflated spheres overlap by less than half the margin: the true spheres
       // are then apart by at least half the margin (forces of 1e-16 cannot resolve the rest).
       if (overlap <= accept) return step;
+      progress.step(step, max_steps, overlap);
       double power = 0.0, v2 = 0.0, f2 = 0.0;
       for (std::size_t i = 0; i < n_; ++i) {
         power += force[i].dot(vel[i]);
@@ -361,7 +398,60 @@ std::vector<Particle> make_particles(const std::vector<double>& diameters) {
 
 }  // namespace
 
+namespace {
+std::string number(double x) {
+  std::ostringstream m;
+  m.precision(3);
+  m << x;
+  return m.str();
+}
+}  // namespace
+
+double packing_reach(const Scene& s, double height) {
+  if (s.geometry == Geometry::periodic) return kPackingReachPeriodic;
+  const double wall_per_volume = 2.0 / (s.r_outer - s.r_inner) + 2.0 / height;
+  return kPackingReachPeriodic - kPackingReachWallSlope * std::min(wall_per_volume, kPackingReachMaxWallPerVolume);
+}
+
+void check_packing_reach(const Scene& scene, double v_free, const std::string& source) {
+  const bool periodic = scene.geometry == Geometry::periodic;
+  const std::string where = periodic ? "in a periodic box" : "in this Couette cell";
+  const std::string how = periodic ? " (measured: docs/config.md, Dense packings)"
+                                    : " (measured, less near walls: docs/config.md, Dense packings)";
+  const double height = periodic ? 0.0 : scene.y_top - scene.y_bottom_start;
+  const double fraction = v_free / scene.packing_volume();
+  const double reach = packing_reach(scene, height);
+  if (!(fraction <= reach))
+    throw InputError((source.empty() ? "" : source + ": ") +
+                     "infeasible packing: the free particles would fill a volume fraction of " +
+                     number(fraction) + " of the " +
+                     (periodic ? "box" : scene.y_bottom_start != 0.0 ? "cell above the bottom wall at run.start_time"
+                                                                    : "cell") +
+                     ", more than the " + number(reach) + " the packing reaches " + where + how + "; lower cell.nu" +
+                     (periodic ? " or enlarge cell.box" : " or raise cell.height"));
+  check_bottom_room(scene, v_free, source);
+}
+
+void check_bottom_room(const Scene& scene, double v_free, const std::string& source) {
+  if (scene.bottom_mode != BottomMode::oscillating || !(scene.amplitude > 0.0)) return;
+  const std::string how = " (measured, less near walls: docs/config.md, Dense packings)";
+  const double room = scene.height - scene.amplitude;
+  const double in_room = room > scene.d_max ? v_free / (scene.annulus_area() * room) : INFINITY;
+  const double room_reach = room > scene.d_max ? packing_reach(scene, room) : 0.0;
+  if (!(in_room <= room_reach))
+    throw InputError("bottom.amplitude = " + number(scene.amplitude) +
+                     ": at its highest, y = A, the oscillating bottom leaves the particles H - A = " + number(room) +
+                     " <d> of the cell height H = " + number(scene.height) + " <d>" +
+                     (source.empty() ? std::string() : " (from " + source + ")") + ", " +
+                     (room > scene.d_max ? "a volume fraction of " + number(in_room) + ", more than the " +
+                                               number(room_reach) + " the packing reaches there" + how
+                                         : "no room for a particle of particles.d_max = " + number(scene.d_max) +
+                                               " <d>") +
+                     ": lower bottom.amplitude or cell.nu (in <d>)");
+}
+
 std::vector<Particle> random_packing(const Scene& scene, const std::vector<double>& diameters, Rng& rng) {
+  check_packing_reach(scene, solid_volume(diameters));
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.relax(rng, spacing);
@@ -373,6 +463,7 @@ std::vector<Particle> random_packing(const Scene& scene, const std::vector<doubl
 std::vector<Particle> initial_particles(const Scene& scene, const std::vector<double>& diameters,
                                         double temperature, Rng& rng,
                                         const std::function<std::vector<Obstacle>(Rng&)>& draw_obstacles) {
+  check_packing_reach(scene, solid_volume(diameters));
   Packer packer(scene, diameters);
   const double spacing = packer.place_on_lattice(rng);
   packer.randomise(rng, spacing);
@@ -387,6 +478,7 @@ std::vector<Particle> initial_particles(const Scene& scene, const std::vector<do
 void relax_positions(const Scene& scene, const std::vector<double>& diameters, std::vector<Vec3>& positions,
                      std::vector<Obstacle> obstacles) {
   if (positions.size() != diameters.size()) throw std::logic_error("relax_positions: one position per diameter");
+  check_packing_reach(scene, solid_volume(diameters));
   Packer packer(scene, diameters);
   packer.set_positions(std::move(positions));
   packer.set_obstacles(std::move(obstacles));

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
+#include "engine/core/error.hpp"
+#include "engine/core/numerical_range.hpp"
 #include "engine/core/units.hpp"
 #include "engine/dynamics/contact_functions.hpp"
 
@@ -34,10 +38,32 @@ double Scene::bottom_at(double t) const {
 }
 
 Scene make_scene(const Config& c, const std::vector<double>& diameters) {
+  return make_scene(c, solid_volume(diameters));
+}
+
+std::string volume_source(const Config& c) {
+  const auto shown = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", x);
+    return std::string(buf);
+  };
+  if (c.cell.geometry == Geometry::periodic && c.cell.box[0] > 0.0)
+    return "cell.box = " + shown(c.cell.box[0]) + "," + shown(c.cell.box[1]) + "," + shown(c.cell.box[2]);
+  if (c.cell.geometry == Geometry::couette && c.cell.height > 0.0) return "cell.height = " + shown(c.cell.height);
+  return "cell.nu = " + shown(c.cell.nu);
+}
+
+double expected_solid_volume(const Config& c) {
+  const double a = c.particles.d_min, b = c.particles.d_max;
+  // <d^3> of the uniform distribution on [a, b]: (b^4 - a^4) / (4 (b - a)) = (a + b)(a^2 + b^2) / 4.
+  const double d3 = a == b ? a * a * a : (a + b) * (a * a + b * b) / 4.0;
+  return static_cast<double>(c.particles.n) * units::pi / 6.0 * d3;
+}
+
+Scene make_scene(const Config& c, double v_free) {
   Scene s;
   s.geometry = c.cell.geometry;
   s.d_max = c.particles.d_max;
-  const double v_free = solid_volume(diameters);
   if (c.cell.geometry == Geometry::periodic) {
     if (c.cell.box[0] > 0.0) {
       s.box = Vec3(c.cell.box[0], c.cell.box[1], c.cell.box[2]);
@@ -73,6 +99,58 @@ Scene make_scene(const Config& c, const std::vector<double>& diameters) {
   s.outer_law = ContactLaw(c.outer);
   s.tc = c.run.tc;
   return s;
+}
+
+}  // namespace shearcell
+
+namespace shearcell {
+
+namespace {
+
+std::string number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+}  // namespace
+
+void check_scene(const Config& c, const Scene& s) {
+  namespace nr = numerical_range;
+  const std::string d_max = number(s.d_max);
+  const auto far = [](double extent) {
+    return "where positions resolve only to ulp(x) = " + number(nr::ulp(extent)) +
+           " <d>, more than the 1e-9 <d> contacts are kept to: coordinates must stay below 2^23 = 8388608 <d> "
+           "(docs/reliability.md, section 5)";
+  };
+  if (s.geometry == Geometry::periodic) {
+    for (int a = 0; a < 3; ++a)
+      if (!(s.box[a] < nr::max_coordinate)) {
+        throw InputError(volume_source(c) + ": gives a periodic box side of " + number(s.box[a]) + " <d>, " +
+                         far(s.box[a]));
+      }
+    return;
+  }
+  // The height from cell.nu (a given cell.height is checked with the configuration).
+  const bool oscillating = s.bottom_mode == BottomMode::oscillating;
+  const std::string height_from = volume_source(c);
+  if (!(c.cell.height > 0.0) && !(std::isfinite(s.height) && s.height > s.d_max))
+    throw InputError(height_from + ": gives a cell height H = V_free / (nu pi (R_o^2 - R_i^2)) = " +
+                     number(s.height) + " <d> (" + std::to_string(c.particles.n) + " particles, R_i = " +
+                     number(s.r_inner) + ", R_o = " + number(s.r_outer) + "): must be > particles.d_max = " + d_max +
+                     " <d>");
+  // The grid reaches d_max beyond the walls, and below the rest position to the oscillation's
+  // trough or, for the stress-controlled wall, a whole height.
+  if (!(s.r_outer + s.d_max < nr::max_coordinate))
+    throw InputError("cell.r_outer = " + number(s.r_outer) + ": the cell reaches |x| = " +
+                     number(s.r_outer + s.d_max) + " <d>, " + far(s.r_outer + s.d_max) + " (in <d>)");
+  const double depth = s.bottom_mode == BottomMode::stress ? s.height : s.amplitude;
+  if (!(s.y_top + s.d_max < nr::max_coordinate && depth + s.d_max < nr::max_coordinate)) {
+    const double extent = std::max(s.y_top, depth) + s.d_max;
+    const std::string what = oscillating && s.amplitude > s.y_top ? "bottom.amplitude = " + number(s.amplitude)
+                                                                  : height_from;
+    throw InputError(what + ": the cell reaches |y| = " + number(extent) + " <d>, " + far(extent));
+  }
 }
 
 }  // namespace shearcell

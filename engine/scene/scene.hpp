@@ -2,6 +2,7 @@
 // The physical scene a configuration describes: geometry, wall motion and the contact laws of
 // every kind of surface. Built once from the Config; the engine reads it, never changes it.
 #include <array>
+#include <string>
 #include <vector>
 
 #include "engine/collision/contact_law.hpp"
@@ -54,5 +55,20 @@ double solid_volume(const std::vector<double>& diameters);
 // The scene for a configuration and the drawn diameters (the cell height comes from nu unless
 // cell.height is given; the periodic cube from nu unless cell.box is given).
 Scene make_scene(const Config& config, const std::vector<double>& diameters);
+// The same for a given volume of the free particles.
+Scene make_scene(const Config& config, double solid_volume);
+// What sets a scene's packing volume, for messages: "cell.nu = 0.4", "cell.height = 12",
+// "cell.box = 8,8,8".
+std::string volume_source(const Config& config);
+// The volume N (pi/6) <d^3> that particles.n diameters uniform in [d_min, d_max] fill on average:
+// the scene a configuration gives before its diameters are drawn (the memory estimate).
+double expected_solid_volume(const Config& config);
+
+// Refuses (InputError, one line naming the key, its value and the derived value) a scene whose
+// derived quantities the engine cannot hold, before anything is packed: a cell height from cell.nu
+// that leaves no room for a particle; coordinates beyond numerical_range::max_coordinate, where
+// positions no longer resolve 1e-9 <d>. (Whether the particles fit, also above an oscillating
+// bottom at its highest, is the packer's check_packing_reach.)
+void check_scene(const Config& config, const Scene& scene);
 
 }  // namespace shearcell

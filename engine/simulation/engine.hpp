@@ -19,6 +19,7 @@
 
 #include "engine/collision/collision_rule.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/numerical_range.hpp"
 #include "engine/core/prefetch.hpp"
 #include "engine/dynamics/free_flight.hpp"
 #include "engine/dynamics/pair_scan.hpp"
@@ -27,6 +28,7 @@
 #include "engine/scheduler/calendar_queue.hpp"
 #include "engine/scheduler/neighbour_lists.hpp"
 #include "engine/simulation/engine_base.hpp"
+#include "engine/simulation/engine_errors.hpp"
 #include "engine/walls/cylinder_wall.hpp"
 #include "engine/walls/glued_particles.hpp"
 #include "engine/walls/oscillating_wall.hpp"
@@ -129,6 +131,21 @@ class Engine final : public EngineBase {
       if constexpr (Glued)
         glued_ = GluedSpheres(glued, scene.top_omega, scene.y_top, scene.r_inner, 0.5 * scene.d_max,
                               scene.root_tolerance);
+    }
+    // A state from elsewhere (init.from, a checkpoint with a valid checksum) may hold speeds no
+    // configuration allows: the engine's squares of them would overflow (docs/reliability.md §5).
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+      const Particle& p = particles[i];
+      const double speed = std::max(std::hypot(p.v.x(), p.v.y(), p.v.z()),
+                                    p.radius * std::hypot(p.w.x(), p.w.y(), p.w.z()));
+      if (!(speed <= numerical_range::max_speed)) {
+        std::ostringstream msg;
+        msg.precision(3);
+        msg << "state: particle " << i << " moves at " << speed
+            << " <d>/s (its velocity, or its spin times its radius), more than the 1e+100 <d>/s the engine's "
+               "arithmetic holds (docs/reliability.md, section 5)";
+        throw FileError(msg.str());
+      }
     }
     if (Periodic && particles.size() >= (std::size_t{1} << (32 - kImageBits)))
       throw InputError("particles.n = " + std::to_string(particles.size()) + ": a periodic box holds at most " +
@@ -294,11 +311,24 @@ class Engine final : public EngineBase {
   }
   // The walls' and glued spheres' earliest contact with the stored state a of particle i, whose
   // flight window is [t_in, t_out].
+  // A root search that meets numbers it cannot work with stops the run naming the particle.
   void predict_surfaces(const Particle& a, std::int32_t i, double t_in, double t_out, Event& best) const {
     consider(best, Event{top_.predict(a), EventKind::wall, i, static_cast<int>(WallId::top), 0});
-    consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
+    if constexpr (kWindow) {
+      try {
+        predict_searched(a, i, t_in, t_out, best);
+      } catch (const RootSearchError& e) {
+        engine_errors::failed_prediction(i, a, time, totals.events, executing_, e.what(), scene_);
+      }
+    } else {
+      consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
+    }
     consider(best, Event{inner_.predict(a), EventKind::wall, i, static_cast<int>(WallId::inner), 0});
     consider(best, Event{outer_.predict(a), EventKind::wall, i, static_cast<int>(WallId::outer), 0});
+  }
+  // The contacts found by root searches: an oscillating bottom, glued spheres.
+  void predict_searched(const Particle& a, std::int32_t i, double t_in, double t_out, Event& best) const {
+    consider(best, Event{bottom_.predict(a, t_in, t_out), EventKind::wall, i, static_cast<int>(WallId::bottom), 0});
     if constexpr (Glued) {
       const GluedPrediction g = glued_.predict(a, t_in, t_out, time);
       if (g.index >= 0) consider(best, Event{g.t, EventKind::glued, i, g.index, 0});
@@ -341,11 +371,14 @@ class Engine final : public EngineBase {
     // zero relative velocity is no approach, so the kernel never returns it.
     const PairHit hit = scan_pairs<Periodic>(ps, a, PairCandidates{out, n_cand, {box_[0], box_[1], box_[2]}});
     if (hit.partner >= 0) consider(best, Event{hit.t, EventKind::pair, i, hit.partner, ps[hit.partner].counter});
+    if (best.kind == EventKind::none) [[unlikely]]
+      check_some_event(i);
     queue_.set(i, best);
   }
 
   void process(const Event& ev) {
     const Event e = ev;  // the queue slot is overwritten below
+    if constexpr (kWindow) executing_ = e.kind;  // for failed_prediction's message
     if constexpr (Shells) {
       // A large box: what the predictions after this event read first, requested together.
       if (gather_) {
@@ -418,12 +451,20 @@ class Engine final : public EngineBase {
     Vec3 j1;
     if constexpr (Smooth) {
       j1 = collide_pair_elastic_smooth(a, b, n);
+      // The velocities change by finite amounts exactly when the impulse is finite.
+      if (!finite(j1.sum())) [[unlikely]]
+        engine_errors::non_finite_collision(i, a, j, &b, t, totals.events, j1, scene_);
     } else {
       const bool tc = scene_.tc > 0.0 && (t - a.t_collision < scene_.tc || t - b.t_collision < scene_.tc);
       const CollisionResult r = collide_pair(a, b, n, scene_.particle_law, tc);
       j1 = r.impulse;
+      const double ke_after = 0.5 * (a.mass * a.v.squaredNorm() + b.mass * b.v.squaredNorm());
+      // Velocities (their squares in ke_after; the impulse is finite with them), spins and the
+      // dissipated energy finite: nothing non-finite is booked or predicted from.
+      if (!finite(ke_after + r.dissipated + (a.w + b.w).sum())) [[unlikely]]
+        engine_errors::non_finite_collision(i, a, j, &b, t, totals.events, j1, scene_);
       totals.dissipated_pp += r.dissipated;
-      ke_now_ += 0.5 * (a.mass * a.v.squaredNorm() + b.mass * b.v.squaredNorm()) - ke_before;
+      ke_now_ += ke_after - ke_before;
     }
     totals.virial += dr.dot(j1);
     a.t_collision = b.t_collision = t;
@@ -436,13 +477,18 @@ class Engine final : public EngineBase {
 
   // Particle i against an infinitely massive surface: the collision rule, the bookkeeping of
   // energy and angular impulse (about the cell axis, at the contact point), the TC model.
-  CollisionResult hit_surface(Particle& p, const SurfaceContact& c, const ContactLaw& law, double t,
-                              double* work, double* dissipated, double* torque) {
+  // `i`: p's id; `partner`: what it hits, coded as guard_collision's (for messages).
+  CollisionResult hit_surface(std::int32_t i, std::int32_t partner, Particle& p, const SurfaceContact& c,
+                              const ContactLaw& law, double t, double* work, double* dissipated, double* torque) {
     const double e_before = 0.5 * (p.mass * p.v.squaredNorm() + p.inertia * p.w.squaredNorm());
     const double ke_before = 0.5 * p.mass * p.v.squaredNorm();
     const bool tc = scene_.tc > 0.0 && t - p.t_collision < scene_.tc;
     const CollisionResult r = collide_with_surface(p, c.normal, c.velocity, law, tc);
     const double e_after = 0.5 * (p.mass * p.v.squaredNorm() + p.inertia * p.w.squaredNorm());
+    // Velocity and spin (their squares in e_after; the impulse is finite with the velocity) and the
+    // dissipated energy finite, before anything is booked or logged.
+    if (!finite(e_after + r.dissipated)) [[unlikely]]
+      engine_errors::non_finite_collision(i, p, partner, nullptr, t, totals.events, r.impulse, scene_);
     if constexpr (!Smooth) {
       totals.ke_integral += ke_now_ * (t - ke_time_);
       ke_time_ = t;
@@ -477,7 +523,7 @@ class Engine final : public EngineBase {
       case WallId::outer: c = outer_.contact(p); law = &scene_.outer_law; break;
     }
     const CollisionResult r =
-        hit_surface(p, c, *law, t, &totals.work[w], &totals.dissipated_wall[w], &totals.torque[w]);
+        hit_surface(i, -1 - w, p, c, *law, t, &totals.work[w], &totals.dissipated_wall[w], &totals.torque[w]);
     ++totals.wall_collisions[w];
     if constexpr (kStress)
       if (wall == WallId::bottom) controller.impulse += r.impulse.y();
@@ -503,7 +549,7 @@ class Engine final : public EngineBase {
     const Vec3 n = (p.r - centre).normalized();
     const Vec3 point = centre + s.radius * n;
     const SurfaceContact c{n, point, rotating_surface_velocity(omega, point)};
-    const CollisionResult r = hit_surface(p, c, scene_.particle_law, t, &totals.work_glued,
+    const CollisionResult r = hit_surface(i, -5 - g, p, c, scene_.particle_law, t, &totals.work_glued,
                                           &totals.dissipated_glued, &totals.torque_glued);
     ++totals.glued_collisions;
     constexpr int w = static_cast<int>(WallId::top);
@@ -887,6 +933,8 @@ class Engine final : public EngineBase {
     // subtracts 0 * 0 = +0.0 from each separation, which leaves it as it is, bit for bit.
     const PairHit hit = scan_pairs<true>(ps, a, PairCandidates{list, n, {box_[0], box_[1], box_[2]}});
     if (hit.partner >= 0) consider(best, Event{hit.t, EventKind::pair, i, hit.partner, ps[hit.partner].counter});
+    if (best.kind == EventKind::none) [[unlikely]]
+      check_some_event(i);
     queue_.set(i, best);
   }
 
@@ -963,6 +1011,25 @@ class Engine final : public EngineBase {
     for (std::int32_t j : redo_) predict(j);
   }
 
+  // ---- numbers out of the doubles' range (docs/walls.md) ---------------------------------
+
+  // x - x is +0 for a finite x and NaN otherwise (no -ffinite-math-only: never folded). A sum of
+  // numbers is finite exactly when each is: the speeds stay below 1e100 <d>/s, so no sum of finite
+  // ones overflows.
+  static bool finite(double x) { return x - x == 0.0; }
+
+  // A particle moving faster than 1e-100 <d>/s always has an event (a cell crossing, a wrap, a shell
+  // exit, a wall of the closed cell), unless its predictions were not numbers (a contact time of NaN
+  // loses every comparison, so it is never chosen) -- except under a stress-controlled bottom,
+  // whose contacts are bounded by the controller interval: a particle falling straight down
+  // towards it may have none until the next step.
+  __attribute__((cold, noinline)) void check_some_event(std::int32_t i) const {
+    if constexpr (!kStress) {
+      const Particle& p = particles[static_cast<std::size_t>(i)];
+      if (!(p.v.squaredNorm() <= 1e-200)) engine_errors::no_event(i, p, time, totals.events, scene_);
+    }
+  }
+
   // ---- inelastic-collapse guard (docs/walls.md) --------------------------------------------
 
   // A particle whose successive collisions (with any partner: particle, wall or glued sphere)
@@ -1029,11 +1096,7 @@ class Engine final : public EngineBase {
     return m.str();
   }
 
-  static std::string partner_name(std::int32_t partner) {
-    if (partner >= 0) return "particle " + std::to_string(partner);
-    if (partner >= -4) return std::string(wall_name(static_cast<WallId>(-1 - partner))) + " wall";
-    return "glued particle " + std::to_string(-5 - partner);
-  }
+  static std::string partner_name(std::int32_t partner) { return engine_errors::partner_name(partner); }
 
   // Whether three consecutive cells along x, in one image, are one run (neighbour_axis's
   // cells and images along x).
@@ -1112,6 +1175,9 @@ class Engine final : public EngineBase {
   std::array<std::int32_t, 64> recent_{};
   double rate_time_ = 0.0;
   std::uint64_t rate_events_ = 0;
+  // kWindow: the kind of event being executed, for failed_prediction's message (last: it is never
+  // read in the loop).
+  EventKind executing_ = EventKind::none;
 };
 
 }  // namespace shearcell
