@@ -11,8 +11,9 @@ in the default cell, 0.02 s) unless the key under test is one of them. Each run 
 
 A case fails on exit status 1 (internal error) or 4, a death by a signal, no answer to SIGTERM, an
 exit 2 without a message, or an exit 0, 3 or 75 with a non-finite number in any float dataset or
-attribute of run.h5 or of the newest checkpoint. The one NaN docs/run-file.md documents is allowed:
-/profiles/y_nu of a bin that never had volume inside the cell (its upper edge at or below the
+attribute of run.h5 or of the newest checkpoint. The NaNs docs/run-file.md documents are allowed:
+the scaled velocity /profiles/*_vtheta_scaled when Omega_top = 0, and /profiles/y_nu of a bin
+that never had volume inside the cell (its upper edge at or below the
 bottom wall's highest position: A for an oscillating bottom, the highest /controller/yb of a
 stress-controlled one). Prints a summary (cases, exit statuses, failures) and exits 1 on any failure.
 
@@ -142,6 +143,8 @@ def finite_problems(path, allow_nan_y_bins_above=None):
                 edges = f["profiles/y_edges"][()]
                 documented = np.isnan(data) & (edges[1:][None, :] <= allow_nan_y_bins_above + 1e-9)
                 bad &= ~documented
+            if n in ("profiles/y_vtheta_scaled", "profiles/r_vtheta_scaled") and f.attrs.get("top_omega") == 0:
+                bad &= ~np.isnan(data)  # v_theta / (Omega_top rho) is NaN when Omega_top = 0
             if bad.any():
                 where = np.argwhere(bad)[0]
                 problems.append("%s: /%s has %d non-finite values (first at %s: %r)" %

@@ -5,7 +5,7 @@
 // stack, no "terminate called", no sanitizer report), nothing on stdout, no output left behind
 // (no FILE, no FILE.tmp, no run.h5) and the input files unchanged.
 //
-// The same rows make the "Bad input" table of docs/reliability.md, with the programs' actual
+// The same rows make the tables of docs/bad-input.md, with the programs' actual
 // messages. To regenerate it: SHEARCELL_UPDATE_DOCS=1 test_bad_input --gtest_filter=BadInputDocs.*
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -596,7 +596,7 @@ class BadInput : public ::testing::Test {
     EXPECT_TRUE(fixture_state() == before) << "a bad call changed an input file";
   }
 
-  // The Markdown tables of docs/reliability.md, from the programs' actual answers.
+  // The Markdown tables of docs/bad-input.md, from the programs' actual answers.
   static std::string markdown_table() {
     const std::vector<Row> rows = all_rows();
     std::vector<std::string> commands;  // one table each, in the order of their first row
@@ -627,10 +627,10 @@ class BadInput : public ::testing::Test {
 
 class BadInputDocs : public BadInput {};
 
-// docs/reliability.md carries the generated tables between two markers. To regenerate them after
+// docs/bad-input.md carries the generated tables between two markers. To regenerate them after
 // changing a row or a message: SHEARCELL_UPDATE_DOCS=1 test_bad_input --gtest_filter=BadInputDocs.*
 TEST_F(BadInputDocs, TableMatchesPrograms) {
-  const fs::path doc = fs::path(SHEARCELL_SOURCE_DIR) / "docs" / "reliability.md";
+  const fs::path doc = fs::path(SHEARCELL_SOURCE_DIR) / "docs" / "bad-input.md";
   const std::string s = slurp(doc);
   ASSERT_FALSE(s.empty()) << "cannot read " << doc;
   const std::string begin = "<!-- bad-input:begin -->\n", end = "<!-- bad-input:end -->";

@@ -165,7 +165,7 @@ class Run {
     if (tty || config_.run.checkpoint_wall > 0.0) {
       // Every second, or a quarter of a shorter wall-clock checkpoint interval (at least 50 ms).
       const double wall = config_.run.checkpoint_wall > 0.0 ? config_.run.checkpoint_wall : 1.0;
-      ticker = std::make_unique<Ticker>(std::clamp(static_cast<int>(wall / 4.0 / 0.05), 1, 20));
+      ticker = std::make_unique<Ticker>(static_cast<int>(std::clamp(wall / 4.0 / 0.05, 1.0, 20.0)));  // clamped first: wall may be 1e308
     }
     while (true) {
       const double segment_end = std::min(t_end, next_ckpt);
