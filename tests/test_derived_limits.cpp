@@ -344,8 +344,14 @@ TEST(DerivedLimits, AStateFasterThanTheDoublesHoldIsRefused) {
     d.f64.at("particles.v")[3 * 7] = 1e300;
     d.f64.at("particles.v")[3 * 7 + 2] = 1e300;
   });
-  const std::string m = error_of<FileError>([&] { Simulation sim(f.config, f.state); });
+  const std::string m = error_of<StateError>([&] { Simulation sim(f.config, f.state); });
   EXPECT_NE(m.find("state: particle 7 moves at 1.41e+300 <d>/s"), std::string::npos) << m;
+  // Resumed, the program names the checkpoint it read the state from (exit status 4, one line).
+  const auto r = run_command("SHEARCELL_NO_FSYNC=1 " + shearcell_bin() + " resume " + f.run.string() + " --until 2");
+  EXPECT_EQ(r.status, 4) << r.output;
+  EXPECT_EQ(lines(r.output), 1) << r.output;
+  EXPECT_NE(r.output.find("checkpoints/ckpt-"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(": state: particle 7 moves at 1.41e+300 <d>/s"), std::string::npos) << r.output;
 }
 
 // A root search that meets a bound beyond the doubles (omega^2 R_g of a top wall at 1e308 rad/s) was

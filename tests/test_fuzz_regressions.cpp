@@ -115,7 +115,7 @@ TEST(FuzzRegressions, CheckpointWithACellOutsideTheGridIsRefused) {
   d.i64.at("particles.cell")[2] = 123456789;
   const fs::path path = test_dir() / "cell.h5";
   write_checkpoint_file(path, d);
-  const std::string m = error_of<FileError>([&] { resume_from(path); });
+  const std::string m = error_of<StateError>([&] { resume_from(path); });
   EXPECT_NE(m.find("particle 2 is in cell 123456789, outside the grid"), std::string::npos) << m;
 }
 
@@ -236,7 +236,7 @@ TEST(FuzzRegressions, AGluedSphereLargerThanTheConfigurationDrawsIsRefused) {
     d.f64["glued"][3] = radius;
     const fs::path path = test_dir() / "ckpt.h5";
     write_checkpoint_file(path, d);
-    const std::string m = error_of<FileError>([&] { resume_from(path); });
+    const std::string m = error_of<StateError>([&] { resume_from(path); });
     EXPECT_NE(m.find("state: glued particle 0 has radius"), std::string::npos) << m;
     EXPECT_NE(m.find("particles.d_max/2 = 0.5"), std::string::npos) << m;
   }

@@ -1,5 +1,5 @@
 // The periodic engine's two neighbour schemes, cell lists and neighbour shells
-// (engine/simulation/engine.hpp), give the same trajectory bit for bit: both find the earliest
+// (engine/simulation/neighbours_*.hpp), give the same trajectory bit for bit: both find the earliest
 // canonical pair contact among every possible partner, and both wrap the stored positions at the
 // same faces. The cell engine is itself checked against the brute-force all-pairs prediction
 // (test_engine_periodic.cpp), so this compares the shells with that reference, collision by
@@ -19,7 +19,7 @@
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/neighbour_lists.hpp"
-#include "engine/simulation/engine.hpp"
+#include "engine/simulation/neighbours_shells.hpp"
 #include "engine/simulation/simulation.hpp"
 
 namespace shearcell {

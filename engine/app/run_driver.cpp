@@ -334,6 +334,16 @@ void warn_if_nearly_jammed(const Simulation& sim) {
   std::cerr << m.str();
 }
 
+// The simulation continuing `state`, read from `source`: a state the engine refuses (StateError)
+// is a fault of that file (FileError, exit status 4), named.
+Simulation simulation_from(const Config& config, EngineState state, const std::string& source) {
+  try {
+    return Simulation(config, std::move(state));
+  } catch (const StateError& e) {
+    throw FileError(source + ": " + e.what());
+  }
+}
+
 // A new run's simulation: packed from the seed, or from another run's state (init.from), whose
 // configuration then names the file read (what the run file records).
 Simulation new_simulation(Config& config) {
@@ -344,7 +354,7 @@ Simulation new_simulation(Config& config) {
   }
   StateFromRun start = state_from_run(config);
   config = start.config;
-  Simulation sim(config, std::move(start.state));
+  Simulation sim = simulation_from(config, std::move(start.state), config.init.from);
   warn_if_nearly_jammed(sim);
   return sim;
 }
@@ -495,7 +505,7 @@ int resume_run(const RunOptions& o) {
     std::vector<double>().swap(loaded->data.f64[name]);
   std::vector<std::uint64_t>().swap(loaded->data.u64["particles.counter"]);
   std::vector<std::int64_t>().swap(loaded->data.i64["particles.cell"]);
-  Simulation sim(config, std::move(state));
+  Simulation sim = simulation_from(config, std::move(state), loaded->entry.path.string());
   std::optional<RunFileWriter> writer;
   try {
     writer.emplace(RunFileWriter::open_append(file));

@@ -20,4 +20,11 @@ struct FileError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A state to continue from that no run could have produced (a particle outside the engine's grid,
+// a glued sphere larger than any the configuration draws): the engine refuses it; whoever read it
+// from a file names the file (a FileError, exit status 4).
+struct StateError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 }  // namespace shearcell

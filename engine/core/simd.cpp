@@ -7,9 +7,7 @@
 
 namespace shearcell {
 
-namespace {
-
-Simd initial() {
+Simd simd_detail::initial() {
   for (const char* var : {"SHEARCELL_SIMD", "SHEARCELL_PAIR_KERNEL"}) {
     const char* env = std::getenv(var);
     if (!env || !*env) continue;
@@ -26,12 +24,7 @@ Simd initial() {
   return cpu_has(Simd::avx2) ? Simd::avx2 : Simd::scalar;
 }
 
-Simd& in_use() {
-  static Simd s = initial();
-  return s;
-}
 
-}  // namespace
 
 bool cpu_has(Simd choice) {
   switch (choice) {
@@ -47,11 +40,9 @@ bool cpu_has(Simd choice) {
   return false;
 }
 
-Simd simd() { return in_use(); }
-
 void set_simd(Simd choice) {
   if (!cpu_has(choice)) throw InputError("vector instructions " + std::string(simd_name(choice)) + ": this CPU lacks them");
-  in_use() = choice;
+  simd_detail::choice() = choice;
 }
 
 std::string_view simd_name(Simd choice) {

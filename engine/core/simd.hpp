@@ -11,9 +11,17 @@ namespace shearcell {
 
 enum class Simd { scalar, avx2, avx512 };
 
+namespace simd_detail {
+Simd initial();  // from the CPU and the environment (simd.cpp)
+// The process's choice, made on the first call; inline, so a kernel's dispatch costs a load.
+inline Simd& choice() {
+  static Simd s = initial();
+  return s;
+}
+}  // namespace simd_detail
 // The instructions in use; an unknown name in the environment, or one the CPU lacks, throws
-// InputError on the first call rather than falling back silently.
-Simd simd();
+// InputError on the first call rather than falling back silently. Inline: kernels ask per call.
+inline Simd simd() { return simd_detail::choice(); }
 // For the rest of the process (tests compare whole runs with each); InputError if the CPU lacks it.
 void set_simd(Simd choice);
 bool cpu_has(Simd choice);

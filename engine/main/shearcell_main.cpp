@@ -161,6 +161,8 @@ int main(int argc, char** argv) {
     return print_error(std::string("simulation stopped: ") + e.what(), 3);
   } catch (const FileError& e) {
     return print_error(e.what(), 4);
+  } catch (const StateError& e) {  // a state read from a file that no run could have produced
+    return print_error(e.what(), 4);
   } catch (const std::exception& e) {
     return print_error(std::string("internal error: ") + e.what(), 1);
   }

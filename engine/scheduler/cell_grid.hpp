@@ -66,7 +66,7 @@ class CellGrid {
   // q[0..n), and for each the periodic image in box lengths (-1, 0, +1) to add to the position of
   // a particle there. On a periodic axis (>= 3 cells) the three are distinct, so the product of
   // the three axes is the set of the table's neighbour cells, each once, with the same shifts.
-  int neighbour_axis(int axis, int c, int q[3], int shift[3]) const {
+  [[gnu::always_inline]] int neighbour_axis(int axis, int c, int q[3], int shift[3]) const {
     int n = 0;
     for (int d = -1; d <= 1; ++d) {
       int k = c + d, s = 0;

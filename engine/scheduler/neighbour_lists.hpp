@@ -68,14 +68,18 @@ class NeighbourLists {
   void append(std::int32_t i, std::uint32_t entry) {
     Record& m = rec_[static_cast<std::size_t>(i)];
     const std::uint32_t n = m.count;
-    if (m.spill < 0) {
-      if (n < static_cast<std::uint32_t>(kInline)) {
-        m.entry[n] = entry;
-        m.count = n + 1;
-        return;
-      }
-      spill(i);
+    if (m.spill < 0 && n < static_cast<std::uint32_t>(kInline)) {
+      m.entry[n] = entry;
+      m.count = n + 1;
+      return;
     }
+    append_spilled(i, entry);
+  }
+  // append past the record's inline entries (rare: out of line, so that append is inlined).
+  __attribute__((noinline)) void append_spilled(std::int32_t i, std::uint32_t entry) {
+    Record& m = rec_[static_cast<std::size_t>(i)];
+    const std::uint32_t n = m.count;
+    if (m.spill < 0) spill(i);
     std::vector<std::uint32_t>& v = spills_[static_cast<std::size_t>(m.spill)];
     if (v.size() <= n) v.resize(2 * static_cast<std::size_t>(n));
     v[n] = entry;

@@ -11,6 +11,10 @@ namespace shearcell {
 
 class EngineBase {
  public:
+  // The state to continue from (its particles and lists are moved out; the rest is left).
+  explicit EngineBase(EngineState& s)
+      : time(s.time), particles(std::move(s.particles)), totals(s.totals), next_sample(std::move(s.next_sample)),
+        rng_state(s.rng_state), glued(std::move(s.glued)), controller(s.controller) {}
   virtual ~EngineBase() = default;
   virtual StopReason run_until(double t_end, const std::atomic<bool>* stop) = 0;
   virtual void run_events(std::uint64_t count) = 0;

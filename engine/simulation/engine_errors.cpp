@@ -6,6 +6,7 @@
 
 #include "engine/core/error.hpp"
 #include "engine/core/numerical_range.hpp"
+#include "engine/scheduler/cell_search.hpp"
 
 namespace shearcell::engine_errors {
 
@@ -58,30 +59,23 @@ std::string likely_cause(const Scene& s) {
 
 }  // namespace
 
-std::string partner_name(std::int32_t partner) {
-  if (partner >= 0) return "particle " + std::to_string(partner);
-  if (partner >= -4) return std::string(wall_name(static_cast<WallId>(-1 - partner))) + " wall";
-  return "glued particle " + std::to_string(-5 - partner);
-}
-
-void non_finite_collision(std::int32_t i, const Particle& p, std::int32_t partner, const Particle* q, double t,
+void non_finite_collision(std::int32_t i, const Particle& p, Partner partner, const Particle* q, double t,
                           std::uint64_t event, const Vec3& impulse, const Scene& scene) {
   std::ostringstream m;
   m.precision(17);
-  m << "non-finite outcome of a collision of particle " << i << " with " << partner_name(partner) << " at t = " << t
-    << " s (event " << event << ", a " << (partner >= 0 ? "pair" : partner >= -4 ? "wall" : "glued")
-    << " collision): ";
+  m << "non-finite outcome of a collision of particle " << i << " with " << partner.name() << " at t = " << t
+    << " s (event " << event << ", a " << partner.collision() << " collision): ";
   state(m, i, p);
   if (q) {
     m << "; ";
-    state(m, partner, *q);
+    state(m, partner.index, *q);
   }
   m << "; impulse (" << impulse.x() << ", " << impulse.y() << ", " << impulse.z() << "); likely cause: ";
   // A sphere far below the contact resolution (no configuration draws one): its spin jumps ~1/radius.
   const double tiny = 0.5 * numerical_range::contact_resolution;
   const bool p_tiny = p.radius < tiny, q_tiny = q && q->radius < tiny;
   if (p_tiny || q_tiny)
-    m << "particle " << (p_tiny ? i : partner) << "'s radius, " << (p_tiny ? p.radius : q->radius)
+    m << "particle " << (p_tiny ? i : partner.index) << "'s radius, " << (p_tiny ? p.radius : q->radius)
       << " <d>, is below the contact resolution (a state from init.from or a checkpoint; the configuration draws "
          "no diameter below particles.d_min >= 1e-9)";
   else
@@ -109,3 +103,30 @@ void no_event(std::int32_t i, const Particle& p, double t, std::uint64_t event, 
 }
 
 }  // namespace shearcell::engine_errors
+
+namespace shearcell {
+
+void outside_grid(std::size_t i, std::int64_t cell, std::size_t cells) {
+  throw StateError("state: particle " + std::to_string(i) + " is in cell " + std::to_string(cell) +
+                   ", outside the grid of " + std::to_string(cells) + " cells");
+}
+
+std::string Partner::name() const {
+  switch (kind) {
+    case Kind::particle: return "particle " + std::to_string(index);
+    case Kind::wall: return std::string(wall_name(static_cast<WallId>(index))) + " wall";
+    case Kind::glued: return "glued particle " + std::to_string(index);
+  }
+  return "?";
+}
+
+const char* Partner::collision() const {
+  switch (kind) {
+    case Kind::particle: return "pair";
+    case Kind::wall: return "wall";
+    case Kind::glued: return "glued";
+  }
+  return "?";
+}
+
+}  // namespace shearcell

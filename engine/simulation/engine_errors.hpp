@@ -3,23 +3,20 @@
 // what doubles hold"): each throws a one-line SimulationError naming the particle, its state, the
 // event count, the time and the likely cause. Built here, outside the loop's template: a message
 // builder in each of its instances grew the translation unit enough that GCC inlined less of the
-// periodic loop (1.5 % fewer collisions per second, docs/reliability.md section 5).
+// periodic loop (1.5 % fewer collisions per second, docs/journal/reliability-rounds.md).
 #include <cstdint>
 #include <string>
 
 #include "engine/particles/particle.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/event.hpp"
+#include "engine/simulation/partner.hpp"
 
 namespace shearcell::engine_errors {
 
-// What a collapse guard's or these messages call a collision partner: `partner` >= 0 a particle,
-// -1 - w wall w, -5 - g glued particle g.
-std::string partner_name(std::int32_t partner);
-
 // Particle i (state p) collided with `partner` (state q if a particle, else null) at t, in event
 // `event`, and the outcome (velocities, spins, impulse, energies) is not finite.
-[[noreturn]] void non_finite_collision(std::int32_t i, const Particle& p, std::int32_t partner, const Particle* q,
+[[noreturn]] void non_finite_collision(std::int32_t i, const Particle& p, Partner partner, const Particle* q,
                                        double t, std::uint64_t event, const Vec3& impulse, const Scene& scene);
 
 // The root search predicting particle i's next wall or glued contact at t failed (`what`, from a

@@ -1,5 +1,6 @@
 #include "engine/simulation/simulation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -9,8 +10,14 @@
 
 #include "engine/core/error.hpp"
 #include "engine/core/machine_memory.hpp"
+#include "engine/core/numerical_range.hpp"
 #include "engine/init/initial_state.hpp"
-#include "engine/simulation/engine.hpp"
+#include "engine/simulation/boundary_couette.hpp"
+#include "engine/simulation/boundary_periodic.hpp"
+#include "engine/simulation/contact_ledger.hpp"
+#include "engine/simulation/event_loop.hpp"
+#include "engine/simulation/neighbours_cells.hpp"
+#include "engine/simulation/neighbours_shells.hpp"
 #include "engine/simulation/memory_estimate.hpp"
 
 namespace shearcell {
@@ -53,9 +60,10 @@ namespace {
 // The Couette engine for the bottom wall's mode, with or without glued particles (STYLE 4).
 template <class Bottom, bool Glued>
 std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) {
+  using Cell = CouetteCell<Bottom, Glued>;
   if (engine_uses_shells(scene))
-    return std::make_unique<Engine<false, false, Bottom, Glued, true>>(scene, std::move(state));
-  return std::make_unique<Engine<false, false, Bottom, Glued>>(scene, std::move(state));
+    return std::make_unique<EventLoop<Cell, NeighbourShells<Cell>, WaltonContacts>>(scene, std::move(state));
+  return std::make_unique<EventLoop<Cell, CellLists<Cell>, WaltonContacts>>(scene, std::move(state));
 }
 template <class Bottom>
 std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) {
@@ -94,15 +102,35 @@ bool engine_uses_shells(const Scene& scene) {
 
 namespace {
 
+// A state from elsewhere (init.from, a checkpoint with a valid checksum) may hold speeds no
+// configuration allows: the engine's squares of them would overflow (docs/reliability.md §5).
+void check_speeds(const std::vector<Particle>& particles) {
+  for (std::size_t i = 0; i < particles.size(); ++i) {
+    const Particle& p = particles[i];
+    const double speed =
+        std::max(std::hypot(p.v.x(), p.v.y(), p.v.z()), p.radius * std::hypot(p.w.x(), p.w.y(), p.w.z()));
+    if (!(speed <= numerical_range::max_speed)) {
+      std::ostringstream msg;
+      msg.precision(3);
+      msg << "state: particle " << i << " moves at " << speed
+          << " <d>/s (its velocity, or its spin times its radius), more than the 1e+100 <d>/s the engine's "
+             "arithmetic holds (docs/reliability.md, section 5)";
+      throw StateError(msg.str());
+    }
+  }
+}
+
 std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
+  check_speeds(state.particles);
   const bool smooth = scene.particle_law.elastic_smooth();
   if (scene.geometry == Geometry::periodic) {
+    using Box = PeriodicBox;
     if (engine_uses_shells(scene)) {
-      if (smooth) return std::make_unique<Engine<true, true, FixedBottomWall, false, true>>(scene, std::move(state));
-      return std::make_unique<Engine<true, false, FixedBottomWall, false, true>>(scene, std::move(state));
+      if (smooth) return std::make_unique<EventLoop<Box, NeighbourShells<Box>, ElasticContacts>>(scene, std::move(state));
+      return std::make_unique<EventLoop<Box, NeighbourShells<Box>, WaltonContacts>>(scene, std::move(state));
     }
-    if (smooth) return std::make_unique<Engine<true, true>>(scene, std::move(state));
-    return std::make_unique<Engine<true, false>>(scene, std::move(state));
+    if (smooth) return std::make_unique<EventLoop<Box, CellLists<Box>, ElasticContacts>>(scene, std::move(state));
+    return std::make_unique<EventLoop<Box, CellLists<Box>, WaltonContacts>>(scene, std::move(state));
   }
   if (static_cast<int>(state.glued.size()) != scene.glued)
     throw InputError("top.glued = " + std::to_string(scene.glued) + ": the state to continue holds " +
@@ -117,9 +145,10 @@ std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
       m.precision(17);
       m << "state: glued particle " << g << " has radius " << a << ", not in (0, particles.d_max/2 = "
         << 0.5 * scene.d_max << "]";
-      throw FileError(m.str());
+      throw StateError(m.str());
     }
   }
+  // One line per bottom mode: a new mode is a wall class (engine/walls/) and a line here.
   switch (scene.bottom_mode) {
     case BottomMode::fixed: return make_couette<FixedBottomWall>(scene, std::move(state));
     case BottomMode::oscillating: return make_couette<OscillatingBottomWall>(scene, std::move(state));
