@@ -11,9 +11,8 @@
 #include "analysis/run_input.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/text.hpp"
-#include "engine/geometry/profile_accumulator.hpp"
-#include "engine/observers/run_observers.hpp"
-#include "engine/scene/scene.hpp"
+#include "engine/physics/profile_accumulator.hpp"
+#include "engine/physics/bottom_motion.hpp"
 
 namespace shearcell::analysis {
 
@@ -204,17 +203,16 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   ProfileResult res;
   res.y_edges = profile_edges(0.0, h.y_top, spec.ybins);
   res.r_edges = profile_edges(h.r_inner, h.r_outer, spec.rbins);
-  // The bottom wall where the observers have it: the scene's law, or the controller's log.
-  Scene wall;
-  wall.bottom_mode = h.bottom_mode == "oscillating" ? BottomMode::oscillating
-                     : h.bottom_mode == "stress"    ? BottomMode::stress
-                                                    : BottomMode::fixed;
-  wall.amplitude = h.bottom_amplitude;
-  wall.angular_frequency = h.bottom_angular_frequency;
-  wall.phase = h.bottom_phase;
+  // The bottom wall where the observers have it: the run's law, or the controller's log.
+  BottomMotion wall;
+  wall.mode = h.bottom_mode == "oscillating" ? BottomMode::oscillating
+              : h.bottom_mode == "stress"    ? BottomMode::stress
+                                             : BottomMode::fixed;
+  wall.oscillation = {h.bottom_amplitude, h.bottom_angular_frequency, h.bottom_phase};
   std::vector<ControllerRow> ctl;
-  if (wall.bottom_mode == BottomMode::stress) ctl = rd.controller();
-  const auto bottom = [&](double t) { return bottom_height_at(wall, ctl, t); };
+  if (wall.mode == BottomMode::stress) ctl = rd.controller();
+  wall.steps = ctl;
+  const auto bottom = [&](double t) { return wall.position(t); };
   const double t0 = h.t_start, t1 = h.t_end;
   const double eps = 1e-9 * std::max(1.0, std::abs(t1));
   const std::size_t ny = spec.ybins, nr = spec.rbins;

@@ -24,11 +24,11 @@
 #include <vector>
 
 #include "checkpoints/run_file.hpp"
-#include "engine/collision/collision_rule.hpp"
+#include "engine/physics/collision_rule.hpp"
 #include "engine/core/rng.hpp"
 #include "engine/core/units.hpp"
-#include "engine/dynamics/free_flight.hpp"
-#include "engine/dynamics/pair_scan.hpp"
+#include "engine/physics/free_flight.hpp"
+#include "engine/scheduler/pair_scan.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scheduler/calendar_queue.hpp"

@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "engine/core/rng.hpp"
-#include "engine/dynamics/contact_functions.hpp"
-#include "engine/dynamics/root_finder.hpp"
+#include "engine/physics/contact_functions.hpp"
+#include "engine/physics/root_finder.hpp"
 
 using namespace shearcell;
 

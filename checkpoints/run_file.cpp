@@ -18,12 +18,19 @@
 
 namespace shearcell {
 
-double controller_bottom_at(std::span<const ControllerRow> rows, double t) {
-  if (rows.empty()) return 0.0;
-  auto it = std::upper_bound(rows.begin(), rows.end(), t, [](double v, const ControllerRow& r) { return v < r.t; });
-  if (it == rows.begin()) return rows.front().yb;
-  --it;
-  return it->yb + it->vb * (t - it->t);
+ProfileWindow profile_window(const ProfileWindowMeans& m) {
+  ProfileWindow w;
+  w.t_from = m.t_from;
+  w.t_to = m.t_to;
+  w.n_samples = m.samples;
+  for (const auto& [from, to] : {std::pair{&m.y, &w.y}, std::pair{&m.r, &w.r}}) {
+    to->nu = from->nu;
+    to->vtheta = from->vtheta;
+    to->vtheta_scaled = from->vtheta_scaled;
+    to->d = from->d;
+    to->count = from->count;
+  }
+  return w;
 }
 
 // ------------------------------------------------------------------------------- WallColumns

@@ -11,6 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "engine/physics/bottom_motion.hpp"
+#include "engine/physics/profile_accumulator.hpp"
+
 namespace shearcell {
 
 namespace h5 {
@@ -95,16 +98,7 @@ struct SeriesRow {
   bool operator==(const SeriesRow&) const = default;
 };
 
-// One /controller row.
-struct ControllerRow {
-  double t = 0, yb = 0, vb = 0, sigma = 0;
-  bool operator==(const ControllerRow&) const = default;
-};
-
-// The stress-controlled bottom wall's height at time t from its log (rows in time order): the
-// last step at or before t and the wall's velocity since it; before the first step the first
-// row's height, with no rows 0 (the wall's rest position).
-double controller_bottom_at(std::span<const ControllerRow> rows, double t);
+// One /controller row: ControllerRow (engine/physics/bottom_motion.hpp, with the wall height it gives).
 
 // Per-bin means of one profile family (y bins or radial shells) over one window.
 struct ProfileBins {
@@ -123,6 +117,9 @@ struct Profiles {
   std::vector<double> y_edges, r_edges;
   std::vector<ProfileWindow> windows;
 };
+
+// One window's means (the profile accumulator's, online or re-binned) as /profiles stores them.
+ProfileWindow profile_window(const ProfileWindowMeans& means);
 
 // One snapshot, all particles: r, v, w flattened as [N][3].
 struct Snapshot {

@@ -18,7 +18,7 @@
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/numerical_range.hpp"
-#include "engine/dynamics/root_finder.hpp"
+#include "engine/physics/root_finder.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"

@@ -14,12 +14,12 @@
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/dynamics/contact_functions.hpp"
+#include "engine/physics/contact_functions.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/simulation.hpp"
-#include "engine/walls/glued_particles.hpp"
+#include "engine/physics/glued_particles.hpp"
 #include "tests/support/programs.hpp"
 #include "tests/support/run_compare.hpp"
 
@@ -66,7 +66,7 @@ double glued_gap(const EngineState& s, double omega, double t) {
   double gap = INFINITY;
   for (const Particle& p : s.particles)
     for (const GluedParticle& g : s.glued)
-      gap = std::min(gap, (p.r - glued_centre(g, omega, t)).norm() - p.radius - g.radius);
+      gap = std::min(gap, (p.r - GluedPath{omega}.centre(g.c0, t)).norm() - p.radius - g.radius);
   return gap;
 }
 
@@ -123,7 +123,7 @@ TEST(InitFromRun, TheNewestCheckpointWithTheWallsPositionAsTheBottom) {
   // The glued particles are the source's, where they were at its end.
   ASSERT_EQ(s.glued.size(), src.glued.size());
   for (std::size_t k = 0; k < s.glued.size(); ++k) {
-    const Vec3 c = glued_centre(src.glued[k], sc.top.omega, src.time);
+    const Vec3 c = GluedPath{sc.top.omega}.centre(src.glued[k].c0, src.time);
     EXPECT_EQ(s.glued[k].c0.x(), c.x());
     EXPECT_EQ(s.glued[k].c0.z(), c.z());
     EXPECT_EQ(s.glued[k].radius, src.glued[k].radius);

@@ -1,4 +1,4 @@
-// The pair kernels (engine/dynamics/pair_scan.hpp): the AVX2 and AVX-512 kernels against the scalar
+// The pair kernels (engine/scheduler/pair_scan.hpp): the AVX2 and AVX-512 kernels against the scalar
 // reference bit for bit on random and edge-case candidate lists, both against an independent per-pair
 // computation with flight::pair_contact, and whole runs with either kernel against each other;
 // the shell rebuild's neighbour search (find_shells) AVX-512 against scalar and long double; the
@@ -16,8 +16,8 @@
 #include <random>
 #include <vector>
 
-#include "engine/dynamics/free_flight.hpp"
-#include "engine/dynamics/pair_scan.hpp"
+#include "engine/physics/free_flight.hpp"
+#include "engine/scheduler/pair_scan.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
 #include "tests/support/programs.hpp"

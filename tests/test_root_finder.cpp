@@ -16,9 +16,9 @@
 #include <sstream>
 
 #include "engine/core/rng.hpp"
-#include "engine/dynamics/contact_functions.hpp"
-#include "engine/dynamics/free_flight.hpp"
-#include "engine/dynamics/root_finder.hpp"
+#include "engine/physics/contact_functions.hpp"
+#include "engine/physics/free_flight.hpp"
+#include "engine/physics/root_finder.hpp"
 
 using namespace shearcell;
 

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "engine/core/rng.hpp"
-#include "engine/geometry/profile_grid.hpp"
-#include "engine/geometry/sphere_volume.hpp"
+#include "engine/physics/profile_grid.hpp"
+#include "engine/physics/sphere_volume.hpp"
 
 using namespace shearcell;
 

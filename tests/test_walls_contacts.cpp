@@ -9,7 +9,7 @@
 #include <cstdio>
 
 #include "engine/core/units.hpp"
-#include "engine/dynamics/contact_functions.hpp"
+#include "engine/physics/contact_functions.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"

@@ -13,10 +13,11 @@
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/rng.hpp"
-#include "engine/dynamics/contact_functions.hpp"
+#include "engine/physics/contact_functions.hpp"
+#include "engine/init/glued_placement.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/scene.hpp"
-#include "engine/walls/glued_particles.hpp"
+#include "engine/physics/glued_particles.hpp"
 
 namespace shearcell {
 
@@ -201,12 +202,12 @@ StateFromRun state_from_run(const Config& config) {
     if (scene.glued > 0) {
       if (src.glued.size() == static_cast<std::size_t>(scene.glued)) {
         // The source's glued particles where they were at its time, on this run's top wall.
-        const double back = reduced_phase(scene.top_omega, st.time, 0.0);
+        const GluedPath from{source_scene.top_omega}, to{scene.top_omega};
         for (const GluedParticle& g : src.glued) {
-          Vec3 c = glued_centre(g, source_scene.top_omega, src.time);
-          relax = relax || c.y() != scene.y_top || back != 0.0;
+          Vec3 c = from.centre(g.c0, src.time);
+          relax = relax || c.y() != scene.y_top || to.angle(st.time) != 0.0;
           c.y() = scene.y_top;
-          st.glued.push_back({rotate_about_y(c, -back), g.radius});
+          st.glued.push_back({to.origin(c, st.time), g.radius});
         }
       } else {
         st.glued = place_glued_particles(config, scene, rng);
@@ -217,7 +218,7 @@ StateFromRun state_from_run(const Config& config) {
     const auto glued_obstacles = [&](double y_top) {
       std::vector<Obstacle> obstacles;
       for (const GluedParticle& g : st.glued) {
-        Vec3 c = glued_centre(g, scene.top_omega, st.time);
+        Vec3 c = GluedPath{scene.top_omega}.centre(g.c0, st.time);
         c.y() = y_top;
         obstacles.push_back({c, g.radius});
       }

@@ -22,7 +22,7 @@
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
-#include "engine/dynamics/contact_functions.hpp"
+#include "engine/physics/contact_functions.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/simulation/simulation.hpp"

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "engine/core/rng.hpp"
-#include "engine/particles/particle.hpp"
+#include "engine/physics/particle.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 

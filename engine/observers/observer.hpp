@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "engine/core/vec.hpp"
-#include "engine/particles/particle.hpp"
+#include "engine/physics/particle.hpp"
 #include "engine/scene/config.hpp"
 
 namespace shearcell {

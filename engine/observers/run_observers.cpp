@@ -51,25 +51,6 @@ std::vector<double> profile_r_edges(const Scene& s, int bins) { return profile_e
 
 ProfileCell profile_cell(const Scene& s) { return {s.r_inner, s.r_outer, s.y_top, s.top_omega}; }
 
-double bottom_height_at(const Scene& s, std::span<const ControllerRow> steps, double t) {
-  return s.bottom_mode == BottomMode::stress ? controller_bottom_at(steps, t) : s.bottom_at(t);
-}
-
-ProfileWindow profile_window(const ProfileWindowMeans& m) {
-  ProfileWindow w;
-  w.t_from = m.t_from;
-  w.t_to = m.t_to;
-  w.n_samples = m.samples;
-  for (const auto& [from, to] : {std::pair{&m.y, &w.y}, std::pair{&m.r, &w.r}}) {
-    to->nu = from->nu;
-    to->vtheta = from->vtheta;
-    to->vtheta_scaled = from->vtheta_scaled;
-    to->d = from->d;
-    to->count = from->count;
-  }
-  return w;
-}
-
 ProfileObserver::ProfileObserver(RunFileWriter& out, const Scene& scene, std::vector<double> y_edges,
                                  std::vector<double> r_edges, double window, double dt,
                                  std::function<double(double)> bottom)

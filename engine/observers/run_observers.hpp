@@ -11,7 +11,7 @@
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/geometry/profile_accumulator.hpp"
+#include "engine/physics/profile_accumulator.hpp"
 #include "engine/observers/observer.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/totals.hpp"
@@ -51,8 +51,8 @@ class SeriesObserver final : public Observer {
 // is in.
 class ProfileObserver final : public Observer {
  public:
-  // bottom(t): the bottom wall's position at time t (bottom_height_at of the scene and its
-  // controller's steps so far).
+  // bottom(t): the bottom wall's position at time t (BottomMotion, engine/physics/bottom_motion.hpp,
+  // with the controller's steps so far).
   ProfileObserver(RunFileWriter& out, const Scene& scene, std::vector<double> y_edges, std::vector<double> r_edges,
                   double window, double dt, std::function<double(double)> bottom);
   double sample_interval() const override { return dt_; }
@@ -106,13 +106,5 @@ std::vector<double> profile_r_edges(const Scene& scene, int bins);
 // The profiles' view of a scene's cell.
 ProfileCell profile_cell(const Scene& scene);
 
-// The bottom wall's height at time t, for the observers and the re-binning from snapshots alike:
-// a stress-controlled wall's from its controller's steps up to t (controller_bottom_at: the last
-// step at or before t and its velocity since), any other wall's from the scene's law
-// (Scene::bottom_at: 0, or the oscillation with the engine's reduced phase).
-double bottom_height_at(const Scene& scene, std::span<const ControllerRow> steps, double t);
-
-// One window's means as /profiles stores them.
-ProfileWindow profile_window(const ProfileWindowMeans& means);
 
 }  // namespace shearcell

@@ -34,17 +34,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::array<std::string_view, 2> geometry_names{"couette", "periodic"};
-constexpr std::array<std::string_view, 3> bottom_mode_names{"fixed", "oscillating", "stress"};
-constexpr std::array<std::string_view, 4> wall_names{"top", "bottom", "inner", "outer"};
 constexpr std::array<std::string_view, 10> section_names{"run",  "cell",  "particles", "top",    "bottom",
                                                          "side", "inner", "outer",     "output", "init"};
 
 }  // namespace
-
-std::string_view geometry_name(Geometry g) { return geometry_names[static_cast<int>(g)]; }
-std::string_view bottom_mode_name(BottomMode m) { return bottom_mode_names[static_cast<int>(m)]; }
-std::string_view wall_name(WallId w) { return wall_names[static_cast<int>(w)]; }
 
 double Config::wall_period() const { return 2.0 * units::pi / bottom.angular_frequency; }
 

@@ -8,26 +8,9 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/physics/cell_model.hpp"
+
 namespace shearcell {
-
-// Material of a contact surface: normal restitution eps (at |v_n| >= v0), friction mu,
-// rolling tangential restitution beta0, and the velocity scale v0 of e(v_n) (in <d>/s).
-struct Material {
-  double epsilon = 0.6;
-  double mu = 0.5;
-  double beta0 = 0.35;
-  double v0 = 100.0;
-  bool operator==(const Material&) const = default;
-};
-
-enum class Geometry { couette, periodic };
-enum class BottomMode { fixed, oscillating, stress };
-enum class WallId : int { top = 0, bottom = 1, inner = 2, outer = 3 };
-
-// The names used in the INI file and the run file ("couette", "oscillating", "top", ...).
-std::string_view geometry_name(Geometry g);
-std::string_view bottom_mode_name(BottomMode m);
-std::string_view wall_name(WallId w);
 
 struct Config {
   struct Run {

@@ -8,7 +8,7 @@
 #include "engine/core/error.hpp"
 #include "engine/core/numerical_range.hpp"
 #include "engine/core/units.hpp"
-#include "engine/dynamics/contact_functions.hpp"
+#include "engine/physics/contact_functions.hpp"
 
 namespace shearcell {
 
@@ -33,8 +33,8 @@ double solid_volume(const std::vector<double>& diameters) {
   return v;
 }
 
-double Scene::bottom_at(double t) const {
-  return bottom_mode == BottomMode::oscillating ? amplitude * std::sin(reduced_phase(angular_frequency, t, phase)) : 0.0;
+BottomMotion Scene::bottom_motion(std::span<const ControllerRow> steps) const {
+  return {bottom_mode, bottom_oscillation(), steps};
 }
 
 Scene make_scene(const Config& c, const std::vector<double>& diameters) {

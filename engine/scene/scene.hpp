@@ -2,10 +2,12 @@
 // The physical scene a configuration describes: geometry, wall motion and the contact laws of
 // every kind of surface. Built once from the Config; the engine reads it, never changes it.
 #include <array>
+#include <span>
 #include <string>
 #include <vector>
 
-#include "engine/collision/contact_law.hpp"
+#include "engine/physics/bottom_motion.hpp"
+#include "engine/physics/contact_law.hpp"
 #include "engine/core/vec.hpp"
 #include "engine/scene/config.hpp"
 
@@ -43,10 +45,11 @@ struct Scene {
   // (glued contacts follow the particles' law). Elastic, smooth spheres in a periodic box, or
   // between elastic, smooth walls, cannot collapse.
   bool dissipates() const;
-  // The height of a fixed (0) or oscillating bottom wall at time t, with the engine's reduced
-  // phase (a plain omega t + phase loses digits at large t); a stress-controlled wall's position
-  // is its controller's.
-  double bottom_at(double t) const;
+  // The bottom wall's motion (bottom_motion.hpp); a stress-controlled wall's from its
+  // controller's steps, 0 without them.
+  Oscillation bottom_oscillation() const { return {amplitude, angular_frequency, phase}; }
+  BottomMotion bottom_motion(std::span<const ControllerRow> steps) const;
+  double bottom_at(double t) const { return bottom_motion({}).position(t); }
 };
 
 // Volume of the free particles, sum of (pi/6) d^3.

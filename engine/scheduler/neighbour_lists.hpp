@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "engine/core/prefetch.hpp"
-#include "engine/dynamics/pair_scan.hpp"
+#include "engine/scheduler/pair_scan.hpp"
 
 namespace shearcell {
 

@@ -1,6 +1,6 @@
 #pragma once
 // The Couette cell: the rotating top plane, the bottom wall of the scene's mode (Bottom:
-// FixedBottomWall, OscillatingBottomWall or StressBottomWall, engine/walls/), the two side
+// FixedBottomWall, OscillatingBottomWall or StressBottomWall, engine/physics/), the two side
 // cylinders and, when the scene has them, the top wall's glued particles. An event loop's
 // Boundary (event_loop.hpp): it predicts each particle's earliest surface contact, executes wall
 // and glued collisions through the loop's contact ledger, and for the stress-controlled bottom
@@ -13,20 +13,20 @@
 #include <type_traits>
 #include <vector>
 
-#include "engine/collision/collision_rule.hpp"
+#include "engine/physics/collision_rule.hpp"
 #include "engine/core/error.hpp"
-#include "engine/dynamics/contact_functions.hpp"
-#include "engine/dynamics/root_finder.hpp"
+#include "engine/physics/contact_functions.hpp"
+#include "engine/physics/root_finder.hpp"
 #include "engine/observers/observer.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/cell_search.hpp"
 #include "engine/simulation/engine_errors.hpp"
 #include "engine/simulation/partner.hpp"
-#include "engine/walls/cylinder_wall.hpp"
-#include "engine/walls/glued_particles.hpp"
-#include "engine/walls/oscillating_wall.hpp"
-#include "engine/walls/plane_wall.hpp"
-#include "engine/walls/stress_wall.hpp"
+#include "engine/physics/cylinder_wall.hpp"
+#include "engine/physics/glued_particles.hpp"
+#include "engine/physics/oscillating_wall.hpp"
+#include "engine/physics/plane_wall.hpp"
+#include "engine/physics/stress_wall.hpp"
 
 namespace shearcell {
 
@@ -48,7 +48,7 @@ class CouetteCell {
     if constexpr (std::is_same_v<Bottom, FixedBottomWall>) {
       bottom_ = FixedBottomWall{0.0, scene.bottom_omega};
     } else if constexpr (std::is_same_v<Bottom, OscillatingBottomWall>) {
-      bottom_ = OscillatingBottomWall{scene.amplitude, scene.angular_frequency, scene.phase, scene.bottom_omega,
+      bottom_ = OscillatingBottomWall{scene.bottom_oscillation(), scene.bottom_omega,
                                       scene.root_tolerance};
     } else {
       if (controller.steps == 0) controller.origin = time;
@@ -150,12 +150,12 @@ class CouetteCell {
       loop.contacts().guard(i, t, Partner::glued(g), totals);
       const GluedParticle& s = glued_[static_cast<std::size_t>(g)];
       const double omega = glued_.omega();
-      const Vec3 c0 = rotate_about_y(s.c0, reduced_phase(omega, p.t, 0.0));
-      const Vec3 centre = rotate_about_y(c0, omega * (t - p.t));
+      const GluedPath path{omega};
+      const Vec3 centre = path.advance(path.centre(s.c0, p.t), t - p.t);
       p.stream_to(t);
       const Vec3 n = (p.r - centre).normalized();
       const Vec3 point = centre + s.radius * n;
-      const SurfaceContact c{n, point, rotating_surface_velocity(omega, point)};
+      const SurfaceContact c{n, point, path.velocity(point)};
       const CollisionResult r = loop.contacts().surface(i, Partner::glued(g), p, c, scene_->particle_law, t,
                                                         totals.work_glued, totals.dissipated_glued, totals.torque_glued,
                                                         totals);

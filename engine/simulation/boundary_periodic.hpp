@@ -7,7 +7,7 @@
 
 #include "engine/core/error.hpp"
 #include "engine/core/vec.hpp"
-#include "engine/dynamics/pair_scan.hpp"
+#include "engine/scheduler/pair_scan.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/event.hpp"
 

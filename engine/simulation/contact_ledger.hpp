@@ -16,15 +16,15 @@
 #include <string>
 #include <vector>
 
-#include "engine/collision/collision_rule.hpp"
+#include "engine/physics/collision_rule.hpp"
 #include "engine/core/error.hpp"
-#include "engine/particles/particle.hpp"
+#include "engine/physics/particle.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/event.hpp"
 #include "engine/simulation/engine_errors.hpp"
 #include "engine/simulation/partner.hpp"
 #include "engine/simulation/totals.hpp"
-#include "engine/walls/surface_contact.hpp"
+#include "engine/physics/surface_contact.hpp"
 
 namespace shearcell {
 

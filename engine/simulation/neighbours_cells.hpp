@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "engine/core/simd.hpp"
-#include "engine/dynamics/free_flight.hpp"
-#include "engine/dynamics/pair_scan.hpp"
+#include "engine/physics/free_flight.hpp"
+#include "engine/scheduler/pair_scan.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/cell_grid.hpp"
 #include "engine/scheduler/cell_members.hpp"

@@ -27,8 +27,8 @@
 
 #include "engine/core/error.hpp"
 #include "engine/core/prefetch.hpp"
-#include "engine/dynamics/free_flight.hpp"
-#include "engine/dynamics/pair_scan.hpp"
+#include "engine/physics/free_flight.hpp"
+#include "engine/scheduler/pair_scan.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/cell_grid.hpp"
 #include "engine/scheduler/cell_members.hpp"

@@ -11,6 +11,7 @@
 #include "engine/core/error.hpp"
 #include "engine/core/machine_memory.hpp"
 #include "engine/core/numerical_range.hpp"
+#include "engine/init/glued_placement.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/simulation/boundary_couette.hpp"
 #include "engine/simulation/boundary_periodic.hpp"
@@ -148,7 +149,7 @@ std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
       throw StateError(m.str());
     }
   }
-  // One line per bottom mode: a new mode is a wall class (engine/walls/) and a line here.
+  // One line per bottom mode: a new mode is a wall class (engine/physics/) and a line here.
   switch (scene.bottom_mode) {
     case BottomMode::fixed: return make_couette<FixedBottomWall>(scene, std::move(state));
     case BottomMode::oscillating: return make_couette<OscillatingBottomWall>(scene, std::move(state));
@@ -176,7 +177,7 @@ Simulation::Simulation(const Config& config) : config_(config) {
     if (scene_.geometry != Geometry::couette || scene_.glued == 0) return obstacles;
     state.glued = place_glued_particles(config, scene_, r);
     for (const GluedParticle& g : state.glued)
-      obstacles.push_back({glued_centre(g, scene_.top_omega, state.time), g.radius});
+      obstacles.push_back({GluedPath{scene_.top_omega}.centre(g.c0, state.time), g.radius});
     return obstacles;
   };
   try {

@@ -11,12 +11,12 @@
 
 #include "engine/core/rng.hpp"
 #include "engine/observers/observer.hpp"
-#include "engine/particles/particle.hpp"
+#include "engine/physics/particle.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/totals.hpp"
-#include "engine/walls/glued_particles.hpp"
-#include "engine/walls/stress_wall.hpp"
+#include "engine/physics/glued_particles.hpp"
+#include "engine/physics/stress_wall.hpp"
 
 namespace shearcell {
 

@@ -19,7 +19,7 @@
 #include <cstdint>
 
 #include "engine/core/simd.hpp"
-#include "engine/particles/particle.hpp"
+#include "engine/physics/particle.hpp"
 
 namespace shearcell {
 

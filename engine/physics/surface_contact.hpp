@@ -1,7 +1,7 @@
 #pragma once
 // Where and how a particle touches a wall: the unit normal from the wall into the particle's
 // centre, the contact point and the wall's surface velocity there.
-#include "engine/collision/contact_law.hpp"
+#include "engine/physics/contact_law.hpp"
 #include "engine/core/vec.hpp"
 
 namespace shearcell {

@@ -11,9 +11,10 @@
 #include <cmath>
 #include <cstdint>
 
-#include "engine/dynamics/free_flight.hpp"
-#include "engine/particles/particle.hpp"
-#include "engine/walls/surface_contact.hpp"
+#include "engine/physics/bottom_motion.hpp"
+#include "engine/physics/free_flight.hpp"
+#include "engine/physics/particle.hpp"
+#include "engine/physics/surface_contact.hpp"
 
 namespace shearcell {
 
@@ -62,7 +63,7 @@ struct StressBottomWall {
     u.y() = v;
     return {Vec3(0.0, 1.0, 0.0), point, u};
   }
-  double position(double t) const { return y + v * (t - t_start); }
+  double position(double t) const { return glide(y, v, t_start, t); }
   double velocity(double) const { return v; }
 };
 

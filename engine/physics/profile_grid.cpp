@@ -1,4 +1,4 @@
-#include "engine/geometry/profile_grid.hpp"
+#include "engine/physics/profile_grid.hpp"
 
 #include <algorithm>
 #include <utility>

@@ -1,4 +1,4 @@
-#include "engine/walls/glued_particles.hpp"
+#include "engine/physics/glued_particles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +7,8 @@
 
 #include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
-#include "engine/dynamics/contact_functions.hpp"
-#include "engine/scene/config.hpp"
-#include "engine/scene/scene.hpp"
-#include "engine/walls/resolved_gap.hpp"
+#include "engine/physics/contact_functions.hpp"
+#include "engine/physics/resolved_gap.hpp"
 
 namespace shearcell {
 
@@ -48,44 +46,6 @@ bool search_window(const Particle& p, double t_in, double t_out, double now, dou
 
 }  // namespace
 
-Vec3 glued_centre(const GluedParticle& g, double omega_top, double t) {
-  return rotate_about_y(g.c0, reduced_phase(omega_top, t, 0.0));
-}
-
-std::vector<GluedParticle> place_glued_particles(const Config& c, const Scene& s, Rng& rng) {
-  const int n = c.top.glued;
-  std::vector<GluedParticle> out;
-  out.reserve(static_cast<std::size_t>(n));
-  constexpr int max_attempts = 100000;
-  double area = 0.0;
-  for (int k = 0; k < n; ++k) {
-    const double d = c.particles.d_min == c.particles.d_max ? c.particles.d_min
-                                                            : rng.uniform(c.particles.d_min, c.particles.d_max);
-    const double a = 0.5 * d;
-    const double r_lo = s.r_inner + a, r_hi = s.r_outer - a;
-    bool placed = false;
-    for (int attempt = 0; attempt < max_attempts && !placed; ++attempt) {
-      // Uniform over the annulus area.
-      const double rho = std::sqrt(rng.uniform(r_lo * r_lo, r_hi * r_hi));
-      const double theta = rng.uniform(0.0, two_pi);
-      const Vec3 c0(rho * std::cos(theta), s.y_top, rho * std::sin(theta));
-      placed = std::none_of(out.begin(), out.end(), [&](const GluedParticle& g) {
-        return (g.c0 - c0).squaredNorm() < (g.radius + a) * (g.radius + a);
-      });
-      if (placed) out.push_back(GluedParticle{c0, a});
-    }
-    if (!placed) {
-      std::ostringstream m;
-      m.precision(3);
-      m << "top.glued = " << n << ": cannot place glued particle " << k
-        << " without overlap after " << max_attempts << " attempts (area fraction reached "
-        << area / s.annulus_area() << "); lower top.glued";
-      throw InputError(m.str());
-    }
-    area += units::pi * a * a;
-  }
-  return out;
-}
 
 GluedSpheres::GluedSpheres(std::vector<GluedParticle> glued, double omega_top, double y_top,
                            double r_inner, double free_radius_max, double tolerance)
@@ -136,14 +96,14 @@ GluedPrediction GluedSpheres::predict(const Particle& p, double t_in, double t_o
   const double off_lo = std::min(0.0, dtheta) + std::min(0.0, sweep) - half_width_;
   const double off_hi = std::max(0.0, dtheta) + std::max(0.0, sweep) + half_width_;
 
-  const double alpha = reduced_phase(omega_, p.t, 0.0);  // wall rotation at the particle's t
-  const double ca = std::cos(alpha), sa = std::sin(alpha);
+  const GluedPath path{omega_};
+  const Turn turn = path.turn_at(p.t);  // the wall's rotation at the particle's t
   const double v_scale = p.v.cwiseAbs().maxCoeff();
   auto consider = [&](std::int32_t g) {
     const GluedParticle& s = glued_[g];
     const double sigma = p.radius + s.radius;
     if (rho_[g] < rho_min - sigma || rho_[g] > rho_max + sigma || y_max < y_top_ - sigma) return;
-    const Vec3 c(s.c0.x() * ca + s.c0.z() * sa, s.c0.y(), -s.c0.x() * sa + s.c0.z() * ca);
+    const Vec3 c = turn.apply(s.c0);
     const GluedSphereGap gap(p.r, p.v, c, omega_, sigma);
     const double end = out.index < 0 ? hi : out.t;
     const auto root = earliest_resolved_contact(gap, v_scale + std::abs(omega_) * rho_[g], lo - p.t,
@@ -186,9 +146,9 @@ GluedPrediction GluedSpheres::predict_brute_force(const Particle& p, double t_in
   double lo, hi;
   if (!search_window(p, t_in, t_out, now, y_top_ - p.radius - max_radius_, slab_, &lo, &hi, &out.horizon))
     return out;
-  const double alpha = reduced_phase(omega_, p.t, 0.0);
+  const GluedPath path{omega_};
   for (std::size_t g = 0; g < glued_.size(); ++g) {
-    const GluedSphereGap gap(p.r, p.v, rotate_about_y(glued_[g].c0, alpha), omega_,
+    const GluedSphereGap gap(p.r, p.v, path.centre(glued_[g].c0, p.t), omega_,
                              p.radius + glued_[g].radius);
     const auto root = earliest_resolved_contact(gap, p.v.cwiseAbs().maxCoeff() + std::abs(omega_) * rho_[g],
                                                 lo - p.t, hi - p.t, tolerance_);

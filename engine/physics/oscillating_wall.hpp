@@ -1,5 +1,5 @@
 #pragma once
-// The oscillating bottom wall y_b(t) = A sin(omega t + phi) (SPEC §3), optionally rotating about
+// The oscillating bottom wall y_b(t) = A sin(omega t + phi) (Oscillation, bottom_motion.hpp), optionally rotating about
 // +y. Contact times come from the earliest-root finder (root_finder.hpp) on the gap
 // f(s) = y(s) - a - y_b(s), which never misses a grazing contact and reports a contact only while
 // the particle approaches the wall (f' < 0): a particle that has just bounced off (f ~ 0, f' > 0)
@@ -9,18 +9,17 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine/dynamics/contact_functions.hpp"
-#include "engine/dynamics/free_flight.hpp"
-#include "engine/particles/particle.hpp"
-#include "engine/walls/resolved_gap.hpp"
-#include "engine/walls/surface_contact.hpp"
+#include "engine/physics/bottom_motion.hpp"
+#include "engine/physics/contact_functions.hpp"
+#include "engine/physics/free_flight.hpp"
+#include "engine/physics/particle.hpp"
+#include "engine/physics/resolved_gap.hpp"
+#include "engine/physics/surface_contact.hpp"
 
 namespace shearcell {
 
 struct OscillatingBottomWall {
-  double amplitude = 0.0;          // A (<d>)
-  double angular_frequency = 0.0;  // omega (rad/s) of the oscillation
-  double phase = 0.0;              // phi (rad)
+  Oscillation motion;              // y_b(t)
   double omega = 0.0;              // rotation about +y (rad/s)
   double tolerance = 1e-12;        // <d>: contact tolerance of the root search
 
@@ -28,7 +27,7 @@ struct OscillatingBottomWall {
   // times), or +inf. The wall never leaves [-A, A], so the search starts when the particle's
   // underside comes down to +A and ends when it rises above +A.
   double predict(const Particle& p, double t_in, double t_out) const {
-    const double A = amplitude;
+    const double A = motion.amplitude, angular_frequency = motion.angular_frequency;
     const double h = p.r.y() - p.radius;  // underside height at p.t
     const double vy = p.v.y();
     double s_lo = std::max(0.0, t_in - p.t);
@@ -42,25 +41,20 @@ struct OscillatingBottomWall {
     // A particle at rest in the band: the wall reaches it within one period.
     if (!std::isfinite(s_hi)) s_hi = s_lo + 2.0 * 3.14159265358979323846 / angular_frequency;
     if (!(s_hi >= s_lo)) return flight::never;
-    const OscillatingPlaneGap gap(p.r.y(), vy, p.radius, A, angular_frequency,
-                                  reduced_phase(angular_frequency, p.t, phase));
+    const OscillatingPlaneGap gap(p.r.y(), vy, p.radius, A, angular_frequency, motion.phase_at(p.t));
     const auto root = earliest_resolved_contact(gap, std::abs(vy) + std::abs(A * angular_frequency), s_lo,
                                                 s_hi, tolerance);
     return root ? p.t + *root : flight::never;
   }
   SurfaceContact contact(const Particle& p, double t) const {
-    const double psi = reduced_phase(angular_frequency, t, phase);
-    const Vec3 point(p.r.x(), amplitude * std::sin(psi), p.r.z());
+    const double psi = motion.phase_at(t);
+    const Vec3 point(p.r.x(), motion.height_at_phase(psi), p.r.z());
     Vec3 u = rotating_surface_velocity(omega, point);
-    u.y() = amplitude * angular_frequency * std::cos(psi);
+    u.y() = motion.velocity_at_phase(psi);
     return {Vec3(0.0, 1.0, 0.0), point, u};
   }
-  double position(double t) const {
-    return amplitude * std::sin(reduced_phase(angular_frequency, t, phase));
-  }
-  double velocity(double t) const {
-    return amplitude * angular_frequency * std::cos(reduced_phase(angular_frequency, t, phase));
-  }
+  double position(double t) const { return motion.position(t); }
+  double velocity(double t) const { return motion.velocity(t); }
 };
 
 }  // namespace shearcell

@@ -1,9 +1,11 @@
-#include "engine/dynamics/contact_functions.hpp"
+#include "engine/physics/contact_functions.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
+
+#include "engine/physics/bottom_motion.hpp"
 
 namespace shearcell {
 
@@ -27,12 +29,6 @@ long double bisect(const G& g, long double a, long double b) {
 
 }  // namespace
 
-Vec3 rotate_about_y(const Vec3& p, double alpha) {
-  const double c = std::cos(alpha);
-  const double s = std::sin(alpha);
-  return Vec3(p.x() * c + p.z() * s, p.y(), -p.x() * s + p.z() * c);
-}
-
 double reduced_phase(double omega, double t, double phi) {
   long double x = std::fmod(static_cast<long double>(omega) * t + phi, two_pi_l);
   if (x < 0.0L) x += two_pi_l;
@@ -53,8 +49,8 @@ OscillatingPlaneGap::OscillatingPlaneGap(double y0, double vy, double radius, do
 
 GapSample OscillatingPlaneGap::operator()(double s) const {
   const double psi = omega_ * s + phase0_;
-  return {y0_ + vy_ * s - amplitude_ * std::sin(psi) - radius_,
-          vy_ - amplitude_ * omega_ * std::cos(psi)};
+  const Oscillation wall{amplitude_, omega_, 0.0};
+  return {y0_ + vy_ * s - wall.height_at_phase(psi) - radius_, vy_ - wall.velocity_at_phase(psi)};
 }
 
 GapBounds OscillatingPlaneGap::bounds() const {
@@ -63,11 +59,11 @@ GapBounds OscillatingPlaneGap::bounds() const {
 }
 
 double OscillatingPlaneGap::wall_height(double s) const {
-  return amplitude_ * std::sin(omega_ * s + phase0_);
+  return Oscillation{amplitude_, omega_, 0.0}.height_at_phase(omega_ * s + phase0_);
 }
 
 double OscillatingPlaneGap::wall_velocity(double s) const {
-  return amplitude_ * omega_ * std::cos(omega_ * s + phase0_);
+  return Oscillation{amplitude_, omega_, 0.0}.velocity_at_phase(omega_ * s + phase0_);
 }
 
 long double OscillatingPlaneGap::reference_gap(long double s) const {

@@ -1,4 +1,4 @@
-#include "engine/dynamics/pair_scan.hpp"
+#include "engine/scheduler/pair_scan.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <limits>
 
 #include "engine/core/error.hpp"
-#include "engine/dynamics/free_flight.hpp"
+#include "engine/physics/free_flight.hpp"
 
 #if defined(__x86_64__)
 #include <immintrin.h>

@@ -9,20 +9,13 @@
 #include <optional>
 
 #include "engine/core/vec.hpp"
-#include "engine/dynamics/root_finder.hpp"
-#include "engine/walls/surface_contact.hpp"  // rotating_surface_velocity: omega y-hat x r
+#include "engine/physics/glued_path.hpp"
+#include "engine/physics/root_finder.hpp"
+#include "engine/physics/rotation.hpp"
+#include "engine/physics/surface_contact.hpp"  // rotating_surface_velocity: omega y-hat x r
 
 namespace shearcell {
 
-// Rotation about +y by the angle alpha (right-handed, so a small positive alpha takes x-hat
-// towards -z-hat): (x, z) -> (x cos(alpha) + z sin(alpha), -x sin(alpha) + z cos(alpha)).
-// The azimuth theta = atan2(z, x) of the point therefore decreases by alpha.
-Vec3 rotate_about_y(const Vec3& p, double alpha);
-
-// omega * t + phi reduced to [0, 2 pi), with the product and the reduction in long double: the
-// oscillating wall's phase stays accurate to ~1e-15 rad at t of hundreds of seconds, where the
-// double product omega * t alone would be off by ~1e-12 rad (1e-12 <d> of wall height).
-double reduced_phase(double omega, double t, double phi);
 
 // Particle of radius a above the oscillating bottom wall y_b(s) = A sin(omega s + phase0):
 //   f(s)  = y0 + vy s - A sin(omega s + phase0) - a
@@ -67,8 +60,8 @@ class GluedSphereGap {
   GapSample operator()(double s) const;
   GapBounds bounds() const;
   double curvature_upper_bound() const;  // V^2 / sigma + omega^2 R_g, valid where f >= 0
-  Vec3 glued_centre(double s) const { return rotate_about_y(c0_, omega_ * s); }
-  Vec3 glued_velocity(double s) const { return rotating_surface_velocity(omega_, glued_centre(s)); }
+  Vec3 glued_centre(double s) const { return GluedPath{omega_}.advance(c0_, s); }
+  Vec3 glued_velocity(double s) const { return GluedPath{omega_}.velocity(glued_centre(s)); }
   Vec3 free_centre(double s) const { return r0_ + v_ * s; }
 
   // Reference, written independently of the fast path: the glued centre from its azimuth,

@@ -1,4 +1,4 @@
-#include "engine/dynamics/root_finder.hpp"
+#include "engine/physics/root_finder.hpp"
 
 #include <cstdio>
 

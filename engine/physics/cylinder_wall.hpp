@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine/dynamics/free_flight.hpp"
-#include "engine/particles/particle.hpp"
-#include "engine/walls/surface_contact.hpp"
+#include "engine/physics/free_flight.hpp"
+#include "engine/physics/particle.hpp"
+#include "engine/physics/surface_contact.hpp"
 
 namespace shearcell {
 

@@ -27,12 +27,9 @@
 
 #include "engine/core/rng.hpp"
 #include "engine/core/vec.hpp"
-#include "engine/particles/particle.hpp"
+#include "engine/physics/particle.hpp"
 
 namespace shearcell {
-
-struct Config;
-struct Scene;
 
 // One glued particle: plain data, checkpointed with the run (EngineState).
 struct GluedParticle {
@@ -41,13 +38,8 @@ struct GluedParticle {
   bool operator==(const GluedParticle&) const = default;
 };
 
-// Centre of a glued particle at time t (phase reduced in long double: accurate at large t).
-Vec3 glued_centre(const GluedParticle& g, double omega_top, double t);
+// Its centre at time t: GluedPath (glued_path.hpp).
 
-// Random sequential placement of config.top.glued spheres (diameters from the free particles'
-// distribution) without overlap on the top plane, each sphere wholly inside R_i <= rho <= R_o.
-// Throws InputError when they do not fit.
-std::vector<GluedParticle> place_glued_particles(const Config& config, const Scene& scene, Rng& rng);
 
 // The earliest glued contact of a free particle, if any, and the horizon (a time at which the
 // prediction must be repeated, +inf if none).

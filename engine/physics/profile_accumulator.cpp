@@ -1,4 +1,4 @@
-#include "engine/geometry/profile_accumulator.hpp"
+#include "engine/physics/profile_accumulator.hpp"
 
 #include <algorithm>
 #include <utility>

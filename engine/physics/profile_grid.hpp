@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "engine/core/vec.hpp"
-#include "engine/geometry/sphere_volume.hpp"
+#include "engine/physics/sphere_volume.hpp"
 
 namespace shearcell {
 

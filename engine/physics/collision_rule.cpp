@@ -1,4 +1,4 @@
-#include "engine/collision/collision_rule.hpp"
+#include "engine/physics/collision_rule.hpp"
 
 #include <cmath>
 

@@ -1,8 +1,8 @@
 #pragma once
 // The binary collision rule for rough inelastic spheres (Walton model, SPEC §3), for a pair of
 // free particles and for a particle against an infinitely massive surface (wall or glued sphere).
-#include "engine/collision/contact_law.hpp"
-#include "engine/particles/particle.hpp"
+#include "engine/physics/contact_law.hpp"
+#include "engine/physics/particle.hpp"
 
 namespace shearcell {
 

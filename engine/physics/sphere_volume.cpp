@@ -1,4 +1,4 @@
-#include "engine/geometry/sphere_volume.hpp"
+#include "engine/physics/sphere_volume.hpp"
 
 #include <algorithm>
 #include <array>
