@@ -10,6 +10,7 @@
 
 #include "checkpoints/h5.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/fnv.hpp"
 
 namespace shearcell {
 
@@ -18,14 +19,7 @@ namespace {
 constexpr char kMagic[8] = {'S', 'H', 'C', 'M', 'A', 'P', '0', '1'};
 constexpr char kEnd[8] = {'S', 'H', 'C', 'M', 'E', 'N', 'D', '1'};
 
-std::uint64_t fnv1a(const unsigned char* p, std::size_t n) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= p[i];
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
+std::uint64_t fnv1a(const unsigned char* p, std::size_t n) { return shearcell::fnv1a(fnv1a_seed, p, n); }
 
 void put(std::vector<unsigned char>& out, std::uint64_t v) {
   for (int b = 0; b < 8; ++b) out.push_back(static_cast<unsigned char>(v >> (8 * b)));

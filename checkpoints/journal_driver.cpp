@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "checkpoints/h5.hpp"
+#include "engine/core/fnv.hpp"
 
 namespace shearcell::h5::journal {
 
@@ -109,15 +110,7 @@ struct JournalFile {
   ino_t ino = 0;
 };
 
-std::uint64_t fnv1a(std::uint64_t h, const void* p, std::size_t n) {
-  const auto* b = static_cast<const unsigned char*>(p);
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= b[i];
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
-constexpr std::uint64_t kFnvSeed = 0xcbf29ce484222325ULL;
+constexpr std::uint64_t kFnvSeed = fnv1a_seed;
 
 herr_t push_errno(const char* func, hid_t minor, const char* what, const std::string& path, int err) {
   H5Epush2(H5E_DEFAULT, __FILE__, func, __LINE__, H5E_ERR_CLS, H5E_VFL, minor,

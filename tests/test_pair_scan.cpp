@@ -46,7 +46,7 @@ PairHit scan_with(Simd kernel, bool periodic, const std::vector<Particle>& ps, c
 
 // Independent reference: each candidate on its own with flight::pair_contact on the two
 // particles streamed to the later local time, the image added to the partner's position, and
-// the round-off rule of free_flight.hpp; the earliest, ties to the smaller id.
+// the engine's pair rule (flight::pair_contact with v_scale); the earliest, ties to the smaller id.
 PairHit reference(bool periodic, const std::vector<Particle>& ps, const Particle& a, const PairCandidates& c) {
   PairHit best{kNever, -1};
   for (int k = 0; k < c.count; ++k) {
@@ -60,8 +60,7 @@ PairHit reference(bool periodic, const std::vector<Particle>& ps, const Particle
     const Vec3 dr = a.position_at(t_ref) - rb, dv = a.v - b.v;
     const double sigma = a.radius + b.radius;
     const double v_scale = std::max(a.v.cwiseAbs().maxCoeff(), b.v.cwiseAbs().maxCoeff());
-    if (!(dr.dot(dv) < -flight::resolution * sigma * v_scale)) continue;
-    const double dt = flight::pair_contact(dr, dv, sigma);
+    const double dt = flight::pair_contact(dr, dv, sigma, v_scale);
     if (!std::isfinite(dt)) continue;
     const double t = t_ref + dt;
     if (t < best.t || (t == best.t && j < best.partner)) best = PairHit{t, j};

@@ -1,5 +1,5 @@
 #pragma once
-// The unit system of shearcell, in one place (SPEC §2).
+// The unit system of shearcell, in one place (docs/model.md).
 //   length : the mean particle diameter <d> = 1
 //   time   : seconds
 //   mass   : solid density rho_s = 1, so a sphere of diameter d has m = (pi/6) d^3
@@ -16,6 +16,10 @@ inline constexpr double solid_density = 1.0;   // rho_s
 constexpr double sphere_mass(double d) { return pi / 6.0 * solid_density * d * d * d; }
 // Volume of a sphere of diameter d.
 constexpr double sphere_volume(double d) { return pi / 6.0 * d * d * d; }
+// Volume of n spheres whose mean cubed diameter is d3: n (pi/6) <d^3> (the expected solid volume).
+constexpr double spheres_volume(double n, double d3) { return n * pi / 6.0 * d3; }
+// Area of the annulus R_i <= rho <= R_o (the cell's cross-section, a radial profile bin's).
+constexpr double annulus_area(double r_inner, double r_outer) { return pi * (r_outer * r_outer - r_inner * r_inner); }
 // Moment of inertia of a homogeneous sphere: I = m d^2 / 10.
 constexpr double sphere_inertia(double m, double d) { return m * d * d / 10.0; }
 

@@ -29,6 +29,16 @@ inline double pair_contact(const Vec3& dr, const Vec3& dv, double sigma) {
   return c / (-b + std::sqrt(disc));  // smaller root, in the cancellation-free form
 }
 
+// The pair rule the engine uses (every pair kernel, scalar and SIMD, is tested against it): as
+// above, with an approach slower than the round-off of the velocities themselves taken as none
+// (b >= -resolution sigma v_scale, v_scale the largest velocity component of either sphere): a
+// collision could not reverse it, and a touching pair moving fast together would "collide now"
+// forever.
+inline double pair_contact(const Vec3& dr, const Vec3& dv, double sigma, double v_scale) {
+  if (!(dr.dot(dv) < -resolution * sigma * v_scale)) return never;
+  return pair_contact(dr, dv, sigma);
+}
+
 // A centre at height y moving with vy reaching the plane y = y_contact from below (vy > 0).
 inline double plane_from_below(double y, double vy, double y_contact) {
   if (!(vy > 0.0)) return never;

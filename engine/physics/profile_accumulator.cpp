@@ -17,7 +17,7 @@ ProfileAccumulator::ProfileAccumulator(std::vector<double> y_edges, std::vector<
                                        const ProfileCell& cell, double window)
     : y_edges_(std::move(y_edges)),
       r_edges_(std::move(r_edges)),
-      area_(units::pi * (cell.r_outer * cell.r_outer - cell.r_inner * cell.r_inner)),
+      area_(units::annulus_area(cell.r_inner, cell.r_outer)),
       y_top_(cell.y_top),
       omega_(cell.top_omega),
       window_(window) {
@@ -122,7 +122,7 @@ void ProfileAccumulator::add(double t, double yb, std::span<const Particle> stor
   }
   const double height = y_top_ - yb;
   for (std::size_t k = 0; k < nr; ++k) {
-    const double v = units::pi * (r_edges_[k + 1] * r_edges_[k + 1] - r_edges_[k] * r_edges_[k]) * height;
+    const double v = units::annulus_area(r_edges_[k], r_edges_[k + 1]) * height;
     if (v > 0.0) {
       r_.nu[k] += vr[k] / v;
       r_.inside[k] += 1.0;

@@ -472,7 +472,7 @@ std::vector<KeyDef> make_key_defs() {
 
   k.push_back(enum_key<BottomMode>("bottom.mode",
                                    "fixed; oscillating: y_b = A sin(omega t + phase); stress: constant "
-                                   "pressure control (SPEC section 4); couette only",
+                                   "pressure control (docs/model.md); couette only",
                                    SHEARCELL_FIELD(bottom.mode), bottom_mode_names));
   k.push_back(real_key("bottom.amplitude", "<d>", non_negative, "oscillation amplitude A",
                        SHEARCELL_FIELD(bottom.amplitude)));
@@ -939,10 +939,9 @@ void check_cross(const Config& c, const Checker& chk) {
   const bool couette_height = c.cell.geometry == Geometry::couette && c.cell.height > 0.0;
   if (periodic_box || couette_height) {
     const double volume = periodic_box ? c.cell.box[0] * c.cell.box[1] * c.cell.box[2]
-                                       : units::pi * (c.cell.r_outer * c.cell.r_outer - c.cell.r_inner * c.cell.r_inner) *
-                                             c.cell.height;
+                                       : units::annulus_area(c.cell.r_inner, c.cell.r_outer) * c.cell.height;
     const double d = c.particles.d_min;
-    const double fraction = static_cast<double>(c.particles.n) * units::pi / 6.0 * d * d * d / volume;
+    const double fraction = units::spheres_volume(static_cast<double>(c.particles.n), d * d * d) / volume;
     char filled[32];
     std::snprintf(filled, sizeof filled, "%.3g", fraction);
     if (fraction > units::pi / std::sqrt(18.0))

@@ -13,7 +13,7 @@
 namespace shearcell {
 
 double Scene::annulus_area() const {
-  return units::pi * (r_outer * r_outer - r_inner * r_inner);
+  return units::annulus_area(r_inner, r_outer);
 }
 
 double Scene::characteristic_speed() const {
@@ -57,7 +57,7 @@ double expected_solid_volume(const Config& c) {
   const double a = c.particles.d_min, b = c.particles.d_max;
   // <d^3> of the uniform distribution on [a, b]: (b^4 - a^4) / (4 (b - a)) = (a + b)(a^2 + b^2) / 4.
   const double d3 = a == b ? a * a * a : (a + b) * (a * a + b * b) / 4.0;
-  return static_cast<double>(c.particles.n) * units::pi / 6.0 * d3;
+  return units::spheres_volume(static_cast<double>(c.particles.n), d3);
 }
 
 Scene make_scene(const Config& c, double v_free) {

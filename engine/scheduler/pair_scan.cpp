@@ -380,23 +380,9 @@ PairHit scan_pairs_scalar(const Particle* ps, const Particle& a, const PairCandi
       dy -= image_shift(e, 1) * c.box[1];
       dz -= image_shift(e, 2) * c.box[2];
     }
-    const double dvx = a.v[0] - b.v[0], dvy = a.v[1] - b.v[1], dvz = a.v[2] - b.v[2];
-    const double bd = (dx * dvx + dy * dvy) + dz * dvz;
-    if (bd >= 0.0) continue;  // separating
-    const double sigma = a.radius + b.radius;
-    const double c2 = dx * dx + dy * dy + dz * dz - sigma * sigma;
-    double disc = 0.0;
-    if (c2 > 0.0) {
-      const double a2 = dvx * dvx + dvy * dvy + dvz * dvz;
-      disc = bd * bd - a2 * c2;
-      if (disc < 0.0) continue;  // passing by
-    }
-    // An approach slower than the round-off of the velocities themselves is no approach: a
-    // collision could not reverse it (the impulse would vanish below the velocities' last bits),
-    // and a touching pair moving fast together would "collide now" forever.
     const double v_scale = std::max(a_vmax, std::max(std::max(std::abs(b.v[0]), std::abs(b.v[1])), std::abs(b.v[2])));
-    if (bd >= -flight::resolution * sigma * v_scale) continue;
-    const double dt = c2 <= 0.0 ? 0.0 : c2 / (-bd + std::sqrt(disc));
+    const double dt = flight::pair_contact(Vec3(dx, dy, dz), a.v - b.v, a.radius + b.radius, v_scale);
+    if (dt == flight::never) continue;
     const double t = t_ref + dt;
     if (better(t, j, hit)) hit = PairHit{t, j};
   }
