@@ -1,5 +1,5 @@
 #pragma once
-// The parts of a run's geometry that the analysis needs (SPEC §2), in the engine's units.
+// The parts of a run's geometry that the analysis needs (docs/model.md), in the engine's units.
 #include <cmath>
 
 #include "engine/core/units.hpp"

@@ -1,5 +1,5 @@
 #pragma once
-// Time correlations of stress signals (SPEC §8, the paper's fig. time_sig):
+// Time correlations of stress signals (docs/analysis.md, the paper's fig. time_sig):
 //   C_ab(tau) = < a(t0) b(t0 + tau) >, averaged over t0 and sensors,
 // for a = sigma~_n and b = sigma~_n (auto) or sigma~_t (cross), at lags tau = 0 .. max_lag
 // windows. The unbiased normalisation divides each lag by its number of overlapping pairs,

@@ -1,5 +1,5 @@
 #pragma once
-// The scaled-energy series (SPEC §8, the paper's figs. bnosh5, bnosh3):
+// The scaled-energy series (docs/analysis.md, the paper's figs. bnosh5, bnosh3):
 //  * steady level: mean over the last `steady_fraction` of the time span, with a blocking
 //    (Flyvbjerg-Petersen) standard error: samples are averaged in pairs repeatedly; at each level
 //    the standard error of the mean is sqrt(var / (n_blocks - 1)); the estimate is the largest

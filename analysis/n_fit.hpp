@@ -1,5 +1,5 @@
 #pragma once
-// n-fits of the non-zero stress PDF (the paper's eq. fdist, SPEC §8):
+// n-fits of the non-zero stress PDF (the paper's eq. fdist, docs/analysis.md):
 //   P_nz(s) = c s^n exp(-s / sigma0),  sigma0 = <s>_nz / (n + 1),  c = 1 / (Gamma(n+1) sigma0^(n+1)),
 // a Gamma distribution of shape k = n + 1 whose mean is pinned to the measured <s>_nz; n (> -1)
 // is the only free parameter. The predicted width (eq. a_width2) is sqrt(sigma0 + <s>_nz - 1).

@@ -1,5 +1,5 @@
 #pragma once
-// Fits across runs (SPEC §8). Every error is a standard error from the fit's covariance scaled by
+// Fits across runs (docs/analysis.md). Every error is a standard error from the fit's covariance scaled by
 // the residual variance chi^2 / (n - p) (the data carry no error bars of their own).
 //   fit_power_law   y = a x^b: ordinary least squares of ln y on ln x (gsl_fit_linear);
 //                   a_error = a * se(ln a). Bagnold: <sigma> = a V^b.

@@ -1,5 +1,5 @@
 #pragma once
-// Profiles (SPEC §8): velocity, volume fraction and mean diameter per y bin and radial shell,
+// Profiles (docs/analysis.md): velocity, volume fraction and mean diameter per y bin and radial shell,
 // for the steady window [t_from, t_to) and transiently for every twelfth of the run.
 //  * online: the run's /profiles windows; a window counts for the steady profile when it lies
 //    inside [t_from, t_to), for twelfth k when its centre lies in that twelfth; windows are

@@ -1,5 +1,5 @@
 #pragma once
-// Streaming stress binning (SPEC §8): feed the wall log in chunks of any size, in any order;
+// Streaming stress binning (docs/analysis.md): feed the wall log in chunks of any size, in any order;
 // memory is the binned n_sensors x n_windows array. For a contact at r = (x, y, z) with impulse J
 // on the particle:
 //   J_n = |J_y| on the top and bottom walls, |J . r_hat| on the side walls (r_hat horizontal);

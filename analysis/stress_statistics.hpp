@@ -1,5 +1,5 @@
 #pragma once
-// Statistics of binned stresses (SPEC §8). sigma~ = sigma / <sigma> with <sigma> from eq. (avs).
+// Statistics of binned stresses (docs/analysis.md). sigma~ = sigma / <sigma> with <sigma> from eq. (avs).
 // A (sensor, window) value is "zero" when the sensor had no contact in the window; the non-zero
 // values are those with at least one contact (a contact with J_n = 0 exactly is measure-zero).
 //   zero_fraction   zero values / all values

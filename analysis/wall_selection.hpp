@@ -1,6 +1,6 @@
 #pragma once
 // Which wall's collisions a stress analysis uses, and whether the top wall's impulses through
-// glued particles count (SPEC §8).
+// glued particles count (docs/analysis.md).
 #include <string>
 #include <string_view>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The widths table (SPEC §8, the paper's fig. rms1): for every sector count m and averaging time
+// The widths table (docs/analysis.md, the paper's fig. rms1): for every sector count m and averaging time
 // dt, the width of the sigma~_n distribution, <sigma~>_nz, mean contacts per sensor per window
 // and the zero fraction (same definitions as stress_statistics.hpp), the local log-log slope
 // d ln(width) / d ln(A_s) along m, and the collapse against dt * A_s.

@@ -1,5 +1,5 @@
 #pragma once
-// Averaging windows (SPEC §10): window w covers [t_from + w dt, t_from + (w+1) dt), windows start
+// Averaging windows (docs/config.md): window w covers [t_from + w dt, t_from + (w+1) dt), windows start
 // at t_from, and only whole windows inside [t_from, t_to) count. The window starts are the doubles
 // t_from + w * dt; the index is corrected against them so each time falls in exactly one window.
 #include <cstdint>

@@ -419,7 +419,7 @@ BENCHMARK(BM_RunCouetteWallLog)->Iterations(10)->Unit(benchmark::kMillisecond);
 
 // ---- observers ----------------------------------------------------------------------------
 
-// One online profile sample (SPEC §6: exact sphere volumes in 10 y bins and 4 radial shells, the
+// One online profile sample (docs/run-file.md: exact sphere volumes in 10 y bins and 4 radial shells, the
 // default bins) of the equilibrated typical Couette cell, per particle: at the default
 // profile_dt = T_w/10 the program takes ~4 particle-samples per collision. Every sample is at
 // the same instant, inside one window, so nothing is written.

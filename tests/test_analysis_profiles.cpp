@@ -287,7 +287,7 @@ std::vector<double> json_array(const std::string& json, const std::string& key) 
   return v;
 }
 
-// SPEC §10: the profiles' summary gives the bins: their edges and the steady profile bin by bin,
+// docs/config.md: the profiles' summary gives the bins: their edges and the steady profile bin by bin,
 // the numbers of the result file.
 TEST_F(AnalysisProfiles, TheSummaryGivesTheBins) {
   const std::string run = run_file("fixed"), out = (dir_ / "summary.h5").string();

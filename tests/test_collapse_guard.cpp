@@ -1,4 +1,4 @@
-// The inelastic-collapse guard (SPEC §3 "Stability", docs/walls.md): a run that collapses stops
+// The inelastic-collapse guard (docs/model.md "Stability", docs/walls.md): a run that collapses stops
 // with one line naming the particle and exit status 3 instead of hanging; the TC model (run.tc)
 // removes that collapse and the same run goes on.
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
-// Property tests of the Walton collision rule (SPEC §3, collision_rule.hpp) on 10^5 random pairs
+// Property tests of the Walton collision rule (docs/model.md, collision_rule.hpp) on 10^5 random pairs
 // and 10^5 random particle-surface contacts: the contact velocity after the collision, momentum
 // and angular momentum, the energy loss, the sliding/rolling switch and the limits of e(v_n).
-// e and beta are recomputed here from the SPEC formulas, independently of contact_law.hpp, and
+// e and beta are recomputed here from the formulas of docs/model.md, independently of contact_law.hpp, and
 // the contact velocity is taken from the velocities of the two material points at the contact.
 // Round-off is measured against the velocity scale of the collision
 // V = |v1| + |v2| + a1|w1| + a2|w2| (a relative-to-|v_c| error would only measure cancellation).
@@ -21,11 +21,11 @@ namespace shearcell {
 namespace {
 
 constexpr double pi = std::numbers::pi;
-constexpr double v0 = 100.0;  // <d>/s, SPEC §3
+constexpr double v0 = 100.0;  // <d>/s, docs/model.md
 constexpr int n_cases = 100000;
 constexpr double tol = 1e-12;
 
-// --- SPEC §3, written out here independently of contact_law.hpp ---------------------------------
+// --- docs/model.md, written out here independently of contact_law.hpp ---------------------------------
 
 double spec_e(double vn_abs, double eps) {
   return vn_abs < v0 ? 1.0 - (1.0 - eps) * std::pow(vn_abs / v0, 0.75) : eps;

@@ -75,7 +75,7 @@ TEST(Config, DefaultsAreThePapersTypicalConfiguration) {
   EXPECT_EQ(c.inner, (Material{0.9, 0.1, 0.35, 100.0}));
   EXPECT_EQ(c.outer, (Material{0.9, 0.1, 0.35, 100.0}));
 
-  // Oscillation and stress control (SPEC §3, §4).
+  // Oscillation and stress control (docs/model.md, §4).
   EXPECT_EQ(c.bottom.mode, BottomMode::fixed);
   EXPECT_EQ(c.bottom.amplitude, 1.0);
   EXPECT_EQ(c.bottom.angular_frequency, 230.0);
@@ -86,7 +86,7 @@ TEST(Config, DefaultsAreThePapersTypicalConfiguration) {
   EXPECT_DOUBLE_EQ(c.bottom.dtau, tw / 25.0);
   EXPECT_DOUBLE_EQ(c.bottom.vmax, 1.0 / (tw / 25.0) / 1000.0);
 
-  // Output defaults (SPEC §6).
+  // Output defaults (docs/run-file.md).
   EXPECT_EQ(c.output.log_walls, (std::array<bool, 4>{true, true, true, true}));
   EXPECT_DOUBLE_EQ(c.output.series_dt, tw / 10.0);
   EXPECT_DOUBLE_EQ(c.output.profile_dt, tw / 10.0);

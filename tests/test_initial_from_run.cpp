@@ -1,4 +1,4 @@
-// A new run started from another run's state (SPEC §5, `init.from`): a checkpoint's or a
+// A new run started from another run's state (docs/model.md, `init.from`): a checkpoint's or a
 // snapshot's particles carried over exactly, or compressed to another volume fraction without
 // overlaps (checked by brute force); the same source and seed give the same run; every source that
 // does not fit gets one line.

@@ -198,7 +198,7 @@ TEST(NeighbourShells, TheSchemeByScene) {
   }
 }
 
-// The width rule (engine.hpp): 0.25 d_max, or 0.3 d_max in a large box, capped where the box
+// The width rule (neighbours_shells.hpp): 0.25 d_max, or 0.3 d_max in a large box, capped where the box
 // leaves less room than three grid cells of d_max + 2 w per side; zero (cell lists) exactly when
 // that room is below 1e-3 d_max, whichever the box's size class.
 TEST(NeighbourShells, ShellWidthByBoxSize) {

@@ -1,4 +1,4 @@
-// Exact restart (SPEC §7): a run stopped and resumed, or killed with SIGKILL at random moments
+// Exact restart (docs/checkpoints.md): a run stopped and resumed, or killed with SIGKILL at random moments
 // and resumed, writes the same wall log and reaches the same final state, bit for bit, as one
 // that ran straight through; observing never changes the trajectory; damaged checkpoints and
 // files from the future are handled.

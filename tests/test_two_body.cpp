@@ -2,7 +2,7 @@
 // (elastic head-on exchange, grazing at the contact distance, inelastic head-on with e(v_n), a
 // rough oblique collision) and one sphere in the Couette cell (bouncing between elastic smooth
 // walls on a known path, hitting the rotating rough top wall). Expected results come from the
-// SPEC §3 prescription solved here as a rigid-body impulse problem, not from the engine's formulas.
+// docs/model.md prescription solved here as a rigid-body impulse problem, not from the engine's formulas.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -53,7 +53,7 @@ double wrap(double x) { return x - box * std::round(x / box); }
 
 double kinetic(std::span<const Particle> ps) { return translational_energy(ps) + rotational_energy(ps); }
 
-// SPEC §3 restitutions, written out here.
+// docs/model.md restitutions, written out here.
 double spec_e(double vn_abs, double eps, double v0 = 100.0) {
   return vn_abs < v0 ? 1.0 - (1.0 - eps) * std::pow(vn_abs / v0, 0.75) : eps;
 }

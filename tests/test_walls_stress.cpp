@@ -1,4 +1,4 @@
-// The stress-controlled bottom wall (SPEC §4): at every interval the controller measures the
+// The stress-controlled bottom wall (docs/model.md): at every interval the controller measures the
 // stress of the previous interval from the bottom-wall impulses, picks the velocity by its rule,
 // and moves the wall linearly; over a long enough run the mean bottom stress settles within the
 // dead band of the target.

@@ -1,5 +1,5 @@
 #pragma once
-// Initial states (SPEC §5): polydisperse, random, non-overlapping, with random velocities of a
+// Initial states (docs/model.md): polydisperse, random, non-overlapping, with random velocities of a
 // given granular temperature and zero total momentum.
 #include <functional>
 #include <span>

@@ -1,5 +1,5 @@
 #pragma once
-// Observers are read-only views of a run (SPEC §7, STYLE 3): they are told about wall contacts and
+// Observers are read-only views of a run (docs/checkpoints.md, docs/architecture.md, Observers): they are told about wall contacts and
 // are handed the particles at their sampling instants as a read-only view. Nothing they do can
 // reach the particles' stored states, so observing never changes the trajectory.
 #include <cstddef>
@@ -25,7 +25,7 @@ struct WallContact {
   double vb = 0.0;              // bottom-wall velocity at t
 };
 
-// One step of the stress-controlled bottom wall (SPEC §4, the /controller rows): from time t on
+// One step of the stress-controlled bottom wall (docs/model.md, the /controller rows): from time t on
 // the wall moves with velocity vb from position yb, chosen from sigma, the normal stress on the
 // bottom wall measured over the interval before t.
 struct ControllerStep {

@@ -1,5 +1,5 @@
 #pragma once
-// The observers that fill the run file (SPEC §6): the wall-collision log, the series, the online
+// The observers that fill the run file (docs/run-file.md): the wall-collision log, the series, the online
 // profiles and the snapshots. Each reads streamed copies or contact records only; the ones with
 // running accumulators save and restore them with the checkpoint.
 #include <array>
@@ -46,7 +46,7 @@ class SeriesObserver final : public Observer {
   std::function<double(double)> bottom_;
 };
 
-// The online profiles (SPEC §6): the windows of a ProfileAccumulator (its rule: bins, window
+// The online profiles (docs/run-file.md): the windows of a ProfileAccumulator (its rule: bins, window
 // of a sample, sums, means), sampled every `dt`, each written to /profiles when its last sample
 // is in.
 class ProfileObserver final : public Observer {

@@ -1,5 +1,5 @@
 #pragma once
-// The two non-polynomial contact functions of the Couette cell (SPEC §3), each with its value,
+// The two non-polynomial contact functions of the Couette cell (docs/model.md), each with its value,
 // derivative and guaranteed bounds for earliest_root (root_finder.hpp), and a plain reference
 // solver in long double that the tests and benchmarks hold the fast path against.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Restitution laws of SPEC §3: velocity-dependent normal restitution (Bizon et al. 1998) and
+// Restitution laws of docs/model.md: velocity-dependent normal restitution (Bizon et al. 1998) and
 // Walton's tangential restitution with the sliding/rolling switch.
 #include <cmath>
 

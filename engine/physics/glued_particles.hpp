@@ -1,5 +1,5 @@
 #pragma once
-// Particles glued on the rotating top wall (SPEC §3): spheres with their centres on the top
+// Particles glued on the rotating top wall (docs/model.md): spheres with their centres on the top
 // plane, rigidly rotating with it about +y, infinitely massive. A glued sphere's centre at time t
 // is its centre at t = 0 rotated about +y by Omega_top t (rotate_about_y: the azimuth decreases
 // by Omega_top t, matching the surface velocity Omega_top y-hat x r).
@@ -17,7 +17,7 @@
 // m containing max(now, window start). When the window is cut by the slab, the prediction asks to
 // be repeated at the slab's end (a horizon event). Every quantity is a function of the stored
 // state and the cell, apart from the slab, which is the same for every "now" up to the predicted
-// event, so the executed events never depend on when a prediction was made (SPEC §7).
+// event, so the executed events never depend on when a prediction was made (docs/checkpoints.md).
 // Each candidate's contact is found exactly on the circular path by earliest_root
 // (GluedSphereGap), candidates taken in the order the rotation brings them, each search ending at
 // the best contact found so far.
@@ -64,7 +64,7 @@ class GluedSpheres {
   // p: the stored state; [t_in, t_out]: its flight in its current cell; now: the current time.
   GluedPrediction predict(const Particle& p, double t_in, double t_out, double now) const;
 
-  // Reference for the tests (STYLE 5): the same window, every glued sphere searched over all of
+  // Reference for the tests (docs/architecture.md, References): the same window, every glued sphere searched over all of
   // it, no index.
   GluedPrediction predict_brute_force(const Particle& p, double t_in, double t_out, double now) const;
 

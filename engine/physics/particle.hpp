@@ -2,7 +2,7 @@
 // The stored state of one free particle. Positions are lazy: r is the position at the particle's
 // local time t; the position at a later time is r + v (t' - t). The stored state changes only when
 // the particle takes part in an event that changes its motion (a collision, a periodic wrap), so
-// every prediction is a canonical function of the stored states (SPEC §7).
+// every prediction is a canonical function of the stored states (docs/checkpoints.md).
 #include <cstdint>
 
 #include "engine/core/units.hpp"

@@ -1,5 +1,5 @@
 #pragma once
-// The profiles' one rule (SPEC §6), for the online profiles (engine/observers/run_observers.hpp)
+// The profiles' one rule (docs/run-file.md), for the online profiles (engine/observers/run_observers.hpp)
 // and the profiles re-binned from snapshots (analysis/snapshot_profiles.hpp) alike: the bins,
 // the window a sample time belongs to, the sums of one sample and the means of a window.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// The bins of the profiles (SPEC §6) for a fixed set of spheres: slabs in y and shells about the
+// The bins of the profiles (docs/run-file.md) for a fixed set of spheres: slabs in y and shells about the
 // cell's axis, and for each sphere its exact volume in every bin it reaches and the bins of its
 // centre. The profiles' accumulator (profile_accumulator.hpp), online and re-binned from
 // snapshots alike, bins with it.

@@ -1,6 +1,6 @@
 #pragma once
 // Earliest root of a smooth, non-polynomial contact function ("gap") with guaranteed bounds:
-// the oscillating bottom wall and free–glued-particle contacts (SPEC §3). The guarantees and the
+// the oscillating bottom wall and free–glued-particle contacts (docs/model.md). The guarantees and the
 // measured cost are in docs/root-finder.md.
 //
 // The gap f(t) is a signed distance (positive = apart, in <d>); the caller supplies f and f'

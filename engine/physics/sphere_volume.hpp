@@ -1,5 +1,5 @@
 #pragma once
-// Exact volume of a sphere inside the profile bins of SPEC §6: horizontal slabs y0 <= y <= y1,
+// Exact volume of a sphere inside the profile bins of docs/run-file.md: horizontal slabs y0 <= y <= y1,
 // cylindrical shells about the cell axis r0 <= rho <= r1 (rho = sqrt(x^2 + z^2)), and their
 // intersections, so that volume fractions come from the part of each sphere inside a bin rather
 // than from centre counting.
@@ -138,7 +138,7 @@ double slab_bin_volume(double a, double u0, double u1);
 // aside), and true; false (out unspecified) otherwise.
 bool slab_two_bins(double y, double a, const BinEdges& y_edges, TwoBins& out);
 
-// Radial shells of many spheres over all y (the online profiles of SPEC §6), fast: a sphere cut
+// Radial shells of many spheres over all y (the online profiles of docs/run-file.md), fast: a sphere cut
 // by a shell edge R needs V_R(a, d), its volume inside rho <= R, which costs one adaptive
 // quadrature above (microseconds). V_R / a^3 is an analytic function of x = (R - d) / a on
 // [-1, 1] and of a over the run's radii, so per edge a 2-D Chebyshev interpolant built from the

@@ -1,12 +1,12 @@
 #pragma once
-// The stress-controlled (constant-pressure) bottom wall of SPEC §4. Time is cut into intervals
+// The stress-controlled (constant-pressure) bottom wall of docs/model.md. Time is cut into intervals
 // [t0 + k dtau, t0 + (k+1) dtau); at the start of each the controller measures the normal stress
 // sigma = J / (A_base dtau) from the normal impulse J the particles put on the bottom wall during
 // the previous interval, and sets the wall's velocity for the whole interval:
 //   -vmax if sigma > target + band/2,  +vmax if sigma < target - band/2,  0 otherwise
 // (+y is into the cell). The wall moves linearly within an interval, so contacts are closed-form;
 // predictions are bounded by the end of the current interval, and a controller step re-predicts
-// the particles the wall can reach in the new one (engine.hpp).
+// the particles the wall can reach in the new one (boundary_couette.hpp).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

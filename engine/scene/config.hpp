@@ -1,5 +1,5 @@
 #pragma once
-// The resolved run configuration (SPEC §10). Every key is documented, with unit, default and
+// The resolved run configuration (docs/config.md). Every key is documented, with unit, default and
 // range, in the key table of config.cpp (printed by `shearcell keys`, mirrored in docs/config.md).
 #include <array>
 #include <cstdint>
@@ -79,7 +79,7 @@ struct Config {
     bool operator==(const Output&) const = default;
   } output;
 
-  // The initial state (SPEC §5): packed from the seed, or another run's (engine/app/initial_from_run.hpp).
+  // The initial state (docs/model.md): packed from the seed, or another run's (engine/app/initial_from_run.hpp).
   struct Init {
     std::string from;   // a run directory (its newest usable checkpoint), a checkpoint file or a
                         // run file (its snapshot `snapshot`); empty = a new packing

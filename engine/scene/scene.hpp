@@ -23,7 +23,7 @@ struct Scene {
   double top_omega = 0.0, bottom_omega = 0.0;
   BottomMode bottom_mode = BottomMode::fixed;
   double amplitude = 0.0, angular_frequency = 0.0, phase = 0.0;
-  // stress-controlled bottom (SPEC §4): target sigma-bar, dead band delta-sigma, speed v-bar_b,
+  // stress-controlled bottom (docs/model.md): target sigma-bar, dead band delta-sigma, speed v-bar_b,
   // controller interval dtau
   double stress = 0.0, stress_band = 0.0, stress_vmax = 0.0, dtau = 0.0;
   double y_bottom_start = 0.0;  // bottom wall height at run.start_time, where a new run is packed

@@ -1,6 +1,6 @@
 #pragma once
 // A particle's next event. Events are totally ordered by (time, kind, lower id, higher id), so
-// the execution order never depends on the queue's history (SPEC §7).
+// the execution order never depends on the queue's history (docs/checkpoints.md).
 #include <cstdint>
 #include <limits>
 

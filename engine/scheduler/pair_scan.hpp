@@ -6,7 +6,7 @@
 // the smallest time, and among equal times the smallest partner id (for a fixed owner the order
 // of event.hpp by lower then higher id is the order of the partner's id).
 //
-// Each candidate's contact time is the canonical one of SPEC §7, computed from the predicting
+// Each candidate's contact time is the canonical one of docs/checkpoints.md, computed from the predicting
 // side: t_ref = max(t_a, t_j), d = (r_a + v_a (t_ref - t_a)) - (r_j + v_j (t_ref - t_j)) - image,
 // dv = v_a - v_j, b = (d_x dv_x + d_y dv_y) + d_z dv_z, c = ((d_x^2 + d_y^2) + d_z^2) - sigma^2;
 // IEEE subtraction is antisymmetric, so the pair's time is the same bit for bit from either side.

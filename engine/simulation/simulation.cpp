@@ -58,7 +58,7 @@ void EngineBase::fire_samples(double t) {
 
 namespace {
 
-// The Couette engine for the bottom wall's mode, with or without glued particles (STYLE 4).
+// The Couette engine for the bottom wall's mode, with or without glued particles (docs/architecture.md, Chosen once).
 template <class Bottom, bool Glued>
 std::unique_ptr<EngineBase> make_couette(const Scene& scene, EngineState state) {
   using Cell = CouetteCell<Bottom, Glued>;

@@ -1,6 +1,6 @@
 #pragma once
 // The event-driven engine behind one facade. The scene-specific loop (periodic or Couette, smooth
-// elastic or rough inelastic) is chosen once, when the simulation is built (STYLE 4).
+// elastic or rough inelastic) is chosen once, when the simulation is built (docs/architecture.md, Chosen once).
 #include <atomic>
 #include <cstdint>
 #include <limits>
@@ -35,7 +35,7 @@ bool engine_uses_shells(const Scene& scene);
 enum class NeighbourScheme { automatic, cells, shells };
 void set_neighbour_scheme(NeighbourScheme choice);
 
-// Everything needed to continue a run exactly (SPEC §7), apart from the configuration.
+// Everything needed to continue a run exactly (docs/checkpoints.md), apart from the configuration.
 struct EngineState {
   double time = 0.0;
   std::vector<Particle> particles;

@@ -1,5 +1,5 @@
 #pragma once
-// Plain, obviously-correct references for the engine's fast paths (STYLE 5): all-pairs overlap
+// Plain, obviously-correct references for the engine's fast paths (docs/architecture.md, References): all-pairs overlap
 // checks and the earliest collision of a state by brute force over every pair and wall.
 #include <cmath>
 #include <limits>
