@@ -117,8 +117,26 @@ std::vector<Row> shearcell_rows() {
       {"shearcell info", "info run --frobnicate", 2, "'--frobnicate'"},
       {"shearcell info", "info run --json=yes", 2, "'--json'"},
       // keys
-      {"shearcell keys", "keys extra", 2, "keys takes no arguments"},
-      {"shearcell keys", "keys --json", 2, "keys takes no arguments"},
+      {"shearcell keys", "keys extra", 2, "keys takes no arguments but --json"},
+      {"shearcell keys", "keys --json extra", 2, "keys takes no arguments but --json"},
+      {"shearcell keys", "keys --frobnicate", 2, "keys takes no arguments but --json"},
+      // config: the resolved configuration, checked as `run` checks it
+      {"shearcell config", "config", 2, "config: missing CONFIG.ini"},
+      {"shearcell config", "config --json", 2, "config: missing CONFIG.ini"},
+      {"shearcell config", "config missing.ini", 4, "missing.ini"},
+      {"shearcell config", "config adir.h5 --json", 4, "adir.h5"},
+      {"shearcell config", "config " + kRun + " --json", 2, "run/run.h5:2: not a text file"},
+      {"shearcell config", "config empty.ini empty.ini", 2, "too many positional"},
+      {"shearcell config", "config empty.ini --frobnicate", 2, "'--frobnicate'"},
+      {"shearcell config", "config empty.ini --json=yes", 2, "'--json'"},
+      {"shearcell config", "config empty.ini --set", 2, "'--set'"},
+      {"shearcell config", "config empty.ini --set novalue --json", 2, "novalue"},
+      {"shearcell config", "config empty.ini --set top.omeg=1 --json", 2, "unknown key top.omeg = 1"},
+      {"shearcell config", "config empty.ini --set cell.nu=nan --json", 2, "cell.nu = nan"},
+      {"shearcell config", "config empty.ini --set bottom.angular_frequency=0 --json", 2,
+       "bottom.angular_frequency = 0"},
+      {"shearcell config", "config {CFG} --json", 2, "unknown section [botom]", "[botom]\nmode = fixed\n"},
+      {"shearcell config", "config {CFG}", 2, "include cycle", "include = a.ini\n", {{"a.ini", "include = config.ini\n"}}},
   };
   return r;
 }
@@ -651,6 +669,7 @@ TEST_F(BadInput, ShearcellRunConfiguration) { check("shearcell run: configuratio
 TEST_F(BadInput, ShearcellResume) { check("shearcell resume"); }
 TEST_F(BadInput, ShearcellInfo) { check("shearcell info"); }
 TEST_F(BadInput, ShearcellKeys) { check("shearcell keys"); }
+TEST_F(BadInput, ShearcellConfig) { check("shearcell config"); }
 TEST_F(BadInput, Analyze) { check("shearcell-analyze"); }
 TEST_F(BadInput, AnalyzeStress) { check("shearcell-analyze stress"); }
 TEST_F(BadInput, AnalyzeNfit) { check("shearcell-analyze nfit"); }
@@ -668,6 +687,7 @@ TEST(BadInputRows, EveryRowBelongsToATest) {
                                            "shearcell resume",
                                            "shearcell info",
                                            "shearcell keys",
+                                           "shearcell config",
                                            "shearcell-analyze",
                                            "shearcell-analyze stress",
                                            "shearcell-analyze nfit",

@@ -62,6 +62,8 @@ TEST(Cli, BadInputsGiveOneLineAndTheDocumentedStatus) {
       {"info /nonexistent-dir", 4, "nonexistent"},
       {"info " + foreign, 4, "not an HDF5 file"},
       {"keys extra", 2, "keys takes no arguments"},
+      {"config", 2, "config: missing CONFIG.ini"},
+      {"config " + empty + " --set cell.nonsense=1 --json", 2, "cell.nonsense"},
   };
   for (const BadCall& c : calls) {
     const auto r = run_command(shearcell_bin() + " " + c.args);
@@ -187,12 +189,28 @@ TEST(Cli, ARunFileFromAnotherRunIsNotResumed) {
 TEST(Cli, HelpAndKeysDescribeTheInterface) {
   auto r = run_command(shearcell_bin() + " --help");
   EXPECT_EQ(r.status, 0);
-  for (const char* word : {"run CONFIG.ini", "resume DIR", "info DIR", "keys", "75"})
+  for (const char* word : {"run CONFIG.ini", "resume DIR", "info DIR", "keys", "config CONFIG.ini", "75"})
     EXPECT_NE(r.output.find(word), std::string::npos) << word;
   r = run_command(shearcell_bin() + " keys");
   EXPECT_EQ(r.status, 0);
   for (const char* key : {"run.seed", "cell.nu", "bottom.amplitude", "output.log_walls", "top.glued"})
     EXPECT_NE(r.output.find(key), std::string::npos) << key;
+  r = run_command(shearcell_bin() + " keys --json");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.output.rfind("{\"program_version\": \"" SHEARCELL_VERSION "\", \"keys\": [{\"name\": \"run.seed\"", 0), 0u)
+      << r.output;
+  // config: the resolved configuration (derived intervals filled in) and T_w = 2 pi / 2300 s
+  const std::string empty = write_file("empty-config.ini", "");
+  r = run_command(shearcell_bin() + " config " + empty + " --set bottom.angular_frequency=2300");
+  EXPECT_EQ(r.status, 0) << r.output;
+  for (const char* line : {"[bottom]\n", "angular_frequency = 2300\n", "series_dt = 0.00027318196987737335\n",
+                           "# derived (not a key): wall_period = 0.0027318196987737332 s"})
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << " in\n" << r.output;
+  r = run_command(shearcell_bin() + " config " + empty + " --json --set top.omega=3");
+  EXPECT_EQ(r.status, 0) << r.output;
+  for (const char* part : {"\"top.omega\": \"3\"", "\"wall_period\": {\"value\": 0.027318196987737332, \"unit\": \"s\"",
+                           "\"files\": [\""})
+    EXPECT_NE(r.output.find(part), std::string::npos) << part << " in\n" << r.output;
 }
 
 TEST(Cli, InfoReportsTimeEventsAndPressure) {

@@ -1,5 +1,6 @@
 #include "engine/app/commands.hpp"
 
+#include <charconv>
 #include <filesystem>
 #include <iostream>
 
@@ -16,8 +17,56 @@ namespace fs = std::filesystem;
 
 namespace shearcell {
 
-int command_keys(std::ostream& out) {
-  print_keys(out);
+namespace {
+
+std::string shortest(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+}  // namespace
+
+int command_keys(std::ostream& out, bool json) {
+  if (!json) {
+    print_keys(out);
+    return 0;
+  }
+  std::vector<JsonObject> keys;
+  for (const KeyInfo& k : config_keys())
+    keys.push_back(JsonObject()
+                       .add("name", k.name)
+                       .add("unit", k.unit)
+                       .add("default", k.default_value)
+                       .add("range", k.range)
+                       .add("description", k.description));
+  out << JsonObject().add("program_version", SHEARCELL_VERSION).add("keys", keys).str() << "\n";
+  return 0;
+}
+
+int command_config(const std::string& config_path, const std::vector<std::string>& overrides, bool json,
+                   std::ostream& out) {
+  std::vector<std::string> files;
+  const Config config = load_config(config_path, overrides, &files);
+  const std::string ini = to_ini(config);
+  const double tw = config.wall_period();
+  const char* tw_what = "T_w = 2 pi / bottom.angular_frequency, the unit of the derived intervals";
+  if (!json) {
+    out << ini << "\n# derived (not a key): wall_period = " << shortest(tw) << " s (" << tw_what << ")\n";
+    return 0;
+  }
+  JsonObject values;
+  for (const auto& [name, value] : config_values(config)) values.add(name, value);
+  JsonObject derived;
+  derived.add("wall_period", JsonObject().add("value", tw).add("unit", "s").add("description", tw_what));
+  out << JsonObject()
+             .add("program_version", SHEARCELL_VERSION)
+             .add("files", files)
+             .add("config", values)
+             .add("derived", derived)
+             .add("ini", ini)
+             .str()
+      << "\n";
   return 0;
 }
 

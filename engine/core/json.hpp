@@ -1,5 +1,5 @@
 #pragma once
-// A flat JSON object writer for the one-line summaries the programs print (--json).
+// A JSON object writer for the one-line summaries the programs print (--json).
 #include <cmath>
 #include <cstdio>
 #include <span>
@@ -21,6 +21,17 @@ class JsonObject {
   JsonObject& add(const std::string& key, std::span<const double> v) {
     std::string a = "[";
     for (std::size_t i = 0; i < v.size(); ++i) a += (i ? ", " : "") + number(v[i]);
+    return raw(key, a + "]");
+  }
+  // An array of strings, or of objects (`shearcell keys --json`, `shearcell config --json`).
+  JsonObject& add(const std::string& key, std::span<const std::string> v) {
+    std::string a = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) a += (i ? ", " : "") + quote(v[i]);
+    return raw(key, a + "]");
+  }
+  JsonObject& add(const std::string& key, std::span<const JsonObject> v) {
+    std::string a = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) a += (i ? ", " : "") + v[i].str();
     return raw(key, a + "]");
   }
   std::string str() const { return "{" + body_ + "}"; }

@@ -40,8 +40,12 @@ usage:
   shearcell info DIR|FILE [--json]
       configuration, simulated time, event counts by kind, wall-log length and, for periodic
       scenes, the pressure and compressibility from the collision virial
-  shearcell keys
-      every configuration key with its unit, default and range
+  shearcell keys [--json]
+      every configuration key with its unit, default and range (--json: one JSON document)
+  shearcell config CONFIG.ini [--set section.key=value]... [--json]
+      the resolved configuration, as `run` would store it in run.h5 (every key, derived defaults
+      filled in) and the derived wall period T_w, without running; a configuration `run` refuses
+      on reading gets its one line and exit status (--json: one JSON document, docs/config.md)
   shearcell --help | --version
 
 exit status: 0 done; 2 bad input (configuration, command line, file; a run directory another
@@ -94,8 +98,22 @@ int main(int argc, char** argv) {
           (i + 1 == args.size() || args[i + 1].rfind("--", 0) == 0))
         return usage_error("the required argument for option '" + args[i] + "' is missing");
     if (cmd == "keys") {
-      if (!args.empty()) return usage_error("keys takes no arguments");
-      return command_keys(std::cout);
+      if (args.size() > 1 || (args.size() == 1 && args[0] != "--json"))
+        return usage_error("keys takes no arguments but --json");
+      return command_keys(std::cout, !args.empty());
+    }
+    if (cmd == "config") {
+      po::options_description desc;
+      desc.add_options()("config", po::value<std::string>())("set", po::value<std::vector<std::string>>()->composing())(
+          "json", po::bool_switch());
+      po::positional_options_description pos;
+      pos.add("config", 1);
+      po::variables_map vm;
+      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
+      if (!vm.count("config")) return usage_error("config: missing CONFIG.ini");
+      const std::vector<std::string> sets =
+          vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>{};
+      return command_config(vm["config"].as<std::string>(), sets, vm["json"].as<bool>(), std::cout);
     }
     if (cmd == "run") {
       po::options_description desc;
@@ -150,7 +168,7 @@ int main(int argc, char** argv) {
       if (!vm.count("path")) return usage_error("info: missing DIR or FILE");
       return command_info(vm["path"].as<std::string>(), vm["json"].as<bool>(), std::cout);
     }
-    return usage_error("unknown command " + shown_quoted(cmd) + " (commands: run, resume, verify, repair, info, keys)");
+    return usage_error("unknown command " + shown_quoted(cmd) + " (commands: run, resume, verify, repair, info, keys, config)");
   } catch (const po::unknown_option& e) {
     return usage_error("unrecognised option " + shown_quoted(e.get_option_name()));
   } catch (const po::error& e) {

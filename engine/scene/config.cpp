@@ -612,7 +612,7 @@ const po::options_description& registered_options() {
 
 class Reader {
  public:
-  explicit Reader(Settings& out) : out_(out) {}
+  explicit Reader(Settings& out, std::vector<std::string>* files = nullptr) : out_(out), files_(files) {}
 
   void read_file(const fs::path& path, const std::string& label) {
     const std::string name = show(label);
@@ -636,6 +636,7 @@ class Reader {
     std::ostringstream text;
     text << in.rdbuf();
     if (!in) throw FileError("cannot read config file " + name);
+    if (files_) files_->push_back(path.string());
     open_.emplace_back(id, label);
     read_text(text.str(), label, path.parent_path());
     open_.pop_back();
@@ -725,6 +726,7 @@ class Reader {
 
  private:
   Settings& out_;
+  std::vector<std::string>* files_;  // the files read, if asked (load_config)
   std::vector<std::pair<fs::path, std::string>> open_;  // files being read: (identity, label)
 };
 
@@ -1015,25 +1017,32 @@ Config parse_config_text(const std::string& ini_text, const std::vector<std::str
   return build(settings);
 }
 
-Config load_config(const std::string& ini_path, const std::vector<std::string>& overrides) {
+Config load_config(const std::string& ini_path, const std::vector<std::string>& overrides,
+                   std::vector<std::string>* files) {
   Settings settings;
-  if (!ini_path.empty()) Reader(settings).read_file(ini_path, ini_path);
+  if (!ini_path.empty()) Reader(settings, files).read_file(ini_path, ini_path);
   read_overrides(overrides, settings);
   return build(settings);
+}
+
+std::vector<std::pair<std::string, std::string>> config_values(const Config& config) {
+  std::vector<std::pair<std::string, std::string>> v;
+  for (const KeyDef& k : key_defs())
+    if (k.written) v.emplace_back(k.name, k.get(config));
+  return v;
 }
 
 std::string to_ini(const Config& config) {
   std::ostringstream os;
   os << "# shearcell configuration, fully resolved (every key; see docs/config.md)\n";
   std::string section;
-  for (const KeyDef& k : key_defs()) {
-    if (!k.written) continue;
-    const auto dot = k.name.find('.');
-    if (k.name.substr(0, dot) != section) {
-      section = k.name.substr(0, dot);
+  for (const auto& [name, value] : config_values(config)) {
+    const auto dot = name.find('.');
+    if (name.substr(0, dot) != section) {
+      section = name.substr(0, dot);
       os << "\n[" << section << "]\n";
     }
-    os << k.name.substr(dot + 1) << " = " << k.get(config) << '\n';
+    os << name.substr(dot + 1) << " = " << value << '\n';
   }
   return os.str();
 }

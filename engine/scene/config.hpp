@@ -6,6 +6,7 @@
 #include <iosfwd>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace shearcell {
@@ -135,7 +136,10 @@ struct Config {
 // Parse an INI file (empty path: defaults only) plus `section.key=value` overrides, validate every
 // value, and fill the derived defaults. Throws InputError naming key, value and allowed range;
 // FileError when the file or one of its includes cannot be read. Syntax: docs/config.md.
-Config load_config(const std::string& ini_path, const std::vector<std::string>& overrides);
+// With `files`, the files read are appended to it: ini_path as given, then each include as
+// opened (its directory joined to the include line's name), in the order read.
+Config load_config(const std::string& ini_path, const std::vector<std::string>& overrides,
+                   std::vector<std::string>* files = nullptr);
 // The same for INI text held in memory; `include = ...` lines resolve relative to include_dir
 // (empty: the current directory).
 Config parse_config_text(const std::string& ini_text, const std::vector<std::string>& overrides,
@@ -143,6 +147,9 @@ Config parse_config_text(const std::string& ini_text, const std::vector<std::str
 
 // The resolved configuration as INI text that load_config reads back to an equal Config.
 std::string to_ini(const Config& config);
+// The keys and values to_ini writes (every key but the side.* aliases), in table order, each
+// value as written there (`shearcell config --json`).
+std::vector<std::pair<std::string, std::string>> config_values(const Config& config);
 
 // The key table: name, unit, default, range, description (for `shearcell keys` and docs).
 struct KeyInfo {
