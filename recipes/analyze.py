@@ -4,8 +4,8 @@
     analyze.py --bindir DIR --out FILE [--allow-failure] -- SUBCOMMAND ARG...
 
 Arguments starting with '=' are expressions in T0, T (start and end of the run, s) and Tw (its
-wall period, s), read from the first run file among the arguments (registry.eval_arg), so time
-windows follow the run actually on disk. The JSON summary goes to FILE.json beside the result.
+wall period, s), read from the first run file among the arguments (python/shearcell open_run;
+registry.eval_arg), so time windows follow the run actually on disk. The JSON summary goes to FILE.json beside the result.
 
 With --allow-failure (used for fits across runs, whose success depends on the physics, e.g. no
 transition found in a short run) a failed call still produces FILE: an HDF5 file whose root
@@ -21,6 +21,9 @@ import h5py
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import registry  # noqa: E402
 
+sys.path.insert(0, os.path.join(registry.ROOT, "python"))
+from shearcell import open_run  # noqa: E402
+
 
 def main():
     ap = argparse.ArgumentParser()
@@ -32,8 +35,8 @@ def main():
     args = a.args[1:] if a.args[:1] == ["--"] else a.args
     runs = [x for x in args if x.endswith(".h5") and os.path.exists(x)]
     if any(x.startswith("=") for x in args):
-        with h5py.File(runs[0], "r") as f:
-            T0, T, Tw = (float(f.attrs[k]) for k in ("t_start", "t_end", "wall_period"))
+        run = open_run(runs[0])
+        T0, T, Tw = run.t_start, run.t_end, run.wall_period
         args = [registry.eval_arg(x, T0, T, Tw) for x in args]
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     cmd = [os.path.join(a.bindir, "shearcell-analyze"), *args, "--out", a.out, "--summary", "json"]

@@ -3,14 +3,15 @@
 A figure script is
 
     from plotlib import Plot, ...
-    P = Plot("gb")                 # parses --scale, --results, --out; finds its inputs
+    P = Plot("gb")                 # parses --scale, --results, --bindir, --out; finds its inputs
     fig, axes = P.figure(3, 4)
     profile_panel(P, axes[0, 0], entry)
     ...
     P.save(fig)                    # <out>.png, <out>.pdf and <out>.h5 (every plotted array)
 
 Every helper that draws also records what it drew in P.data under a key, so the HDF5 file beside
-each figure holds the plotted arrays with their units.
+each figure holds the plotted arrays with their units. Run files are read with the Python reader
+(python/shearcell, docs/python.md), analysis results with h5py.
 """
 from __future__ import annotations
 
@@ -29,6 +30,9 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import registry  # noqa: E402
+
+sys.path.insert(0, os.path.join(registry.ROOT, "python"))
+import shearcell  # noqa: E402
 
 STRESS_UNIT = r"$\rho_s\langle d\rangle^2/\mathrm{s}^2$"
 PANEL_LETTERS = "abcdefghijklmnop"
@@ -72,15 +76,18 @@ class Plot:
         ap = argparse.ArgumentParser(description=f"draw figure {label}")
         ap.add_argument("--scale", default="smoke", choices=registry.SCALES)
         ap.add_argument("--results", default="results")
+        ap.add_argument("--bindir", help="where shearcell is, for the scenes' configurations "
+                        "(default $SHEARCELL_BINDIR or build/bin)")
         ap.add_argument("--out", help="output prefix (default results/<scale>/figures/<label>)")
         a = ap.parse_args()
         self.label = label
-        self.R = registry.Registry(a.scale, a.results)
+        self.R = registry.Registry(a.scale, a.results, bindir=a.bindir)
         self.fig = self.R.figures[label]
         self.params = self.fig.params
         self.out = a.out or self.R.figure_prefix(label)
         self.data = FigureData()
         self._files: dict[str, h5py.File] = {}
+        self._runs: dict[str, shearcell.Run] = {}
 
     def entries(self, group="runs"):
         return self.fig.entries(group)
@@ -90,8 +97,12 @@ class Plot:
             self._files[path] = h5py.File(path, "r")
         return self._files[path]
 
-    def run(self, scene_id) -> h5py.File:
-        return self._open(self.R.run_file(scene_id))
+    def run(self, scene_id) -> shearcell.Run:
+        """The scene's run (shearcell.open_run: its tables as numpy arrays with units)."""
+        path = self.R.run_file(scene_id)
+        if path not in self._runs:
+            self._runs[path] = shearcell.open_run(path)
+        return self._runs[path]
 
     def result(self, scene_id, name) -> h5py.File:
         return self._open(self.R.analysis_file(scene_id, name))
@@ -118,7 +129,7 @@ class Plot:
         fig.tight_layout()
         fig.savefig(self.out + ".png")
         fig.savefig(self.out + ".pdf")
-        inputs = sorted(self._files)
+        inputs = sorted([*self._files, *self._runs])
         self.data.write(self.out + ".h5", {
             "figure": self.label, "scale": self.R.scale, "inputs": "\n".join(inputs),
             "parameters": json.dumps(self.params),
@@ -239,11 +250,12 @@ def energy_panel(P: Plot, ax, entry, key=None, tangent=False, label=None, color=
     _from_zero(ax, "y", e)
     if inset:
         # the last ~5 oscillation periods: the modulation by the oscillating bottom wall
-        Tw = P.scene(entry.scene).wall_period
+        run = P.run(entry.scene)
+        Tw = run.wall_period
         ins = ax.inset_axes([0.55, 0.12, 0.42, 0.35])
-        run = P.run(entry.scene)["series"]
-        rt = run["t"][()]
-        ke = run["ke_trans"][()] + run["ke_rot"][()]
+        series = run.series(["t", "ke_trans", "ke_rot"])
+        rt = series["t"]
+        ke = series["ke_trans"] + series["ke_rot"]
         mm = rt >= rt[-1] - 5 * Tw
         ins.plot(rt[mm], ke[mm], lw=0.6, color=c)
         ins.tick_params(labelsize=5)

@@ -2,7 +2,8 @@
 
 One description shared by the Snakefile (which turns it into jobs) and the plot scripts (which
 find their inputs through it), so a path or a sweep is written down once. Scale parameters come
-from scales.yaml. Standard library + PyYAML only (the Snakefile imports it too).
+from scales.yaml, configuration facts (defaults, includes, T_w) from `shearcell config --json`.
+Standard library + PyYAML only (the Snakefile imports it too).
 
 Vocabulary:
   Scene     one simulation: a scene INI (relative to recipes/), --set overrides and a duration.
@@ -19,9 +20,11 @@ Vocabulary:
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 import re
+import subprocess
 from dataclasses import dataclass, field
 
 import yaml
@@ -42,53 +45,107 @@ ALIASES = {"top.omega": "V", "bottom.omega": "Vb", "cell.nu": "nu", "top.mu": "m
            "top.beta0": "b0top", "bottom.beta0": "b0bot", "bottom.amplitude": "A",
            "bottom.angular_frequency": "w", "side.epsilon": "epss", "side.mu": "mus"}
 
-# Built-in defaults of the keys the registry needs to reason about (docs/config.md).
-DEFAULTS = {"top.omega": "10", "bottom.omega": "0", "bottom.angular_frequency": "230",
-            "bottom.mode": "fixed", "top.glued": "0", "cell.nu": "0.4"}
-
-
 # --------------------------------------------------------------------------------------------
-# INI files (the subset the recipes use: include lines, [section], key = value, # comments)
+# Configuration facts, from the engine: `shearcell config INI --set ... --json` resolves a scene
+# exactly as `shearcell run` would (its reader, includes, defaults, derived intervals, T_w), so
+# the recipes hold no parser, defaults or formula of their own (docs/recipes.md, "Configuration
+# facts"). After a run, its own file says what it ran (python/shearcell: open_run).
 
-def read_ini(path: str) -> dict[str, str]:
-    """Resolved section.key -> value of an INI file and its includes (later ones win)."""
-    values: dict[str, str] = {}
-    section = None
-    with open(path) as f:
-        for raw in f:
-            line = raw.split("#", 1)[0].strip()
-            if not line:
-                continue
-            if line.startswith("["):
-                section = line.strip("[]").strip()
-                continue
-            key, _, value = (s.strip() for s in line.partition("="))
-            if section is None and key == "include":
-                values.update(read_ini(os.path.join(os.path.dirname(path), value)))
-            else:
-                values[f"{section}.{key}"] = value
-    return values
+def default_bindir() -> str:
+    """Where the programs are unless told: $SHEARCELL_BINDIR, else <repo>/build/bin (the
+    Snakefile's default, which it builds when missing)."""
+    return os.environ.get("SHEARCELL_BINDIR") or os.path.join(ROOT, "build", "bin")
 
 
-def ini_files(path: str) -> list[str]:
-    """The INI file and every file it includes, recursively (inputs of the simulation job)."""
-    out = [path]
-    with open(path) as f:
-        for raw in f:
-            line = raw.split("#", 1)[0].strip()
-            if line.startswith("["):
-                break
-            key, _, value = (s.strip() for s in line.partition("="))
-            if key == "include":
-                out += ini_files(os.path.join(os.path.dirname(path), value))
-    return out
+class Configs:
+    """Resolved configurations of INI + overrides, memoised in this process and on disk.
+
+    A cached answer is used only while the shearcell binary (path, size, mtime) and the content
+    of every file it read (the INI and its includes, as the engine lists them) are unchanged, so
+    editing an INI or rebuilding the engine re-resolves. Without a writable cache directory each
+    process asks shearcell (~20 ms a call)."""
+
+    def __init__(self, bindir: str, cache_dir: str | None = None):
+        self.shearcell = os.path.join(os.path.abspath(bindir), "shearcell")
+        self.cache_dir = cache_dir
+        self._memo: dict[tuple, dict] = {}
+        self._binary_id = None
+
+    def binary_id(self) -> list:
+        if self._binary_id is None:
+            try:
+                st = os.stat(self.shearcell)
+            except OSError:
+                raise FileNotFoundError(
+                    f"{self.shearcell}: no shearcell program, which the recipes ask for the scenes' "
+                    "configurations: build it (scripts/build.sh) or give its directory "
+                    "(--config bindir=DIR, --bindir DIR or $SHEARCELL_BINDIR)") from None
+            self._binary_id = [os.path.realpath(self.shearcell), st.st_size, st.st_mtime_ns]
+        return self._binary_id
+
+    def resolve(self, ini: str, sets=()) -> dict:
+        """`shearcell config INI --set k=v ... --json` as a dict: "config" (key -> value text, as
+        run.h5 stores it), "derived" (wall_period), "files" (the INI and its includes), "ini"."""
+        ini = os.path.abspath(ini)
+        sets = tuple((str(k), str(v)) for k, v in sets)
+        key = (ini, sets)
+        if key in self._memo:
+            return self._memo[key]
+        request = [self.binary_id(), ini, [list(kv) for kv in sets]]
+        cache = None
+        if self.cache_dir:
+            name = hashlib.sha256(json.dumps(request).encode()).hexdigest()[:32] + ".json"
+            cache = os.path.join(self.cache_dir, name)
+        doc = self._cached(cache, request)
+        if doc is None:
+            cmd = [self.shearcell, "config", ini, *[f"--set={k}={v}" for k, v in sets], "--json"]
+            p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            if p.returncode != 0:
+                line = (p.stderr.strip().splitlines() or [f"exit status {p.returncode}"])[-1]
+                overrides = "".join(f" --set {k}={v}" for k, v in sets)
+                raise ValueError(f"recipes: {os.path.relpath(ini, HERE)}{overrides}: {line}")
+            doc = json.loads(p.stdout)
+            self._store(cache, request, doc)
+        self._memo[key] = doc
+        return doc
+
+    @staticmethod
+    def _digest(path: str) -> str:
+        with open(path, "rb") as f:
+            return hashlib.sha256(f.read()).hexdigest()
+
+    def _cached(self, cache, request):
+        if cache is None or not os.path.exists(cache):
+            return None
+        try:
+            with open(cache) as f:
+                entry = json.load(f)
+            if entry["request"] != request:
+                return None
+            if any(self._digest(p) != h for p, h in entry["digests"].items()):
+                return None
+            return entry["doc"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return None  # unreadable or stale: ask again
+
+    def _store(self, cache, request, doc):
+        if cache is None:
+            return
+        try:
+            os.makedirs(self.cache_dir, exist_ok=True)
+            entry = {"request": request, "digests": {p: self._digest(p) for p in doc["files"]}, "doc": doc}
+            tmp = f"{cache}.{os.getpid()}.tmp"
+            with open(tmp, "w") as f:
+                json.dump(entry, f)
+            os.replace(tmp, cache)
+        except OSError:
+            pass  # a read-only results directory: no cache, the answer stands
 
 
-def _same(a: str, b: str) -> bool:
-    try:
-        return float(a) == float(b)
-    except ValueError:
-        return a == b
+def shear_rate(config) -> float:
+    """V = |Omega_top - Omega_bottom| (rad/s) of a resolved configuration (a scene's, or a run
+    file's: open_run(...).config)."""
+    return abs(float(config["top.omega"]) - float(config["bottom.omega"]))
 
 
 def fmt(x) -> str:
@@ -110,28 +167,38 @@ class Scene:
     duration: float                # s
     start: str = ""                # scene id whose newest checkpoint is the initial state (init.from)
     snapshots: int = 0             # snapshots over the run (output.snapshot_dt = duration / this); 0: none
+    configs: Configs | None = field(default=None, repr=False, compare=False)
+
+    def resolved(self) -> dict:
+        """`shearcell config --json` of the INI with the scene's overrides (Configs.resolve)."""
+        return self.configs.resolve(os.path.join(HERE, self.ini), self.sets)
 
     def value(self, key: str) -> str:
-        """The resolved value of a config key (overrides, then the INI, then built-in default)."""
-        d = dict(self.sets)
-        if key in d:
-            return d[key]
-        return read_ini(os.path.join(HERE, self.ini)).get(key, DEFAULTS.get(key, ""))
+        """The value of a config key as the run will store it (before the run; after it, the run
+        file's own: open_run(...).config)."""
+        return self.resolved()["config"][key]
 
     @property
     def V(self) -> float:
-        return abs(float(self.value("top.omega")) - float(self.value("bottom.omega")))
+        return shear_rate(self.resolved()["config"])
 
     @property
     def wall_period(self) -> float:
-        return 2 * math.pi / float(self.value("bottom.angular_frequency"))
+        """T_w (s), as the engine derives it."""
+        return float(self.resolved()["derived"]["wall_period"]["value"])
+
+    @property
+    def files(self) -> list[str]:
+        """The INI and every file it includes, as the engine reads them (the simulation's inputs)."""
+        return self.resolved()["files"]
 
     def request_hash(self) -> str:
         """Identifies the physics of the run (INI contents with includes, overrides) but not its
         duration: a longer duration extends an existing run by resuming it."""
         h = hashlib.sha256()
-        for p in ini_files(os.path.join(HERE, self.ini)):
-            h.update(open(p, "rb").read())
+        for p in self.files:
+            with open(p, "rb") as f:
+                h.update(f.read())
         h.update(repr(self.sets).encode())
         if self.start:
             h.update(("start:" + self.start).encode())
@@ -179,13 +246,17 @@ class Figure:
 class Registry:
     """Every scene, analysis, fit and figure of one scale."""
 
-    def __init__(self, scale: str, results: str = "results"):
+    def __init__(self, scale: str, results: str = "results", bindir: str | None = None,
+                 configs: Configs | None = None):
+        """bindir: where the shearcell program is (default_bindir()); configs: a Configs to share
+        (the Snakefile's registries share one)."""
         if scale not in SCALES:
             raise ValueError(f"scale = {scale}: must be one of {', '.join(SCALES)}")
         with open(SCALES_FILE) as f:
             self.conf = yaml.safe_load(f)[scale]
         self.scale = scale
         self.results = results
+        self.configs = configs or Configs(bindir or default_bindir(), os.path.join(results, ".configs"))
         self.scenes: dict[str, Scene] = {}
         self.analyses: dict[tuple, Analysis] = {}
         self.fits: dict[str, Fit] = {}
@@ -218,13 +289,15 @@ class Registry:
     def scene(self, ini: str, duration: float, start: "Scene | None" = None, **sets) -> Scene:
         """Register (or reuse) the scene INI + overrides; keys are given as top__omega=10. With
         `start`, the run starts from that scene's final state (init.from; a change of cell.nu
-        compresses it, docs/config.md)."""
-        base = read_ini(os.path.join(HERE, ini))
+        compresses it, docs/config.md). An override that leaves the configuration as the INI
+        alone gives it (the engine's resolution, Configs) is dropped: the scene is the INI's."""
+        path = os.path.join(HERE, ini)
+        base = self.configs.resolve(path)["config"]
         kept = []
         for k, v in sets.items():
             key = k.replace("__", ".")
             v = fmt(v)
-            if not _same(base.get(key, DEFAULTS.get(key, "\0")), v):
+            if self.configs.resolve(path, [(key, v)])["config"] != base:
                 kept.append((key, v))
         kept.sort()
         sid = ini[:-4].replace("/", "-")
@@ -234,7 +307,8 @@ class Registry:
             sid += "_from-" + start.id
         s = self.scenes.get(sid)
         if s is None:
-            s = self.scenes[sid] = Scene(sid, ini, tuple(kept), float(duration), start.id if start else "")
+            s = self.scenes[sid] = Scene(sid, ini, tuple(kept), float(duration), start.id if start else "",
+                                         configs=self.configs)
         else:
             s.duration = max(s.duration, float(duration))
         return s

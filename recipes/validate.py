@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The paper's numbers against the results of one scale (docs/validation.md).
 
-    /usr/bin/python3 recipes/validate.py --scale quick [--results results] --out results/quick/validation.md
+    /usr/bin/python3 recipes/validate.py --scale quick [--results results] [--bindir DIR] --out results/quick/validation.md
 
 Reads what the workflow made (figure HDF5 files, the analyses' JSON summaries, the fits across
 runs) and writes one Markdown table (and the same rows as JSON beside it, OUT.json): for every
@@ -28,6 +28,9 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import registry  # noqa: E402
+
+sys.path.insert(0, os.path.join(registry.ROOT, "python"))
+from shearcell import RunFileError, load_result, open_run  # noqa: E402
 
 
 class Missing(Exception):
@@ -56,10 +59,8 @@ class Checks:
         path = self.R.fit_file(name)
         if not os.path.exists(path):
             raise Missing(f"{path} is missing")
-        with h5py.File(path, "r") as f:
-            failed = f.attrs.get("failed")
+        failed = load_result(path).failed
         if failed is not None:
-            failed = failed.decode() if isinstance(failed, bytes) else str(failed)
             raise Missing(f"fit {name} failed: {failed}")
         return self._json(path + ".json")
 
@@ -101,7 +102,7 @@ class Checks:
                 ours, status = f"n/a: {e}", "n/a"
             except KeyError as e:  # a dataset or attribute the figure does not hold (h5py's message)
                 ours, status = f"n/a: not in the results: {e}", "n/a"
-            except (OSError, ValueError) as e:  # a damaged HDF5 or JSON file: this row only
+            except (OSError, ValueError, RunFileError) as e:  # a damaged HDF5 or JSON file: this row only
                 ours, status = f"n/a: cannot read the results: {e}", "n/a"
             self.rows.append(dict(id=cid, figure=figure, what=what, paper=paper, source=source,
                                   criterion=criterion, ours=ours, status=status))
@@ -477,10 +478,9 @@ def build(C: Checks):
         path = C.R.analysis_file(e.scene, "widths-bottom")
         if not os.path.exists(path):
             raise Missing(f"{path} is missing")
-        with h5py.File(path, "r") as f:
-            g = f["widths"]
-            dt, area, width = g["dt"][()], g["area"][()], g["width"][()]
-        Tw = 2 * math.pi / 230.0
+        res = load_result(path)
+        dt, area, width = res["widths/dt"], res["widths/area"], res["widths/width"]
+        Tw = open_run(C.R.run_file(e.scene)).wall_period  # the period the analysis took its --dts in
         sel = np.isclose(dt, dt_tw * Tw, rtol=1e-6)
         if not sel.any():
             raise Missing(f"no Δt = {dt_tw} T_w among the scale's averaging times")
@@ -634,11 +634,13 @@ def main():
     ap = OneLineParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scale", required=True, choices=registry.SCALES)
     ap.add_argument("--results", default="results", help="the workflow's results directory")
+    ap.add_argument("--bindir", help="where shearcell is, for the scenes' configurations "
+                    "(default $SHEARCELL_BINDIR or build/bin)")
     ap.add_argument("--out", required=True, help="the Markdown report (OUT.json beside it)")
     a = ap.parse_args()
     if not os.path.isdir(os.path.join(a.results, a.scale)):
         ap.error(f"--results {a.results}: no directory {a.scale}/ in it")
-    C = Checks(registry.Registry(a.scale, results=a.results))
+    C = Checks(registry.Registry(a.scale, results=a.results, bindir=a.bindir))
     build(C)
     n = write(C, a.scale, a.out)
     print(f"validate.py: {a.out}: {n['agrees']} agree, {n['differs']} differ, {n['inconclusive']} inconclusive, "

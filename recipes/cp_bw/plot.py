@@ -16,10 +16,10 @@ a = ax[0, 0]
 empty = []
 for i, e in enumerate(P.entries()):
     run = P.run(e.scene)
-    src = "controller" if run["controller/t"].shape[0] > 0 else "series"
+    src = "controller" if run.lengths["controller"] > 0 else "series"
     if src == "series":
         empty.append(e.legend)
-    t, yb = run[f"{src}/t"][()], run[f"{src}/yb"][()]
+    t, yb = run.table(src, ["t", "yb"]).values()
     a.plot(t, yb, lw=0.9, color=COLORS[i % len(COLORS)], label=e.legend)
     P.data.put(f"{e.key}/t", t, "s", source=src)
     P.data.put(f"{e.key}/yb", yb, "<d>", source=src)

@@ -31,8 +31,8 @@ ax[0, 0].legend(loc="upper right")
 note(ax[0, 0], f"width CP = {widths['cp']:.3g}\nwidth CV = {widths['cv']:.3g}\n"
      f"(CP-CV)/CV = {(widths['cp'] - widths['cv']) / widths['cv']:.2f}")
 ax[0, 0].set_title("(a) whole bottom wall, dt = T_w/25", loc="left")
-ctl = P.run(cp.scene)["controller"]
-t, vb = ctl["t"][()], ctl["vb"][()]
+ctl = P.run(cp.scene).controller(["t", "vb", "sigma"])
+t, vb = ctl["t"], ctl["vb"]
 a = ax[0, 1]
 n = int(P.params.get("samples", 50))
 if len(t):
@@ -48,7 +48,7 @@ a.set_title(f"(b) bottom-wall velocity, last {n} Δτ", loc="left")
 
 # (c) The stresses by the phase of the wall's motion (steady part: the last steady_fraction).
 a = ax[0, 2]
-t, vb, sigma = ctl["t"][()], ctl["vb"][()], ctl["sigma"][()]
+t, vb, sigma = ctl["t"], ctl["vb"], ctl["sigma"]
 if len(t) > 2:
     steady = t[:-1] >= t[-1] - float(P.R.conf["steady_fraction"]) * (t[-1] - t[0])
     v_in, s_of = vb[:-1][steady], sigma[1:][steady]  # interval k: its velocity, its stress

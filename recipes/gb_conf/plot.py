@@ -14,9 +14,9 @@ P = Plot("gb_conf")
 fig, ax = P.figure(1, 2, w=3.0, h=3.0, title=f"gb_conf: glued particles on the top wall ({P.R.scale} scale)")
 for i, e in enumerate(P.entries()):
     run = P.run(e.scene)
-    ri, ro = float(run.attrs["r_inner"]), float(run.attrs["r_outer"])
-    g = run["glued"]
-    x, z, d = g["x"][()], g["z"][()], g["d"][()]
+    ri, ro = run.header["r_inner"], run.header["r_outer"]
+    g = run.glued()
+    x, z, d = g["x"], g["z"], g["d"]
     a = ax[0, i]
     for r in (ri, ro):
         a.add_patch(Circle((0, 0), r, fill=False, lw=1, color="k"))
