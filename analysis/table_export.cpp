@@ -12,6 +12,7 @@
 
 #include "analysis/result_writer.hpp"
 #include "analysis/run_input.hpp"
+#include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/h5.hpp"
 #include "checkpoints/output_guard.hpp"
 #include "checkpoints/run_file.hpp"
@@ -65,12 +66,14 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
   try {
     f = std::make_unique<h5::File>(h5::File::open_read(file));
     // Any HDF5 file exports, but not a shearcell file of a newer format: its columns may mean
-    // something else.
+    // something else. A checkpoint's format_version is its own (docs/checkpoints.md).
     struct Format {
       const char *attr, *what;
       int supported;
     };
-    for (const Format& k : {Format{"format_version", "run file", run_file_format_version},
+    const bool checkpoint = f->root().has_attr("kind") && f->root().attr_string("kind") == "shearcell checkpoint";
+    for (const Format& k : {checkpoint ? Format{"format_version", "checkpoint", checkpoint_format_version}
+                                       : Format{"format_version", "run file", run_file_format_version},
                             Format{"result_format_version", "result file", result_format_version}})
       if (f->root().has_attr(k.attr) && f->root().attr_int64(k.attr) > k.supported)
         throw InputError(shown(file) + ": " + k.what + " format version " +

@@ -337,6 +337,10 @@ void check_run_file(const h5::File& f) {
   const h5::Group& root = f.root();
   if (!root.has_attr("format_version"))
     throw FileError(f.name() + ": not a shearcell run file (no format_version attribute)");
+  // Whether it is a run file at all comes before its version: a checkpoint has a format_version
+  // too (2, above the run file's), and is not a run file from a newer program.
+  for (const char* g : {"/log/walls", "/series", "/controller", "/profiles", "/snapshots", "/glued"})
+    if (!f.exists(g)) throw FileError(f.name() + ": not a shearcell run file (no group " + std::string(g) + ")");
   const int v = root.attr_int("format_version");
   if (v > run_file_format_version)
     throw FileError(f.name() + ": run file format version " + std::to_string(v) +
@@ -344,8 +348,6 @@ void check_run_file(const h5::File& f) {
   if (v < 1)
     throw FileError(f.name() + ": run file format version " + std::to_string(v) + " is not one this program reads (" +
                     std::to_string(run_file_format_version) + ")");
-  for (const char* g : {"/log/walls", "/series", "/controller", "/profiles", "/snapshots", "/glued"})
-    if (!f.exists(g)) throw FileError(f.name() + ": not a shearcell run file (no group " + std::string(g) + ")");
 }
 
 // The opened datasets of a run file, shared by the writer and the reader.
