@@ -4,6 +4,7 @@
 #include <bit>
 #include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cinttypes>
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include <stdexcept>
 #include <system_error>
 #include <thread>
+#include <utility>
 
 #include "checkpoints/h5.hpp"
 #include "engine/core/error.hpp"
@@ -67,7 +69,7 @@ std::string hex(std::uint64_t v) {
 }
 
 template <class T>
-void read_section(const h5::File& f, const char* group, std::uintmax_t file_size,
+void read_arrays(const h5::File& f, const char* group, std::uintmax_t file_size,
                   std::map<std::string, std::vector<T>>& out) {
   const h5::Group g = f.group(group);
   for (const std::string& name : g.children()) {
@@ -117,10 +119,23 @@ std::uint64_t checkpoint_checksum(const CheckpointData& d) {
     h.str(name);
     h.str(s);
   }
+  if (d.format_version >= 2) {
+    h.u64(d.sections.size());
+    for (const auto& [name, version] : d.sections) {
+      h.str(name);
+      h.u64(static_cast<std::uint64_t>(version));
+    }
+  }
   return h.h;
 }
 
 void write_checkpoint_file(const fs::path& path, const CheckpointData& d) {
+  if (d.format_version != 1 && d.format_version != checkpoint_format_version)
+    throw std::invalid_argument("checkpoint format_version " + std::to_string(d.format_version) +
+                                ": this program writes 1 or " + std::to_string(checkpoint_format_version));
+  if (d.format_version == 1 && !d.sections.empty())
+    throw std::invalid_argument("checkpoint format 1 has no sections");
+  for (const auto& [n, v] : d.sections) check_name(n, "section");
   for (const auto& [n, v] : d.f64) check_name(n, "f64");
   for (const auto& [n, v] : d.i64) check_name(n, "i64");
   for (const auto& [n, v] : d.u64) check_name(n, "u64");
@@ -128,7 +143,7 @@ void write_checkpoint_file(const fs::path& path, const CheckpointData& d) {
   h5::File f = h5::File::create(path);
   {
     h5::Group& root = f.root();
-    root.set_attr("format_version", checkpoint_format_version);
+    root.set_attr("format_version", d.format_version);
     root.set_attr("kind", kKind);
     root.set_attr("program_version", SHEARCELL_VERSION);
     root.set_attr("t", d.t);
@@ -137,6 +152,10 @@ void write_checkpoint_file(const fs::path& path, const CheckpointData& d) {
     root.set_attr("checksum", checkpoint_checksum(d));
     h5::Group lengths = root.create_group("run_lengths");
     for (const auto& [name, member] : kLengthFields) lengths.set_attr(name, d.run_lengths.*member);
+    if (d.format_version >= 2) {
+      h5::Group sections = root.create_group("sections");
+      for (const auto& [n, v] : d.sections) sections.set_attr(n, v);
+    }
     h5::Group f64 = root.create_group("f64");
     for (const auto& [n, v] : d.f64) f64.write_dataset<double>(n, v, {}, false);  // the FNV checksum covers them
     test_pause("SHEARCELL_TEST_CHECKPOINT_PAUSE_MS");  // half written: the kill tests' window
@@ -161,18 +180,23 @@ CheckpointData read_checkpoint_file(const fs::path& path) {
                     " is newer than this program supports (" + std::to_string(checkpoint_format_version) + ")");
   if (v < 1)
     throw FileError(f.name() + ": checkpoint format version " + std::to_string(v) +
-                    " is not one this program reads (" + std::to_string(checkpoint_format_version) + ")");
+                    " is not one this program reads (1 to " + std::to_string(checkpoint_format_version) + ")");
   std::error_code ec;
   std::uintmax_t size = fs::file_size(path, ec);
   if (ec) size = std::numeric_limits<std::uintmax_t>::max();
   CheckpointData d;
+  d.format_version = v;
   d.t = root.attr_double("t");
   d.config = root.attr_string("config");
   const h5::Group lengths = f.group("run_lengths");
   for (const auto& [name, member] : kLengthFields) d.run_lengths.*member = lengths.attr_uint64(name);
-  read_section(f, "f64", size, d.f64);
-  read_section(f, "i64", size, d.i64);
-  read_section(f, "u64", size, d.u64);
+  if (v >= 2) {
+    const h5::Group sections = f.group("sections");
+    for (const std::string& name : sections.attr_names()) d.sections[name] = sections.attr_int64(name);
+  }
+  read_arrays(f, "f64", size, d.f64);
+  read_arrays(f, "i64", size, d.i64);
+  read_arrays(f, "u64", size, d.u64);
   const h5::Group strings = f.group("strings");
   for (const std::string& name : strings.attr_names()) d.strings[name] = strings.attr_string(name);
   const std::uint64_t stored = root.attr_uint64("checksum");
@@ -182,6 +206,116 @@ CheckpointData read_checkpoint_file(const fs::path& path) {
                     "): file corrupted");
   return d;
 }
+
+// --------------------------------------------------------------------------- sections
+
+const char* field_type_name(FieldType type) {
+  switch (type) {
+    case FieldType::f64: return "f64";
+    case FieldType::i64: return "i64";
+    case FieldType::u64: return "u64";
+  }
+  return "?";
+}
+
+std::string describe(const FieldCheck& c) {
+  switch (c.kind) {
+    case FieldCheck::none: return "any";
+    case FieldCheck::finite: return "finite";
+    case FieldCheck::finite_or_nan: return "finite or NaN";
+    case FieldCheck::positive: return "finite, > 0";
+    case FieldCheck::range: return "in [" + std::to_string(c.lo) + ", " + std::to_string(c.hi) + "]";
+  }
+  return "?";
+}
+
+void SectionDeclaration::expect_in(const CheckpointData& data) const {
+  const auto it = data.sections.find(name_);
+  if (it == data.sections.end()) throw FileError("checkpoint: missing section '" + name_ + "'");
+  // Each section has one version a program reads: a newer one comes from a newer program (whose
+  // fields this one would misread), an older one from a format this program converts first.
+  if (it->second > version_)
+    throw FileError("checkpoint: section '" + name_ + "' version " + std::to_string(it->second) +
+                    " is newer than this program reads (" + std::to_string(version_) + ")");
+  if (it->second != version_)
+    throw FileError("checkpoint: section '" + name_ + "' version " + std::to_string(it->second) +
+                    " is not one this program reads (" + std::to_string(version_) + ")");
+}
+
+void SectionDeclaration::wrong_size(const std::string& key, std::size_t got, std::size_t expected) {
+  throw std::logic_error("checkpoint field '" + key + "': " + std::to_string(got) + " values written, " +
+                         std::to_string(expected) + " declared");
+}
+
+namespace {
+
+template <class T> std::size_t stored_size(const CheckpointData& d, const std::string& key) {
+  const auto& m = arrays_of<T>(d);
+  const auto it = m.find(key);
+  if (it == m.end()) throw FileError("checkpoint: missing field '" + key + "'");
+  return it->second.size();
+}
+
+}  // namespace
+
+std::size_t SectionDeclaration::stored_rows(const CheckpointData& d) const {
+  const FieldInfo& first = fields_.front();
+  const std::string k = key(first.name);
+  const std::size_t n = first.type == FieldType::f64   ? stored_size<double>(d, k)
+                        : first.type == FieldType::i64 ? stored_size<std::int64_t>(d, k)
+                                                       : stored_size<std::uint64_t>(d, k);
+  if (n % first.size != 0)
+    throw FileError("checkpoint: field '" + k + "' has " + std::to_string(n) +
+                    " values, not a whole number of rows of " + std::to_string(first.size));
+  return n / first.size;
+}
+
+template <class T>
+const std::vector<T>& checked_field(const CheckpointData& d, const std::string& key, std::size_t size,
+                                    const FieldCheck& check) {
+  const auto& m = arrays_of<T>(d);
+  const auto it = m.find(key);
+  if (it == m.end()) throw FileError("checkpoint: missing field '" + key + "'");
+  const std::vector<T>& v = it->second;
+  if (size != FieldInfo::any_size && v.size() != size)
+    throw FileError("checkpoint: field '" + key + "' has " + std::to_string(v.size()) + " values, expected " +
+                    std::to_string(size));
+  const auto bad = [&](std::size_t i, const std::string& what) {
+    throw FileError("checkpoint: field '" + key + "' value " + std::to_string(i) + what);
+  };
+  switch (check.kind) {
+    case FieldCheck::none: break;
+    case FieldCheck::finite:
+      if constexpr (std::is_floating_point_v<T>)
+        for (std::size_t i = 0; i < v.size(); ++i)
+          if (!std::isfinite(v[i])) bad(i, " is not finite");
+      break;
+    case FieldCheck::finite_or_nan:
+      if constexpr (std::is_floating_point_v<T>)
+        for (std::size_t i = 0; i < v.size(); ++i)
+          if (std::isinf(v[i])) bad(i, " is not finite (nor NaN)");
+      break;
+    case FieldCheck::positive:
+      if constexpr (std::is_floating_point_v<T>)
+        for (std::size_t i = 0; i < v.size(); ++i)
+          if (!(v[i] > 0.0) || !std::isfinite(v[i])) bad(i, " is not a positive number");
+      break;
+    case FieldCheck::range:
+      if constexpr (std::is_integral_v<T>)
+        for (std::size_t i = 0; i < v.size(); ++i)
+          if (std::cmp_less(v[i], check.lo) || std::cmp_greater(v[i], check.hi))
+            bad(i, " = " + std::to_string(v[i]) + " is not " + check.what);
+      break;
+  }
+  return v;
+}
+
+template const std::vector<double>& checked_field(const CheckpointData&, const std::string&, std::size_t,
+                                                  const FieldCheck&);
+template const std::vector<std::int64_t>& checked_field(const CheckpointData&, const std::string&, std::size_t,
+                                                        const FieldCheck&);
+template const std::vector<std::uint64_t>& checked_field(const CheckpointData&, const std::string&, std::size_t,
+                                                         const FieldCheck&);
 
 // --------------------------------------------------------------------------- CheckpointStore
 
