@@ -21,9 +21,10 @@
 
 namespace shearcell {
 
-// 1: the engine's arrays, without sections. 2 (to come): the state in versioned sections
-// (CheckpointData::sections).
-inline constexpr int checkpoint_format_version = 1;
+// 2: the state in versioned sections (CheckpointData::sections). 1 (shearcell 0.1.0): the same
+// arrays, positional, without sections; still read, and converted by the engine's state reader
+// (engine/app/state_io.hpp, checkpoint_in_sections).
+inline constexpr int checkpoint_format_version = 2;
 
 // Everything a checkpoint holds. Names of arrays, strings and sections: non-empty, without '/'.
 struct CheckpointData {

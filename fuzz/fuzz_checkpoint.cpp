@@ -6,9 +6,10 @@
 //  - raw: the input bytes are the checkpoint file (seeds: real checkpoints made by
 //    scripts/fuzz.sh);
 //  - "SCED" + bytes: edits to a small valid checkpoint built once at start-up. First at the
-//    payload level (fields deleted, resized, moved to another type, given hostile values; the
-//    configuration text replaced), written with a correct checksum so the reader's checks after
-//    the checksum are reached; then optionally HDF5-level edits (fuzz/h5_edit.hpp).
+//    payload level (fields deleted, resized, moved to another type, given hostile values; a
+//    section's version changed or the section removed; the configuration text replaced),
+//    written with a correct checksum so the reader's checks after the checksum are reached;
+//    then optionally HDF5-level edits (fuzz/h5_edit.hpp).
 // Checked: every step either succeeds or throws FileError (or InputError / SimulationError for
 // the configuration and the engine); nothing else escapes, nothing crashes.
 #include <fuzzer/FuzzedDataProvider.h>
@@ -17,6 +18,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <vector>
@@ -111,7 +113,15 @@ void edit_payload(CheckpointData& d, std::size_t n, FuzzedDataProvider& in) {
   const int edits = in.ConsumeIntegralInRange(0, 6);
   for (int e = 0; e < edits && in.remaining_bytes() > 0; ++e) {
     const std::vector<std::string> names = field_names(d);
-    const int op = in.ConsumeIntegralInRange(0, 5);
+    const int op = in.ConsumeIntegralInRange(0, 6);
+    if (op == 6) {  // a section of another version, or none
+      if (d.sections.empty()) continue;
+      auto it = std::next(d.sections.begin(), in.ConsumeIntegralInRange<std::ptrdiff_t>(
+                                                  0, static_cast<std::ptrdiff_t>(d.sections.size()) - 1));
+      if (in.ConsumeBool()) d.sections.erase(it);
+      else it->second = hostile<std::int64_t>(in);
+      continue;
+    }
     if (op == 4) {
       d.config = in.ConsumeBool() ? in.ConsumeRandomLengthString(512) : d.config + "\n" + in.ConsumeRandomLengthString(64);
       continue;

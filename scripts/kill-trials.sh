@@ -82,7 +82,7 @@ def same_value(a, b):
 # One engine diagnostic is known to differ after a restart (docs/reliability.md): the count of
 # stale queue entries popped (the queue is rebuilt on resume). It is reported, not failed;
 # everything else must match bit for bit.
-KNOWN = {"u64/totals.counts": 8}
+KNOWN = {"u64/totals.stale_events": 0}
 notes = []
 def diff(pa, pb, checkpoint=False):
     with h5py.File(pa, "r") as a, h5py.File(pb, "r") as b:

@@ -86,7 +86,7 @@ TEST(CheckpointIo, RoundTrip) {
   const CheckpointData back = read_checkpoint_file(p);
   EXPECT_EQ(back, d);
   const h5::File f = h5::File::open_read(p);
-  EXPECT_EQ(f.root().attr_int("format_version"), 1);
+  EXPECT_EQ(f.root().attr_int("format_version"), 2);
   EXPECT_EQ(f.root().attr_uint64("checksum"), checkpoint_checksum(d));
   EXPECT_EQ(f.root().attr_string("kind"), "shearcell checkpoint");
   EXPECT_EQ(f.group("run_lengths").attr_uint64("walls"), 7000u);
@@ -177,7 +177,7 @@ TEST(CheckpointIo, TruncatedForeignAndFutureCheckpointsAreSkipped) {
   std::ofstream(store.dir() / "ckpt-000003.h5", std::ios::trunc) << "not a checkpoint\n";
   {
     h5::File f = h5::File::open_write(store.dir() / "ckpt-000002.h5");
-    f.root().set_attr("format_version", 2);
+    f.root().set_attr("format_version", 3);
     f.close();
   }
   const LoadedCheckpoint l = store.load_newest_valid();
@@ -190,7 +190,7 @@ TEST(CheckpointIo, TruncatedForeignAndFutureCheckpointsAreSkipped) {
       << l.skipped[0].reason;
   EXPECT_EQ(l.skipped[1].reason, (store.dir() / "ckpt-000003.h5").string() + ": not an HDF5 file");
   EXPECT_EQ(l.skipped[2].reason, (store.dir() / "ckpt-000002.h5").string() +
-                                     ": checkpoint format version 2 is newer than this program supports (1)");
+                                     ": checkpoint format version 3 is newer than this program supports (2)");
 }
 
 TEST(CheckpointIo, NoValidCheckpointIsAnError) {

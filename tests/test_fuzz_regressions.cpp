@@ -86,8 +86,8 @@ TEST(FuzzRegressions, RingCheckpointResumes) {
 // precondition check threw std::invalid_argument ("earliest_root: fprime_bound = nan").
 TEST(FuzzRegressions, CheckpointWithNonFiniteStateIsRefused) {
   const fs::path dir = test_dir();
-  for (const char* field : {"particles.v", "particles.r", "particles.w", "particles.t", "engine.time", "glued",
-                            "controller.state", "totals.work"}) {
+  for (const char* field : {"particles.v", "particles.r", "particles.w", "particles.t", "engine.time", "glued.c0",
+                            "controller.impulse", "totals.work"}) {
     for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
       CheckpointData d = ring_checkpoint();
       d.f64.at(field).back() = bad;
@@ -233,7 +233,7 @@ TEST(FuzzRegressions, HugeWallLogIsRefusedBeforeAllocating) {
 TEST(FuzzRegressions, AGluedSphereLargerThanTheConfigurationDrawsIsRefused) {
   for (const double radius : {7.3e307, 0.5000001}) {
     CheckpointData d = ring_checkpoint();
-    d.f64["glued"][3] = radius;
+    d.f64.at("glued.radius")[0] = radius;
     const fs::path path = test_dir() / "ckpt.h5";
     write_checkpoint_file(path, d);
     const std::string m = error_of<FileError>([&] { resume_from(path); });

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -407,6 +408,19 @@ int begin_run(RunLock& lock, const fs::path& dir, Config config, double t_end, b
   return run->go(t_end, progress);
 }
 
+// What `read` takes from the checkpoint `file`; its FileError (a section of another version, a
+// field of the wrong size, a value no run gives: a file that passed its checksum but that this
+// program cannot continue) named with the file, as every other checkpoint error is.
+template <class Read> auto state_of_checkpoint(const fs::path& file, Read read) {
+  try {
+    return read();
+  } catch (const FileError& e) {
+    std::string m = e.what();
+    if (m.starts_with("checkpoint: ")) m.erase(0, std::strlen("checkpoint: "));
+    throw FileError(file.string() + ": " + m);
+  }
+}
+
 // Whether `dir` has checkpoint files (valid or not): then it holds a run, whatever else is there.
 bool has_checkpoint_files(const fs::path& dir) { return !CheckpointStore(dir, 1).list().empty(); }
 
@@ -488,7 +502,11 @@ int resume_run(const RunOptions& o) {
     std::cerr << "shearcell: resuming from " << loaded->entry.path.filename().string() << " (t = " << loaded->data.t
               << " s)\n";
   const Config config = parse_config_text(loaded->data.config, {});
-  EngineState state = load_engine_state(loaded->data);
+  const fs::path ckpt = loaded->entry.path;
+  EngineState state = state_of_checkpoint(ckpt, [&] {
+    loaded->data = checkpoint_in_sections(std::move(loaded->data));  // a 0.1.0 checkpoint converted
+    return load_engine_state(loaded->data);
+  });
   // The particle arrays are consumed: freed before the engine is built, not held for the run.
   for (const char* name : {"particles.r", "particles.v", "particles.w", "particles.t", "particles.radius",
                            "particles.mass", "particles.inertia", "particles.t_collision"})
@@ -510,7 +528,10 @@ int resume_run(const RunOptions& o) {
     throw FileError(std::string(e.what()) + repair_hint(dir));
   }
   Run run(dir, config, loaded->data.config, std::move(sim), std::move(*writer));
-  run.restore_observers(loaded->data);
+  state_of_checkpoint(ckpt, [&] {
+    run.restore_observers(loaded->data);
+    return 0;
+  });
   loaded.reset();
   const double t_end = end_time(config, o);
   if (!(t_end >= run.sim().time())) {

@@ -90,49 +90,64 @@ void ProfileObserver::close_complete_window(double t) {
   if (const auto done = acc_.close()) out_.append_profile(profile_window(*done));
 }
 
-void ProfileObserver::save(CheckpointData& data) const {
-  data.i64["profile.window_index"] = {acc_.window()};
-  data.i64["profile.samples"] = {acc_.samples()};
-  for (const auto& [name, f] : {std::pair{"y", &acc_.y_sums()}, std::pair{"r", &acc_.r_sums()}}) {
-    const std::string p = std::string("profile.") + name + ".";
-    data.f64[p + "nu"] = f->nu;
-    data.f64[p + "vol"] = f->vol;
-    data.f64[p + "vtheta"] = f->vtheta;
-    data.f64[p + "vscaled"] = f->vscaled;
-    data.f64[p + "dsum"] = f->dsum;
-    data.f64[p + "count"] = f->count;
-    data.f64[p + "inside"] = f->inside;
+namespace {
+
+// What a checkpoint holds of the profiles: the accumulator's window, its samples and its sums.
+struct ProfileState {
+  std::int64_t window = -1;
+  std::int64_t samples = 0;
+  ProfileAccumulator::Sums y, r;
+};
+
+// The profiles' section, for y and r sums of `ybins` and `rbins` bins (the configuration's; a
+// checkpoint with other numbers of bins is refused, naming the field).
+CheckpointSection<ProfileState> profile_section(std::size_t ybins, std::size_t rbins) {
+  using Sums = ProfileAccumulator::Sums;
+  CheckpointSection<ProfileState> s(
+      "profiles", 1, "the online profiles' open window (Couette runs); sums of n values, one per bin: "
+      "n = output.ybins (y) or output.rbins (r)");
+  s.scalar("window_index", &ProfileState::window, any_value,
+           "index k of the window being accumulated, [k T, (k + 1) T) with T = output.profile_window (-1: none yet)");
+  s.scalar("samples", &ProfileState::samples, any_value, "samples taken in that window so far");
+  const std::pair<const char*, std::vector<double> Sums::*> sums[] = {
+      {"nu", &Sums::nu},           {"vol", &Sums::vol},     {"vtheta", &Sums::vtheta}, {"vscaled", &Sums::vscaled},
+      {"dsum", &Sums::dsum},       {"count", &Sums::count}, {"inside", &Sums::inside}};
+  const char* meaning[] = {"sum over the samples of each bin's volume fraction",
+                           "<d>^3, sum of the solid volume in the bin",
+                           "<d>^4/s, sum of volume x v_theta",
+                           "<d>^3, sum of volume x v_theta / (Omega_top rho) (NaN at Omega_top = 0)",
+                           "<d>, sum of the diameters of the centres in the bin",
+                           "centres in the bin, summed over the samples",
+                           "samples at which the bin had volume inside the cell"};
+  for (std::size_t k = 0; k < std::size(sums); ++k) {
+    for (const auto& [axis, member, bins] :
+         {std::tuple{"y", &ProfileState::y, ybins}, std::tuple{"r", &ProfileState::r, rbins}}) {
+      const auto field = sums[k].second;
+      s.field<double>(
+          std::string(axis) + "." + sums[k].first, bins, any_value, meaning[k],
+          [member, field](const ProfileState& p) -> const std::vector<double>& { return p.*member.*field; },
+          [member, field](ProfileState& p, const std::vector<double>& v) { p.*member.*field = v; });
+    }
   }
+  return s;
+}
+
+}  // namespace
+
+const SectionDeclaration& ProfileObserver::checkpoint_section() {
+  static const CheckpointSection<ProfileState> s = profile_section(FieldInfo::any_size, FieldInfo::any_size);
+  return s;
+}
+
+void ProfileObserver::save(CheckpointData& data) const {
+  profile_section(acc_.y_sums().nu.size(), acc_.r_sums().nu.size())
+      .write({acc_.window(), acc_.samples(), acc_.y_sums(), acc_.r_sums()}, data);
 }
 
 void ProfileObserver::load(const CheckpointData& data) {
-  auto f64 = [&](const std::string& name) -> const std::vector<double>& {
-    const auto it = data.f64.find(name);
-    if (it == data.f64.end()) throw FileError("checkpoint: missing profile field '" + name + "'");
-    return it->second;
-  };
-  auto i64 = [&](const std::string& name) {
-    const auto it = data.i64.find(name);
-    if (it == data.i64.end() || it->second.empty()) throw FileError("checkpoint: missing profile field '" + name + "'");
-    return it->second[0];
-  };
-  const std::int64_t window = i64("profile.window_index"), samples = i64("profile.samples");
-  ProfileAccumulator::Sums y, r;
-  for (const auto& [name, f, bins] :
-       {std::tuple{"y", &y, acc_.y_sums().nu.size()}, std::tuple{"r", &r, acc_.r_sums().nu.size()}}) {
-    const std::string p = std::string("profile.") + name + ".";
-    for (auto [field, v] : {std::pair{"nu", &f->nu}, std::pair{"vol", &f->vol}, std::pair{"vtheta", &f->vtheta},
-                            std::pair{"vscaled", &f->vscaled}, std::pair{"dsum", &f->dsum}, std::pair{"count", &f->count}}) {
-      *v = f64(p + field);
-      if (v->size() != bins)
-        throw FileError("checkpoint: profile field '" + p + field + "' has " + std::to_string(v->size()) +
-                        " bins, the configuration " + std::to_string(bins));
-    }
-    // Checkpoints of version 0.1.0 before the per-bin sample counts: every sample counted.
-    const auto it = data.f64.find(p + "inside");
-    f->inside = it != data.f64.end() ? it->second : std::vector<double>(bins, static_cast<double>(samples));
-  }
-  acc_.restore(window, samples, std::move(y), std::move(r));
+  ProfileState p;
+  profile_section(acc_.y_sums().nu.size(), acc_.r_sums().nu.size()).read(data, p);
+  acc_.restore(p.window, p.samples, std::move(p.y), std::move(p.r));
 }
 
 void SnapshotObserver::sample(double t, const SampleView& ps) {

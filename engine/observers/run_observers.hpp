@@ -59,8 +59,12 @@ class ProfileObserver final : public Observer {
   void sample(double t, const SampleView& ps) override;
   // Writes the current window if it is complete at time t (a run ending on a window boundary).
   void close_complete_window(double t);
+  // The accumulator's state as the checkpoint section "profiles" (one declaration for both; its
+  // bins are the configuration's). load throws FileError naming the section or field.
   void save(CheckpointData& data) const;
   void load(const CheckpointData& data);
+  // The section's declaration (docs and tests; its sums here of any number of bins).
+  static const SectionDeclaration& checkpoint_section();
 
  private:
   RunFileWriter& out_;
