@@ -2,13 +2,14 @@
 // tests/data/checkpoints-0.1.0) are read through the format-1 converter, resume to what 0.1.0's
 // resume wrote bit for bit, and convert to exactly what this build writes of the same state; a
 // section of another version, or a field of the wrong size or of a value no run gives, is refused
-// with one FileError line.
+// with one FileError line; the documented sections are the declared ones.
 #include <gtest/gtest.h>
 
 #include <hdf5.h>
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +17,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -535,4 +537,65 @@ TEST(Sections, ThisBuildWritesEveryArrayInADeclaredSection) {
   EXPECT_EQ(section_names(d), expected);
   EXPECT_EQ(stored_keys(d), declared_keys(expected));
   EXPECT_TRUE(d.strings.empty());
+}
+
+// ----------------------------------------------------------------------------- docs
+
+namespace {
+
+std::string cell(std::string s) {
+  std::string out;
+  for (const char c : s) out += c == '<' ? std::string("\\<") : c == '|' ? std::string("\\|") : std::string(1, c);
+  return out;
+}
+
+std::string values_of(const SectionDeclaration& s, const FieldInfo& f) {
+  std::string v = field_type_name(f.type);
+  if (f.size == FieldInfo::any_size) v += "[n]";
+  else if (f.size != 1) v.append("[").append(std::to_string(f.size)).append("]");
+  if (s.rows()) v += " per row";
+  return v;
+}
+
+// Two fields of one row: the same declaration but for one part of their names (profiles.y.nu and
+// profiles.r.nu), shown as profiles.{y,r}.nu. Empty when they are not.
+std::string merged_key(const SectionDeclaration& s, const FieldInfo& a, const FieldInfo& b) {
+  if (a.type != b.type || a.size != b.size || a.check.kind != b.check.kind || a.meaning != b.meaning) return {};
+  const std::size_t da = a.name.find('.'), db = b.name.find('.');
+  if (da == std::string::npos || db == std::string::npos || a.name.substr(da) != b.name.substr(db)) return {};
+  return s.key("{" + a.name.substr(0, da) + "," + b.name.substr(0, db) + "}" + a.name.substr(da));
+}
+
+}  // namespace
+
+// docs/checkpoints.md carries the table of sections between two markers, made from the
+// declarations. To regenerate it: SHEARCELL_UPDATE_DOCS=1 test_checkpoint_sections --gtest_filter=SectionsDocs.*
+TEST(SectionsDocs, TableIsTheDeclarations) {
+  std::ostringstream t;
+  t << "\n| field | type | accepts | unit, meaning |\n|---|---|---|---|\n";
+  for (const SectionDeclaration* s : all_sections()) {
+    t << "| **`" << s->name() << "`** version " << s->version() << " | | | " << cell(s->meaning()) << " |\n";
+    const std::vector<FieldInfo>& fields = s->fields();
+    for (std::size_t k = 0; k < fields.size(); ++k) {
+      const FieldInfo& f = fields[k];
+      std::string key = k + 1 < fields.size() ? merged_key(*s, f, fields[k + 1]) : "";
+      if (key.empty()) key = s->key(f.name);
+      else ++k;
+      t << "| `" << key << "` | " << values_of(*s, f) << " | " << cell(describe(f.check)) << " | " << cell(f.meaning)
+        << " |\n";
+    }
+  }
+  const std::string table = t.str();
+  const fs::path doc = fs::path(SHEARCELL_SOURCE_DIR) / "docs" / "checkpoints.md";
+  const std::string text = slurp(doc);
+  const std::string begin = "<!-- sections:begin -->", end = "<!-- sections:end -->";
+  const std::size_t b = text.find(begin), e = text.find(end);
+  ASSERT_TRUE(b != std::string::npos && e != std::string::npos && b < e) << "markers missing in " << doc;
+  const std::string documented = text.substr(b + begin.size(), e - b - begin.size());
+  if (std::getenv("SHEARCELL_UPDATE_DOCS") && documented != table) {
+    std::ofstream(doc) << text.substr(0, b + begin.size()) << table << text.substr(e);
+    GTEST_SKIP() << "rewrote the sections table in " << doc;
+  }
+  EXPECT_EQ(documented, table)
+      << "regenerate: SHEARCELL_UPDATE_DOCS=1 test_checkpoint_sections --gtest_filter=SectionsDocs.*";
 }
