@@ -17,6 +17,7 @@
 
 #include "checkpoints/h5.hpp"
 #include "engine/core/error.hpp"
+#include "engine/core/fnv.hpp"
 
 #ifndef SHEARCELL_VERSION
 #define SHEARCELL_VERSION "unknown"
@@ -33,14 +34,8 @@ static_assert(std::endian::native == std::endian::little, "the checksum hashes v
 constexpr const char* kKind = "shearcell checkpoint";
 
 struct Fnv1a {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  void bytes(const void* p, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) {
-      h ^= b[i];
-      h *= 0x100000001b3ULL;
-    }
-  }
+  std::uint64_t h = fnv1a_seed;
+  void bytes(const void* p, std::size_t n) { h = fnv1a(h, p, n); }
   void u64(std::uint64_t v) { bytes(&v, sizeof v); }
   void str(const std::string& s) {
     u64(s.size());

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Two builds of shearcell on the same scenes: every dataset and attribute of each run file, and
-# of the final checkpoint, must be equal bit for bit (a restructuring that must not change a
+# of the final checkpoint (its state, through the format-1 conversion when the builds write
+# different checkpoint formats), must be equal bit for bit (a restructuring that must not change a
 # result). Prints one line per scene and exits 1 if any differs.
 #
 # usage: scripts/compare-builds.sh OLD_BIN NEW_BIN [--work DIR] [--quick]
@@ -68,6 +69,47 @@ for k, v in a.attrs.items():
 print("same" if not bad else "differs: " + ", ".join(sorted(set(bad))[:6]))
 EOF
 }
+# Two checkpoints hold the same state: equal files, or, when one is of format 1 (before the typed
+# sections), its arrays moved to the sections' names as docs/checkpoints.md's conversion table
+# says, and every value equal bit for bit.
+same_state() {
+  /usr/bin/python3 - "$1" "$2" <<'EOF'
+import sys, h5py, numpy as np
+def state(path):
+    f = h5py.File(path, "r")
+    s = {}
+    for kind in ("f64", "i64", "u64"):
+        if kind in f:
+            for k, d in f[kind].items(): s[kind + "/" + k] = np.asarray(d[()])
+    for k, v in f.attrs.items():
+        if k in ("t", "config"): s["@" + k] = v
+    if f.attrs["format_version"] != 1: return s
+    def split(key, names, kind):
+        v = s.pop(key, None)
+        if v is None: return
+        i = 0
+        for n, size in names:
+            s[kind + "/" + n] = v[i:i + size]; i += size
+    split("f64/engine.kinetic", [("engine.kinetic_integral", 1), ("engine.kinetic_level", 1), ("engine.kinetic_since", 1)], "f64")
+    split("u64/totals.counts", [("totals.events", 1), ("totals.pair_collisions", 1), ("totals.wall_collisions", 4),
+                                ("totals.glued_collisions", 1), ("totals.cell_crossings", 1), ("totals.stale_events", 1)], "u64")
+    split("f64/totals.scalars", [("totals.work_glued", 1), ("totals.dissipated_glued", 1), ("totals.dissipated_pp", 1),
+                                 ("totals.torque_glued", 1), ("totals.virial", 1), ("totals.ke_integral", 1),
+                                 ("totals.measure_from", 1)], "f64")
+    split("f64/controller.state", [("controller.origin", 1), ("controller.y", 1), ("controller.v", 1), ("controller.impulse", 1)], "f64")
+    if "i64/engine.next_sample" in s: s["i64/observers.next_sample"] = s.pop("i64/engine.next_sample")
+    if "f64/glued" in s:
+        g = s.pop("f64/glued").reshape(-1, 4)
+        s["f64/glued.c0"] = g[:, :3].reshape(-1).copy(); s["f64/glued.radius"] = g[:, 3].copy()
+    for k in [k for k in s if "/profile." in k]: s[k.replace("/profile.", "/profiles.")] = s.pop(k)
+    return s
+a, b = state(sys.argv[1]), state(sys.argv[2])
+bad = sorted(k for k in set(a) | set(b) if k not in a or k not in b or not (
+    np.asarray(a[k]).shape == np.asarray(b[k]).shape and
+    np.array_equal(a[k], b[k], equal_nan=np.asarray(a[k]).dtype.kind == "f")))
+print("same" if not bad else "differs: " + ", ".join(bad[:6]))
+EOF
+}
 newest() { ls "$1"/checkpoints/ckpt-*.h5 | sort | tail -1; }
 for entry in "${scenes[@]}" "resumed|--set top.glued=100 --set bottom.mode=oscillating|$(t 0.4)"; do
   IFS='|' read -r name settings until <<<"$entry"
@@ -87,7 +129,7 @@ for entry in "${scenes[@]}" "resumed|--set top.glued=100 --set bottom.mode=oscil
     fi
   done
   r=$(same "$work/$name-old/run.h5" "$work/$name-new/run.h5")
-  c=$(same "$(newest "$work/$name-old")" "$(newest "$work/$name-new")")
+  c=$(same_state "$(newest "$work/$name-old")" "$(newest "$work/$name-new")")
   walls=$(/usr/bin/python3 -c "import h5py,sys; print(h5py.File(sys.argv[1])['/log/walls/t'].shape[0])" "$work/$name-new/run.h5")
   printf '%-18s run.h5 %-10s checkpoint %-10s (%s wall records)\n' "$name" "$r" "$c" "$walls"
   [[ $r == same && $c == same ]] || failed=$((failed + 1))
