@@ -42,15 +42,14 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_package(GTest REQUIRED)
 
-# --- engine library: every .cpp under engine/ except the executable's main.
 # The layers (docs/architecture.md), each a library that links only those below it; the
 # includes follow the same order (tests: scripts/check-layers.sh).
-#   physics   engine/core, engine/physics   the rules: contact law, flight, walls, profiles (Eigen)
+#   physics   core/, physics/               the rules: contact law, flight, walls, profiles (Eigen)
 #   io        checkpoints/                  run file and checkpoints (HDF5)
 #   engine    engine/{scene,init,scheduler,simulation,observers}   configuration and event loop (Boost)
 #   app       engine/app/                   what the commands do: run, resume, verify, repair, info
 #   analysis  analysis/                     the offline analyses: physics and io, not the engine
-file(GLOB PHYSICS_SOURCES CONFIGURE_DEPENDS engine/core/*.cpp engine/physics/*.cpp)
+file(GLOB PHYSICS_SOURCES CONFIGURE_DEPENDS core/*.cpp physics/*.cpp)
 add_library(shearcell_physics STATIC ${PHYSICS_SOURCES})
 target_include_directories(shearcell_physics PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(shearcell_physics PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")

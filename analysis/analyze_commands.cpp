@@ -23,9 +23,9 @@
 #include "analysis/stress_statistics.hpp"
 #include "analysis/table_export.hpp"
 #include "analysis/widths_table.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/json.hpp"
-#include "engine/core/text.hpp"
+#include "core/error.hpp"
+#include "core/json.hpp"
+#include "core/text.hpp"
 
 namespace shearcell::analysis {
 

@@ -8,7 +8,7 @@
 #include <limits>
 #include <vector>
 
-#include "engine/core/units.hpp"
+#include "core/units.hpp"
 
 namespace shearcell::analysis {
 

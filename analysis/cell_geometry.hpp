@@ -2,7 +2,7 @@
 // The parts of a run's geometry that the analysis needs (docs/model.md), in the engine's units.
 #include <cmath>
 
-#include "engine/core/units.hpp"
+#include "core/units.hpp"
 
 namespace shearcell::analysis {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "engine/core/error.hpp"
-#include "engine/core/text.hpp"
+#include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace shearcell::analysis {
 

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "analysis/stress_statistics.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::analysis {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::analysis {
 

@@ -13,7 +13,7 @@
 #include <span>
 #include <vector>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::analysis {
 

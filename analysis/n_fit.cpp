@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "analysis/gsl_quiet.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::analysis {
 

@@ -1,7 +1,7 @@
 #include "analysis/result_writer.hpp"
 
 #include "analysis/run_input.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::analysis {
 

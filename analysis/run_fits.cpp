@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "analysis/gsl_quiet.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/units.hpp"
+#include "core/error.hpp"
+#include "core/units.hpp"
 
 namespace shearcell::analysis {
 

@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "analysis/format.hpp"
-#include "engine/core/text.hpp"
+#include "core/text.hpp"
 
 namespace shearcell::analysis {
 

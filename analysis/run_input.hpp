@@ -10,7 +10,7 @@
 #include "analysis/cell_geometry.hpp"
 #include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::analysis {
 

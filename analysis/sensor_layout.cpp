@@ -5,8 +5,8 @@
 #include <sstream>
 
 #include "analysis/format.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/text.hpp"
+#include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace shearcell::analysis {
 

@@ -9,10 +9,10 @@
 
 #include "analysis/format.hpp"
 #include "analysis/run_input.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/text.hpp"
-#include "engine/physics/profile_accumulator.hpp"
-#include "engine/physics/bottom_motion.hpp"
+#include "core/error.hpp"
+#include "core/text.hpp"
+#include "physics/profile_accumulator.hpp"
+#include "physics/bottom_motion.hpp"
 
 namespace shearcell::analysis {
 

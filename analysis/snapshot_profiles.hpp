@@ -5,7 +5,7 @@
 //    inside [t_from, t_to), for twelfth k when its centre lies in that twelfth; windows are
 //    averaged weighted by their n_samples (bin by bin, skipping undefined values).
 //  * snapshots: re-binned from /snapshots by the online profiles' rule
-//    (engine/physics/profile_accumulator.hpp: the bins, the window of a sample, the sums of a
+//    (physics/profile_accumulator.hpp: the bins, the window of a sample, the sums of a
 //    sample in the observer's order, the means): y bins = ybins equal slabs of [0, H] (over the
 //    whole annulus), shells = rbins equal shells of [R_i, R_o] (over the whole height); the bottom
 //    wall at y_b(t) from bottom_height_at (engine/observers/run_observers.hpp), the observers'

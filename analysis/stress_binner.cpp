@@ -1,7 +1,7 @@
 #include "analysis/stress_binner.hpp"
 
 #include "analysis/hit.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::analysis {
 

@@ -16,8 +16,8 @@
 #include "checkpoints/h5.hpp"
 #include "checkpoints/output_guard.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/text.hpp"
+#include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace shearcell::analysis {
 

@@ -1,7 +1,7 @@
 #include "analysis/wall_selection.hpp"
 
-#include "engine/core/error.hpp"
-#include "engine/core/text.hpp"
+#include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace shearcell::analysis {
 

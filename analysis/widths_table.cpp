@@ -13,8 +13,8 @@
 #include <emmintrin.h>
 #endif
 
-#include "engine/core/error.hpp"
-#include "engine/core/simd.hpp"
+#include "core/error.hpp"
+#include "core/simd.hpp"
 
 namespace shearcell::analysis {
 
@@ -191,7 +191,7 @@ __attribute__((target("avx2"))) bool pair_sweep_avx2(double a, double b, double 
   }
   return _mm256_movemask_pd(bad) != 0;
 }
-// The process's one choice of vector instructions (engine/core/simd.hpp), read on first use (a bad
+// The process's one choice of vector instructions (core/simd.hpp), read on first use (a bad
 // SHEARCELL_SIMD is then one error line, not a failure before main).
 bool use_avx2() {
   static const bool avx2 = simd() != Simd::scalar;

@@ -24,10 +24,10 @@
 #include <vector>
 
 #include "checkpoints/run_file.hpp"
-#include "engine/physics/collision_rule.hpp"
-#include "engine/core/rng.hpp"
-#include "engine/core/units.hpp"
-#include "engine/physics/free_flight.hpp"
+#include "physics/collision_rule.hpp"
+#include "core/rng.hpp"
+#include "core/units.hpp"
+#include "physics/free_flight.hpp"
 #include "engine/scheduler/pair_scan.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/scene/config.hpp"

@@ -12,9 +12,9 @@
 #include <optional>
 #include <vector>
 
-#include "engine/core/rng.hpp"
-#include "engine/physics/contact_functions.hpp"
-#include "engine/physics/root_finder.hpp"
+#include "core/rng.hpp"
+#include "physics/contact_functions.hpp"
+#include "physics/root_finder.hpp"
 
 using namespace shearcell;
 

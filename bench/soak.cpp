@@ -38,7 +38,7 @@
 #include "bench/cpu_clock.hpp"
 #include "checkpoints/checkpoint_file.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
 #include "tests/support/brute_force.hpp"

@@ -16,8 +16,8 @@
 #include <utility>
 
 #include "checkpoints/h5.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/fnv.hpp"
+#include "core/error.hpp"
+#include "core/fnv.hpp"
 
 #ifndef SHEARCELL_VERSION
 #define SHEARCELL_VERSION "unknown"

@@ -9,8 +9,8 @@
 #include <iterator>
 
 #include "checkpoints/h5.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/fnv.hpp"
+#include "core/error.hpp"
+#include "core/fnv.hpp"
 
 namespace shearcell {
 

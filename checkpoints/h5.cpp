@@ -14,7 +14,7 @@
 #include <system_error>
 
 #include "checkpoints/journal_driver.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::h5 {
 

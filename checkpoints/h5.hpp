@@ -14,7 +14,7 @@
 
 #include <hdf5.h>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell::h5 {
 

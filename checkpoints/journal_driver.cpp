@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "checkpoints/h5.hpp"
-#include "engine/core/fnv.hpp"
+#include "core/fnv.hpp"
 
 namespace shearcell::h5::journal {
 

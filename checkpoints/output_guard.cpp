@@ -13,8 +13,8 @@
 #include <system_error>
 
 #include "checkpoints/h5.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/text.hpp"
+#include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace shearcell {
 

@@ -10,7 +10,7 @@
 
 #include "checkpoints/chunk_map.hpp"
 #include "checkpoints/h5.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 #ifndef SHEARCELL_VERSION
 #define SHEARCELL_VERSION "unknown"

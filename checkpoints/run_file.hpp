@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/physics/bottom_motion.hpp"
-#include "engine/physics/profile_accumulator.hpp"
+#include "physics/bottom_motion.hpp"
+#include "physics/profile_accumulator.hpp"
 
 namespace shearcell {
 
@@ -98,7 +98,7 @@ struct SeriesRow {
   bool operator==(const SeriesRow&) const = default;
 };
 
-// One /controller row: ControllerRow (engine/physics/bottom_motion.hpp, with the wall height it gives).
+// One /controller row: ControllerRow (physics/bottom_motion.hpp, with the wall height it gives).
 
 // Per-bin means of one profile family (y bins or radial shells) over one window.
 struct ProfileBins {

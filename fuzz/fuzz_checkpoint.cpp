@@ -25,7 +25,7 @@
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
 #include "fuzz/fuzz_support.hpp"

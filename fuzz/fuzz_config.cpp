@@ -13,7 +13,7 @@
 #include <string_view>
 #include <vector>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "fuzz/fuzz_support.hpp"
 

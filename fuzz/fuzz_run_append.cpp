@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "checkpoints/run_file.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "fuzz/fuzz_support.hpp"
 #include "fuzz/h5_edit.hpp"
 #include "fuzz/run_file_base.hpp"

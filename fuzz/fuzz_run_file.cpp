@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "checkpoints/run_file.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "fuzz/fuzz_support.hpp"
 #include "fuzz/h5_edit.hpp"

@@ -6,13 +6,13 @@
 # usage: scripts/check-layers.sh [ROOT]   (ROOT: the source tree, default the repository)
 set -euo pipefail
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
-physics="engine/core engine/physics"
+physics="core physics"
 io="$physics checkpoints"
 engine="$io engine/scene engine/init engine/scheduler engine/simulation engine/observers"
 app="$engine engine/app"
 declare -A allowed=(
-  [engine/core]="engine/core"
-  [engine/physics]="$physics"
+  [core]="core"
+  [physics]="$physics"
   [checkpoints]="$io"
   [engine/scene]="$engine" [engine/init]="$engine" [engine/scheduler]="$engine"
   [engine/simulation]="$engine" [engine/observers]="$engine"
@@ -34,6 +34,6 @@ for folder in "${!allowed[@]}"; do
       echo "check-layers: ${file#$root/} includes $inc (layer of $folder may include: ${allowed[$folder]})"
       bad=1
     fi
-  done < <(grep -rHE '^\s*#include "(engine|checkpoints|analysis)/' "$root/$folder" --include='*.hpp' --include='*.cpp' --include='*.h' || true)
+  done < <(grep -rHE '^\s*#include "(core|physics|engine|checkpoints|analysis)/' "$root/$folder" --include='*.hpp' --include='*.cpp' --include='*.h' || true)
 done
 exit $bad

@@ -7,7 +7,7 @@
 
 #include "analysis/correlation.hpp"
 #include "analysis/stress_statistics.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 using namespace shearcell;
 using namespace shearcell::analysis;

@@ -7,7 +7,7 @@
 #include <random>
 
 #include "analysis/energy_analysis.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 using namespace shearcell;
 using namespace shearcell::analysis;

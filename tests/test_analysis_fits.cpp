@@ -6,8 +6,8 @@
 #include <random>
 
 #include "analysis/run_fits.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/units.hpp"
+#include "core/error.hpp"
+#include "core/units.hpp"
 
 using namespace shearcell;
 using namespace shearcell::analysis;

@@ -17,7 +17,7 @@
 
 #include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/core/units.hpp"
+#include "core/units.hpp"
 #include "support/programs.hpp"
 
 using namespace shearcell;

@@ -6,7 +6,7 @@
 #include <random>
 
 #include "analysis/sensor_layout.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 using namespace shearcell;
 using namespace shearcell::analysis;

@@ -7,7 +7,7 @@
 
 #include "analysis/stress_binner.hpp"
 #include "analysis/stress_statistics.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "test_analysis_synthetic.hpp"
 
 using namespace shearcell;

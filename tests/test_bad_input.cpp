@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "checkpoints/h5.hpp"
-#include "engine/core/text.hpp"
+#include "core/text.hpp"
 
 namespace fs = std::filesystem;
 

@@ -16,7 +16,7 @@
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/h5.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;

@@ -24,7 +24,7 @@
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"

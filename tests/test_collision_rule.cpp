@@ -15,7 +15,7 @@
 #include <random>
 #include <string>
 
-#include "engine/physics/collision_rule.hpp"
+#include "physics/collision_rule.hpp"
 
 namespace shearcell {
 namespace {

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/scene/config.hpp"
 
 namespace shearcell {

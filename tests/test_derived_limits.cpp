@@ -16,9 +16,9 @@
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/numerical_range.hpp"
-#include "engine/physics/root_finder.hpp"
+#include "core/error.hpp"
+#include "core/numerical_range.hpp"
+#include "physics/root_finder.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"

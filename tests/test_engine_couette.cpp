@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"

@@ -1,5 +1,5 @@
 // Error lines stay one short line (issue 26): a user's value or file name is echoed through
-// shown() (engine/core/text.hpp) and every top-level error printer applies one_line(). A 100 MB
+// shown() (core/text.hpp) and every top-level error printer applies one_line(). A 100 MB
 // value, a binary file's bytes, a byte-order mark or a no-break space end as at most ~400
 // printable ASCII characters, with the bad bytes visible as escapes.
 #include <fcntl.h>
@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "analysis/analyze_commands.hpp"
-#include "engine/core/text.hpp"
+#include "core/text.hpp"
 #include "support/programs.hpp"
 
 using namespace shearcell;

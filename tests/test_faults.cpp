@@ -26,7 +26,7 @@
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "tests/support/programs.hpp"
 #include "tests/support/run_compare.hpp"
 

@@ -16,7 +16,7 @@
 #include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
 #include "tests/support/scratch.hpp"

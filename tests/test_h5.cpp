@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "checkpoints/h5.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;

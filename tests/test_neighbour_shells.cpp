@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/neighbour_lists.hpp"

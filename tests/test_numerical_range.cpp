@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/physics/contact_functions.hpp"
+#include "physics/contact_functions.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
 #include "tests/support/brute_force.hpp"

@@ -23,7 +23,7 @@
 
 #include "checkpoints/h5.hpp"
 #include "checkpoints/output_guard.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "support/programs.hpp"
 
 using namespace shearcell;

@@ -16,7 +16,7 @@
 #include <random>
 #include <vector>
 
-#include "engine/physics/free_flight.hpp"
+#include "physics/free_flight.hpp"
 #include "engine/scheduler/pair_scan.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"

@@ -1,4 +1,4 @@
-// The rules written once in engine/physics/ (docs/architecture.md, Where each rule lives): the
+// The rules written once in physics/ (docs/architecture.md, Where each rule lives): the
 // bottom wall's motion in every mode, the glued particles' path, and the layering that keeps
 // every user of a rule on the one copy.
 #include <gtest/gtest.h>
@@ -8,11 +8,11 @@
 #include <fstream>
 #include <vector>
 
-#include "engine/core/units.hpp"
-#include "engine/physics/bottom_motion.hpp"
-#include "engine/physics/glued_path.hpp"
-#include "engine/physics/oscillating_wall.hpp"
-#include "engine/physics/stress_wall.hpp"
+#include "core/units.hpp"
+#include "physics/bottom_motion.hpp"
+#include "physics/glued_path.hpp"
+#include "physics/oscillating_wall.hpp"
+#include "physics/stress_wall.hpp"
 #include "tests/support/programs.hpp"
 
 namespace shearcell {

@@ -1,4 +1,4 @@
-// The profiles' one rule (engine/physics/profile_accumulator.hpp): the online observer and the
+// The profiles' one rule (physics/profile_accumulator.hpp): the online observer and the
 // re-binning from snapshots, driven by the same particle states at the same sample times, write
 // the same windows bit for bit (t_from, t_to, n_samples and every bin of nu, v_theta,
 // v_theta/(Omega rho), d and count). The states are made by hand (seeded, each particle stored at
@@ -21,7 +21,7 @@
 #include "analysis/run_input.hpp"
 #include "analysis/snapshot_profiles.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/core/rng.hpp"
+#include "core/rng.hpp"
 #include "engine/observers/run_observers.hpp"
 #include "engine/scene/scene.hpp"
 #include "support/scratch.hpp"

@@ -15,10 +15,10 @@
 #include <optional>
 #include <sstream>
 
-#include "engine/core/rng.hpp"
-#include "engine/physics/contact_functions.hpp"
-#include "engine/physics/free_flight.hpp"
-#include "engine/physics/root_finder.hpp"
+#include "core/rng.hpp"
+#include "physics/contact_functions.hpp"
+#include "physics/free_flight.hpp"
+#include "physics/root_finder.hpp"
 
 using namespace shearcell;
 

@@ -17,7 +17,7 @@
 
 #include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 #include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;

@@ -10,9 +10,9 @@
 #include <numbers>
 #include <vector>
 
-#include "engine/core/rng.hpp"
-#include "engine/physics/profile_grid.hpp"
-#include "engine/physics/sphere_volume.hpp"
+#include "core/rng.hpp"
+#include "physics/profile_grid.hpp"
+#include "physics/sphere_volume.hpp"
 
 using namespace shearcell;
 

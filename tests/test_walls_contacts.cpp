@@ -8,8 +8,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "engine/core/units.hpp"
-#include "engine/physics/contact_functions.hpp"
+#include "core/units.hpp"
+#include "physics/contact_functions.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"

@@ -9,8 +9,8 @@
 #include "checkpoints/run_file.hpp"
 #include "engine/app/run_driver.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/json.hpp"
+#include "core/error.hpp"
+#include "core/json.hpp"
 #include "engine/scene/config.hpp"
 
 namespace fs = std::filesystem;

@@ -11,13 +11,13 @@
 #include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/app/state_io.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/rng.hpp"
-#include "engine/physics/contact_functions.hpp"
+#include "core/error.hpp"
+#include "core/rng.hpp"
+#include "physics/contact_functions.hpp"
 #include "engine/init/glued_placement.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/scene/scene.hpp"
-#include "engine/physics/glued_particles.hpp"
+#include "physics/glued_particles.hpp"
 
 namespace shearcell {
 

@@ -13,7 +13,7 @@
 #include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/app/run_lock.hpp"
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace fs = std::filesystem;
 

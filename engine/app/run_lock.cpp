@@ -11,7 +11,7 @@
 #include <string>
 #include <system_error>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace fs = std::filesystem;
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <utility>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell {
 

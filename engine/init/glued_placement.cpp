@@ -4,8 +4,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "engine/core/error.hpp"
-#include "engine/core/units.hpp"
+#include "core/error.hpp"
+#include "core/units.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 

@@ -2,8 +2,8 @@
 // Where a new run's glued particles sit on the top wall (docs/model.md, Glued particles).
 #include <vector>
 
-#include "engine/core/rng.hpp"
-#include "engine/physics/glued_particles.hpp"
+#include "core/rng.hpp"
+#include "physics/glued_particles.hpp"
 
 namespace shearcell {
 

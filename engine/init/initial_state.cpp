@@ -12,8 +12,8 @@
 #include <utility>
 #include <vector>
 
-#include "engine/core/error.hpp"
-#include "engine/core/units.hpp"
+#include "core/error.hpp"
+#include "core/units.hpp"
 #include "engine/scheduler/cell_grid.hpp"
 
 namespace shearcell {

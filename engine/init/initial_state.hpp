@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/core/rng.hpp"
-#include "engine/physics/particle.hpp"
+#include "core/rng.hpp"
+#include "physics/particle.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "engine/app/commands.hpp"
-#include "engine/core/error.hpp"
-#include "engine/core/text.hpp"
+#include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace po = boost::program_options;
 using namespace shearcell;
@@ -55,7 +55,7 @@ SIGHUP after writing a checkpoint (requeue and `shearcell resume DIR`). SIGUSR1 
 checkpoint and the run goes on.
 )";
 
-// Every message goes out as one short line (engine/core/text.hpp).
+// Every message goes out as one short line (core/text.hpp).
 int print_error(const std::string& msg, int status) {
   std::cerr << one_line("shearcell: " + msg) << "\n";
   return status;

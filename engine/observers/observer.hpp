@@ -8,8 +8,8 @@
 #include <span>
 #include <vector>
 
-#include "engine/core/vec.hpp"
-#include "engine/physics/particle.hpp"
+#include "core/vec.hpp"
+#include "physics/particle.hpp"
 #include "engine/scene/config.hpp"
 
 namespace shearcell {

@@ -6,8 +6,8 @@
 #include <tuple>
 #include <utility>
 
-#include "engine/core/error.hpp"
-#include "engine/core/units.hpp"
+#include "core/error.hpp"
+#include "core/units.hpp"
 #include "engine/simulation/simulation.hpp"
 
 namespace shearcell {

@@ -11,7 +11,7 @@
 
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/run_file.hpp"
-#include "engine/physics/profile_accumulator.hpp"
+#include "physics/profile_accumulator.hpp"
 #include "engine/observers/observer.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/totals.hpp"
@@ -51,7 +51,7 @@ class SeriesObserver final : public Observer {
 // is in.
 class ProfileObserver final : public Observer {
  public:
-  // bottom(t): the bottom wall's position at time t (BottomMotion, engine/physics/bottom_motion.hpp,
+  // bottom(t): the bottom wall's position at time t (BottomMotion, physics/bottom_motion.hpp,
   // with the controller's steps so far).
   ProfileObserver(RunFileWriter& out, const Scene& scene, std::vector<double> y_edges, std::vector<double> r_edges,
                   double window, double dt, std::function<double(double)> bottom);

@@ -22,10 +22,10 @@
 #include <sstream>
 #include <type_traits>
 
-#include "engine/core/error.hpp"
-#include "engine/core/numerical_range.hpp"
-#include "engine/core/text.hpp"
-#include "engine/core/units.hpp"
+#include "core/error.hpp"
+#include "core/numerical_range.hpp"
+#include "core/text.hpp"
+#include "core/units.hpp"
 
 namespace shearcell {
 
@@ -144,7 +144,7 @@ std::optional<T> parse_number(std::string_view s) {
   return x;
 }
 
-// A user's value in a message: escaped and cut (engine/core/text.hpp), '' when empty.
+// A user's value in a message: escaped and cut (core/text.hpp), '' when empty.
 std::string show(std::string_view value) { return shown(value); }
 
 // Where a setting came from, appended to messages: " [recipes/gb.ini]", " [--set]". Origins are

@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "engine/physics/cell_model.hpp"
+#include "physics/cell_model.hpp"
 
 namespace shearcell {
 

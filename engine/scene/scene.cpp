@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <string>
 
-#include "engine/core/error.hpp"
-#include "engine/core/numerical_range.hpp"
-#include "engine/core/units.hpp"
-#include "engine/physics/contact_functions.hpp"
+#include "core/error.hpp"
+#include "core/numerical_range.hpp"
+#include "core/units.hpp"
+#include "physics/contact_functions.hpp"
 
 namespace shearcell {
 

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "engine/physics/bottom_motion.hpp"
-#include "engine/physics/contact_law.hpp"
-#include "engine/core/vec.hpp"
+#include "physics/bottom_motion.hpp"
+#include "physics/contact_law.hpp"
+#include "core/vec.hpp"
 #include "engine/scene/config.hpp"
 
 namespace shearcell {

@@ -15,7 +15,7 @@
 #include <limits>
 #include <vector>
 
-#include "engine/core/prefetch.hpp"
+#include "core/prefetch.hpp"
 #include "engine/scheduler/event.hpp"
 
 namespace shearcell {

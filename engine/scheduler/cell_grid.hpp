@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/core/error.hpp"
-#include "engine/core/vec.hpp"
+#include "core/error.hpp"
+#include "core/vec.hpp"
 
 namespace shearcell {
 

@@ -8,7 +8,7 @@
 #include <cstdint>
 
 #include "engine/scheduler/pair_scan.hpp"
-#include "engine/physics/particle.hpp"
+#include "physics/particle.hpp"
 #include "engine/scheduler/cell_grid.hpp"
 #include "engine/scheduler/cell_members.hpp"
 #include "engine/scheduler/event.hpp"

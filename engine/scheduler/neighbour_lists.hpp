@@ -11,7 +11,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "engine/core/prefetch.hpp"
+#include "core/prefetch.hpp"
 #include "engine/scheduler/pair_scan.hpp"
 
 namespace shearcell {

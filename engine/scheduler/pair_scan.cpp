@@ -6,8 +6,8 @@
 #include <cstring>
 #include <limits>
 
-#include "engine/core/error.hpp"
-#include "engine/physics/free_flight.hpp"
+#include "core/error.hpp"
+#include "physics/free_flight.hpp"
 
 #if defined(__x86_64__)
 #include <immintrin.h>

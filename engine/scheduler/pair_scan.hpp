@@ -18,8 +18,8 @@
 // against a brute-force prediction, and whole runs with each kernel against each other.
 #include <cstdint>
 
-#include "engine/core/simd.hpp"
-#include "engine/physics/particle.hpp"
+#include "core/simd.hpp"
+#include "physics/particle.hpp"
 
 namespace shearcell {
 
@@ -47,7 +47,7 @@ struct PairHit {
   std::int32_t partner;
 };
 
-// The kernels follow the process's one choice of vector instructions (engine/core/simd.hpp).
+// The kernels follow the process's one choice of vector instructions (core/simd.hpp).
 
 template <bool Periodic>
 PairHit scan_pairs(const Particle* particles, const Particle& a, const PairCandidates& c);

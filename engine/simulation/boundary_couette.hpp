@@ -1,6 +1,6 @@
 #pragma once
 // The Couette cell: the rotating top plane, the bottom wall of the scene's mode (Bottom:
-// FixedBottomWall, OscillatingBottomWall or StressBottomWall, engine/physics/), the two side
+// FixedBottomWall, OscillatingBottomWall or StressBottomWall, physics/), the two side
 // cylinders and, when the scene has them, the top wall's glued particles. An event loop's
 // Boundary (event_loop.hpp): it predicts each particle's earliest surface contact, executes wall
 // and glued collisions through the loop's contact ledger, and for the stress-controlled bottom
@@ -13,20 +13,20 @@
 #include <type_traits>
 #include <vector>
 
-#include "engine/physics/collision_rule.hpp"
-#include "engine/core/error.hpp"
-#include "engine/physics/contact_functions.hpp"
-#include "engine/physics/root_finder.hpp"
+#include "physics/collision_rule.hpp"
+#include "core/error.hpp"
+#include "physics/contact_functions.hpp"
+#include "physics/root_finder.hpp"
 #include "engine/observers/observer.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/cell_search.hpp"
 #include "engine/simulation/engine_errors.hpp"
 #include "engine/simulation/partner.hpp"
-#include "engine/physics/cylinder_wall.hpp"
-#include "engine/physics/glued_particles.hpp"
-#include "engine/physics/oscillating_wall.hpp"
-#include "engine/physics/plane_wall.hpp"
-#include "engine/physics/stress_wall.hpp"
+#include "physics/cylinder_wall.hpp"
+#include "physics/glued_particles.hpp"
+#include "physics/oscillating_wall.hpp"
+#include "physics/plane_wall.hpp"
+#include "physics/stress_wall.hpp"
 
 namespace shearcell {
 

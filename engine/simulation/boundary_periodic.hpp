@@ -5,8 +5,8 @@
 #include <cstddef>
 #include <string>
 
-#include "engine/core/error.hpp"
-#include "engine/core/vec.hpp"
+#include "core/error.hpp"
+#include "core/vec.hpp"
 #include "engine/scheduler/pair_scan.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/event.hpp"

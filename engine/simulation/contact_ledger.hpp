@@ -16,15 +16,15 @@
 #include <string>
 #include <vector>
 
-#include "engine/physics/collision_rule.hpp"
-#include "engine/core/error.hpp"
-#include "engine/physics/particle.hpp"
+#include "physics/collision_rule.hpp"
+#include "core/error.hpp"
+#include "physics/particle.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/event.hpp"
 #include "engine/simulation/engine_errors.hpp"
 #include "engine/simulation/partner.hpp"
 #include "engine/simulation/totals.hpp"
-#include "engine/physics/surface_contact.hpp"
+#include "physics/surface_contact.hpp"
 
 namespace shearcell {
 

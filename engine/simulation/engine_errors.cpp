@@ -4,8 +4,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "engine/core/error.hpp"
-#include "engine/core/numerical_range.hpp"
+#include "core/error.hpp"
+#include "core/numerical_range.hpp"
 #include "engine/scheduler/cell_search.hpp"
 
 namespace shearcell::engine_errors {

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-#include "engine/physics/particle.hpp"
+#include "physics/particle.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/event.hpp"
 #include "engine/simulation/partner.hpp"

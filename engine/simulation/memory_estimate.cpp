@@ -5,8 +5,8 @@
 #include <limits>
 #include <string>
 
-#include "engine/core/error.hpp"
-#include "engine/core/machine_memory.hpp"
+#include "core/error.hpp"
+#include "core/machine_memory.hpp"
 
 namespace shearcell {
 

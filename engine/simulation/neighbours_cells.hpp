@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "engine/core/simd.hpp"
-#include "engine/physics/free_flight.hpp"
+#include "core/simd.hpp"
+#include "physics/free_flight.hpp"
 #include "engine/scheduler/pair_scan.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/cell_grid.hpp"

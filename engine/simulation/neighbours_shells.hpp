@@ -25,9 +25,9 @@
 #include <string>
 #include <vector>
 
-#include "engine/core/error.hpp"
-#include "engine/core/prefetch.hpp"
-#include "engine/physics/free_flight.hpp"
+#include "core/error.hpp"
+#include "core/prefetch.hpp"
+#include "physics/free_flight.hpp"
 #include "engine/scheduler/pair_scan.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/scheduler/cell_grid.hpp"

@@ -8,9 +8,9 @@
 #include <sstream>
 #include <string_view>
 
-#include "engine/core/error.hpp"
-#include "engine/core/machine_memory.hpp"
-#include "engine/core/numerical_range.hpp"
+#include "core/error.hpp"
+#include "core/machine_memory.hpp"
+#include "core/numerical_range.hpp"
 #include "engine/init/glued_placement.hpp"
 #include "engine/init/initial_state.hpp"
 #include "engine/simulation/boundary_couette.hpp"
@@ -149,7 +149,7 @@ std::unique_ptr<EngineBase> make_engine(const Scene& scene, EngineState state) {
       throw StateError(m.str());
     }
   }
-  // One line per bottom mode: a new mode is a wall class (engine/physics/) and a line here.
+  // One line per bottom mode: a new mode is a wall class (physics/) and a line here.
   switch (scene.bottom_mode) {
     case BottomMode::fixed: return make_couette<FixedBottomWall>(scene, std::move(state));
     case BottomMode::oscillating: return make_couette<OscillatingBottomWall>(scene, std::move(state));

@@ -9,14 +9,14 @@
 #include <string>
 #include <vector>
 
-#include "engine/core/rng.hpp"
+#include "core/rng.hpp"
 #include "engine/observers/observer.hpp"
-#include "engine/physics/particle.hpp"
+#include "physics/particle.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/totals.hpp"
-#include "engine/physics/glued_particles.hpp"
-#include "engine/physics/stress_wall.hpp"
+#include "physics/glued_particles.hpp"
+#include "physics/stress_wall.hpp"
 
 namespace shearcell {
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <span>
 
-#include "engine/physics/particle.hpp"
+#include "physics/particle.hpp"
 #include "engine/scene/scene.hpp"
 
 namespace shearcell::testing {

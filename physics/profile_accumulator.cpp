@@ -1,9 +1,9 @@
-#include "engine/physics/profile_accumulator.hpp"
+#include "physics/profile_accumulator.hpp"
 
 #include <algorithm>
 #include <utility>
 
-#include "engine/core/units.hpp"
+#include "core/units.hpp"
 
 namespace shearcell {
 

@@ -29,7 +29,7 @@
 #include <optional>
 #include <string>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell {
 

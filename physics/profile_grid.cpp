@@ -1,4 +1,4 @@
-#include "engine/physics/profile_grid.hpp"
+#include "physics/profile_grid.hpp"
 
 #include <algorithm>
 #include <utility>

@@ -5,8 +5,8 @@
 // again and again at the same instant. Everything else is earliest_contact's.
 #include <optional>
 
-#include "engine/physics/contact_functions.hpp"
-#include "engine/physics/free_flight.hpp"
+#include "physics/contact_functions.hpp"
+#include "physics/free_flight.hpp"
 
 namespace shearcell {
 

@@ -1,4 +1,4 @@
-#include "engine/physics/sphere_volume.hpp"
+#include "physics/sphere_volume.hpp"
 
 #include <algorithm>
 #include <array>

@@ -11,10 +11,10 @@
 #include <cmath>
 #include <cstdint>
 
-#include "engine/physics/bottom_motion.hpp"
-#include "engine/physics/free_flight.hpp"
-#include "engine/physics/particle.hpp"
-#include "engine/physics/surface_contact.hpp"
+#include "physics/bottom_motion.hpp"
+#include "physics/free_flight.hpp"
+#include "physics/particle.hpp"
+#include "physics/surface_contact.hpp"
 
 namespace shearcell {
 

@@ -3,7 +3,7 @@
 // rotating walls, the glued particles' path and the oscillating bottom's phase share.
 #include <cmath>
 
-#include "engine/core/vec.hpp"
+#include "core/vec.hpp"
 
 namespace shearcell {
 

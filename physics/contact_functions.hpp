@@ -8,11 +8,11 @@
 // the caller adds t0 to the returned root. Derivations of the bounds: docs/root-finder.md.
 #include <optional>
 
-#include "engine/core/vec.hpp"
-#include "engine/physics/glued_path.hpp"
-#include "engine/physics/root_finder.hpp"
-#include "engine/physics/rotation.hpp"
-#include "engine/physics/surface_contact.hpp"  // rotating_surface_velocity: omega y-hat x r
+#include "core/vec.hpp"
+#include "physics/glued_path.hpp"
+#include "physics/root_finder.hpp"
+#include "physics/rotation.hpp"
+#include "physics/surface_contact.hpp"  // rotating_surface_velocity: omega y-hat x r
 
 namespace shearcell {
 

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <span>
 
-#include "engine/physics/cell_model.hpp"
-#include "engine/physics/rotation.hpp"
+#include "physics/cell_model.hpp"
+#include "physics/rotation.hpp"
 
 namespace shearcell {
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-#include "engine/core/vec.hpp"
+#include "core/vec.hpp"
 
 namespace shearcell::flight {
 

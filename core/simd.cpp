@@ -1,9 +1,9 @@
-#include "engine/core/simd.hpp"
+#include "core/simd.hpp"
 
 #include <cstdlib>
 #include <string>
 
-#include "engine/core/error.hpp"
+#include "core/error.hpp"
 
 namespace shearcell {
 

@@ -25,9 +25,9 @@
 #include <limits>
 #include <vector>
 
-#include "engine/core/rng.hpp"
-#include "engine/core/vec.hpp"
-#include "engine/physics/particle.hpp"
+#include "core/rng.hpp"
+#include "core/vec.hpp"
+#include "physics/particle.hpp"
 
 namespace shearcell {
 

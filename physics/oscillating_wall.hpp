@@ -9,12 +9,12 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine/physics/bottom_motion.hpp"
-#include "engine/physics/contact_functions.hpp"
-#include "engine/physics/free_flight.hpp"
-#include "engine/physics/particle.hpp"
-#include "engine/physics/resolved_gap.hpp"
-#include "engine/physics/surface_contact.hpp"
+#include "physics/bottom_motion.hpp"
+#include "physics/contact_functions.hpp"
+#include "physics/free_flight.hpp"
+#include "physics/particle.hpp"
+#include "physics/resolved_gap.hpp"
+#include "physics/surface_contact.hpp"
 
 namespace shearcell {
 

@@ -1,4 +1,4 @@
-#include "engine/physics/root_finder.hpp"
+#include "physics/root_finder.hpp"
 
 #include <cstdio>
 

@@ -11,8 +11,8 @@
 #include <span>
 #include <vector>
 
-#include "engine/core/vec.hpp"
-#include "engine/physics/sphere_volume.hpp"
+#include "core/vec.hpp"
+#include "physics/sphere_volume.hpp"
 
 namespace shearcell {
 

@@ -1,8 +1,8 @@
 #pragma once
 // The binary collision rule for rough inelastic spheres (Walton model, docs/model.md), for a pair of
 // free particles and for a particle against an infinitely massive surface (wall or glued sphere).
-#include "engine/physics/contact_law.hpp"
-#include "engine/physics/particle.hpp"
+#include "physics/contact_law.hpp"
+#include "physics/particle.hpp"
 
 namespace shearcell {
 

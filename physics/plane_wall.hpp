@@ -7,9 +7,9 @@
 //                            a canonical search window for walls that need a root search
 //   contact(p, t)            normal, point and surface velocity, p streamed to the contact time t
 //   position(t), velocity(t) the wall's height and vertical velocity
-#include "engine/physics/free_flight.hpp"
-#include "engine/physics/particle.hpp"
-#include "engine/physics/surface_contact.hpp"
+#include "physics/free_flight.hpp"
+#include "physics/particle.hpp"
+#include "physics/surface_contact.hpp"
 
 namespace shearcell {
 

@@ -1,8 +1,8 @@
 #pragma once
 // Where and how a particle touches a wall: the unit normal from the wall into the particle's
 // centre, the contact point and the wall's surface velocity there.
-#include "engine/physics/contact_law.hpp"
-#include "engine/core/vec.hpp"
+#include "physics/contact_law.hpp"
+#include "core/vec.hpp"
 
 namespace shearcell {
 

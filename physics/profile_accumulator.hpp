@@ -15,7 +15,7 @@
 //   vtheta_scaled  the same for v_theta / (Omega_top rho); NaN in every bin when Omega_top = 0
 //   d              sum of the centres' diameters / their number (0: no centre)
 //   count          centres per sample
-// HDF5- and Boost-free: it depends on engine/core and engine/physics only.
+// HDF5- and Boost-free: it depends on core and physics only.
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -26,10 +26,10 @@
 #include <span>
 #include <vector>
 
-#include "engine/core/vec.hpp"
-#include "engine/physics/profile_grid.hpp"
-#include "engine/physics/sphere_volume.hpp"
-#include "engine/physics/particle.hpp"
+#include "core/vec.hpp"
+#include "physics/profile_grid.hpp"
+#include "physics/sphere_volume.hpp"
+#include "physics/particle.hpp"
 
 namespace shearcell {
 

@@ -6,9 +6,9 @@
 // local time s, by the angle Omega s. Every place that needs a glued centre (the engine's
 // predictions and collisions, the contact function, a new run continuing another's state, the
 // tests' references) takes it from here.
-#include "engine/core/vec.hpp"
-#include "engine/physics/rotation.hpp"
-#include "engine/physics/surface_contact.hpp"
+#include "core/vec.hpp"
+#include "physics/rotation.hpp"
+#include "physics/surface_contact.hpp"
 
 namespace shearcell {
 

@@ -1,11 +1,11 @@
-#include "engine/physics/contact_functions.hpp"
+#include "physics/contact_functions.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
 
-#include "engine/physics/bottom_motion.hpp"
+#include "physics/bottom_motion.hpp"
 
 namespace shearcell {
 

@@ -24,7 +24,7 @@
 #include <utility>
 #include <vector>
 
-#include "engine/core/vec.hpp"
+#include "core/vec.hpp"
 
 namespace shearcell {
 

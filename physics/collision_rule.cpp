@@ -1,4 +1,4 @@
-#include "engine/physics/collision_rule.hpp"
+#include "physics/collision_rule.hpp"
 
 #include <cmath>
 

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine/physics/free_flight.hpp"
-#include "engine/physics/particle.hpp"
-#include "engine/physics/surface_contact.hpp"
+#include "physics/free_flight.hpp"
+#include "physics/particle.hpp"
+#include "physics/surface_contact.hpp"
 
 namespace shearcell {
 

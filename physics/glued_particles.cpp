@@ -1,14 +1,14 @@
-#include "engine/physics/glued_particles.hpp"
+#include "physics/glued_particles.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <sstream>
 
-#include "engine/core/error.hpp"
-#include "engine/core/units.hpp"
-#include "engine/physics/contact_functions.hpp"
-#include "engine/physics/resolved_gap.hpp"
+#include "core/error.hpp"
+#include "core/units.hpp"
+#include "physics/contact_functions.hpp"
+#include "physics/resolved_gap.hpp"
 
 namespace shearcell {
 

@@ -5,8 +5,8 @@
 // every prediction is a canonical function of the stored states (docs/checkpoints.md).
 #include <cstdint>
 
-#include "engine/core/units.hpp"
-#include "engine/core/vec.hpp"
+#include "core/units.hpp"
+#include "core/vec.hpp"
 
 namespace shearcell {
 

@@ -3,7 +3,7 @@
 // Walton's tangential restitution with the sliding/rolling switch.
 #include <cmath>
 
-#include "engine/physics/cell_model.hpp"
+#include "physics/cell_model.hpp"
 
 namespace shearcell {
 

@@ -1,4 +1,4 @@
-#include "engine/core/machine_memory.hpp"
+#include "core/machine_memory.hpp"
 
 #include <sys/resource.h>
 
