@@ -130,9 +130,22 @@ for _ in $(seq 120); do
   sleep 1
 done
 [[ -n $jobid ]] || fail "the simulation job did not start; see $work/log/preempt-1.log"
-t_before=$(/usr/bin/python3 -c "import h5py; print(h5py.File('$run/run.h5','r').attrs['t_end'])")
-sleep "${SLURM_SMOKE_RUN_SECONDS:-8}"
-say "scancel --signal=TERM --full $jobid (run file at t = $t_before s before the job)"
+t_end_of() {  # the run file's t_end, read under its commit lock (also while the job writes it)
+  PYTHONPATH="$root/python" /usr/bin/python3 -c "
+import sys, shearcell
+with shearcell.open_run_file(sys.argv[1]) as f: print(f.attrs['t_end'])" "$run/run.h5" 2>/dev/null || echo 0
+}
+t_before=$(t_end_of)
+# Stopped once the job has made progress (a quarter of what it has left), not after a fixed sleep:
+# a fast machine may finish the whole job within any fixed wait.
+target=$(/usr/bin/python3 -c "print($t_before + 0.25 * ($long - $t_before))")
+for _ in $(seq 600); do
+  squeue -h -j "$jobid" -o '%T' 2>/dev/null | grep -q RUNNING \
+    || fail "job $jobid ended before it could be pre-empted (at t = $(t_end_of) s); raise SLURM_SMOKE_DURATION (now $long s)"
+  /usr/bin/python3 -c "import sys; sys.exit(not ($(t_end_of) >= $target))" && break
+  sleep 0.5
+done
+say "scancel --signal=TERM --full $jobid (run file at t = $t_before s before the job, $(t_end_of) s now)"
 scancel --signal=TERM --full "$jobid"
 wait "$smk_pid" && fail "the first workflow should fail (job pre-empted)" || true
 grep -q "pre-empted (checkpoint written, exit 75)" "$run/simulate.log" \
