@@ -64,6 +64,8 @@ energy:   --steady-fraction F (0.25)  --smooth N samples (series length / 50)
 profiles: --source online|snapshots  --ybins N --rbins N (snapshots; 10, 4)
           --window T (snapshots: group into windows [kT, (k+1)T) like the online profiles;
           T in s or ending in Tw; default none: every snapshot one sample)
+          --binning exact|centre (snapshots: a sphere's volume in each bin it reaches, or all
+          of it in its centre's bin, the paper's "all particles are binned"; exact)
 fit:      --x V|CONFIG.KEY (V = |top_omega - bottom_omega|; transition: top.mu)
           --steady-fraction F (0.25)  --wall, --glued (bagnold)
 export:   --dataset PATH (/log/walls)  --xdmf
@@ -624,14 +626,18 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
                        ": must be one time > 0 (s, or ending in Tw)");
     spec.window = w.front();
   }
+  const std::string binning = o.get("binning", "exact");
+  if (binning == "centre") spec.binning = ProfileBinning::centre;
+  else if (binning != "exact")
+    throw InputError("--binning = " + shown_quoted(binning) + ": must be exact or centre");
   std::string source = o.get("source", "");
   c.check_outputs();
   ProfileResult p;
   try {
     if (source.empty()) source = run.lengths().profiles > 0 ? "online" : "snapshots";
     if (source == "online") {
-      if (o.has("ybins") || o.has("rbins") || o.has("window"))
-        throw InputError("profiles: --ybins/--rbins/--window apply to --source snapshots only");
+      if (o.has("ybins") || o.has("rbins") || o.has("window") || o.has("binning"))
+        throw InputError("profiles: --ybins/--rbins/--window/--binning apply to --source snapshots only");
       p = online_profiles(run, spec);
     } else if (source == "snapshots") {
       p = snapshot_profiles(run, spec);
@@ -642,6 +648,7 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
     throw InputError(e.what());
   }
   c.summary.add("source", source);
+  c.summary.add("binning", binning);
   c.summary.add("ybins", static_cast<int>(p.y_edges.size()) - 1);
   c.summary.add("rbins", static_cast<int>(p.r_edges.size()) - 1);
   c.summary.add("samples", static_cast<long long>(p.steady_samples));
@@ -668,6 +675,7 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
   if (w) {
     w->provenance({&run});
     w->parameters().set_attr("source", source);
+    w->parameters().set_attr("binning", binning);
     w->parameters().set_attr("t_from", spec.t_from);
     w->parameters().set_attr("t_to", spec.t_to);
     if (source == "snapshots") {
@@ -933,7 +941,7 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
     } else if (sub == "energy") {
       valued = {"summary", "out", "steady-fraction", "smooth"};
     } else if (sub == "profiles") {
-      valued = {"summary", "out", "from", "to", "source", "ybins", "rbins", "window"};
+      valued = {"summary", "out", "from", "to", "source", "ybins", "rbins", "window", "binning"};
     } else if (sub == "fit") {
       valued = {"summary", "out", "x", "steady-fraction", "smooth", "wall", "glued", "from", "to"};
     } else if (sub == "export") {

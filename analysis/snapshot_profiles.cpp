@@ -11,6 +11,7 @@
 #include "analysis/run_input.hpp"
 #include "core/error.hpp"
 #include "core/text.hpp"
+#include "core/units.hpp"
 #include "physics/profile_accumulator.hpp"
 #include "physics/bottom_motion.hpp"
 
@@ -102,7 +103,8 @@ struct JointSums {
 };
 
 // One snapshot's joint sums, with the accumulator's bins and motion: a sphere's weight in bin
-// (iy, ir) is its volume in slab iy times its share of its volume in shell ir.
+// (iy, ir) is its volume in slab iy times its share of its volume in shell ir (ProfileBinning::centre:
+// its whole volume in its centre's bin).
 void bin_joint(const ProfileAccumulator& acc, std::span<const Particle> ps, double t, SampleJoint& out) {
   const ProfileGrid& grid = *acc.grid();
   const std::size_t ny = acc.y_edges().size() - 1, nr = acc.r_edges().size() - 1;
@@ -110,6 +112,20 @@ void bin_joint(const ProfileAccumulator& acc, std::span<const Particle> ps, doub
   std::vector<BinVolume> in_y, in_r;
   for (std::size_t i = 0; i < ps.size(); ++i) {
     const ProfileAccumulator::Motion m = acc.motion(ps[i].position_at(t), ps[i].v);
+    const int iy = grid.y_bin(m.y), ir = grid.r_bin(m.rho);
+    const bool centre_in = iy >= 0 && static_cast<std::size_t>(iy) < ny && ir >= 0 && static_cast<std::size_t>(ir) < nr;
+    if (acc.binning() == ProfileBinning::centre) {
+      // The whole sphere in its centre's bin, as the y and radial profiles bin it.
+      if (centre_in) {
+        const std::size_t j = static_cast<std::size_t>(iy) * nr + static_cast<std::size_t>(ir);
+        const double w = units::sphere_volume(2.0 * ps[i].radius);
+        out.w[j] += w;
+        out.vt[j] += w * m.vtheta;
+        out.vs[j] += w * m.scaled;
+        out.count[j] += 1.0;
+      }
+      continue;
+    }
     grid.volumes(i, m.y, m.rho, in_y, in_r);
     double in_shells = 0.0;
     for (const BinVolume& b : in_r) in_shells += b.volume;
@@ -122,8 +138,7 @@ void bin_joint(const ProfileAccumulator& acc, std::span<const Particle> ps, doub
           out.vt[j] += w * m.vtheta;
           out.vs[j] += w * m.scaled;
         }
-    const int iy = grid.y_bin(m.y), ir = grid.r_bin(m.rho);
-    if (iy >= 0 && static_cast<std::size_t>(iy) < ny && ir >= 0 && static_cast<std::size_t>(ir) < nr)
+    if (centre_in)
       out.count[static_cast<std::size_t>(iy) * nr + static_cast<std::size_t>(ir)] += 1.0;
   }
 }
@@ -219,7 +234,7 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
 
   // The online profiles' rule; the grid built once, shared by every pool's copy.
   ProfileAccumulator binning(res.y_edges, res.r_edges, {h.r_inner, h.r_outer, h.y_top, h.top_omega},
-                             spec.window > 0.0 ? spec.window : 1.0);
+                             spec.window > 0.0 ? spec.window : 1.0, spec.binning);
   std::vector<double> radii(diam.size());
   std::transform(diam.begin(), diam.end(), radii.begin(), [](double d) { return 0.5 * d; });
   binning.use_radii(radii);

@@ -40,6 +40,7 @@ struct ProfileSpec {
   double t_from = 0.0, t_to = 0.0;  // s: steady window
   int ybins = 10, rbins = 4;        // snapshots only
   double window = 0.0;              // snapshots only: s; > 0 groups snapshots into windows
+  ProfileBinning binning = ProfileBinning::exact;  // snapshots only: how a sphere's volume is binned
 };
 
 struct ProfileResult {

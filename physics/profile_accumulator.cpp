@@ -14,13 +14,14 @@ std::vector<double> profile_edges(double lo, double hi, int bins) {
 }
 
 ProfileAccumulator::ProfileAccumulator(std::vector<double> y_edges, std::vector<double> r_edges,
-                                       const ProfileCell& cell, double window)
+                                       const ProfileCell& cell, double window, ProfileBinning binning)
     : y_edges_(std::move(y_edges)),
       r_edges_(std::move(r_edges)),
       area_(units::annulus_area(cell.r_inner, cell.r_outer)),
       y_top_(cell.y_top),
       omega_(cell.top_omega),
-      window_(window) {
+      window_(window),
+      binning_(binning) {
   clear(y_, y_edges_.size() > 1 ? y_edges_.size() - 1 : 0);
   clear(r_, r_edges_.size() > 1 ? r_edges_.size() - 1 : 0);
 }
@@ -94,6 +95,16 @@ void ProfileAccumulator::add(double t, double yb, std::span<const Particle> stor
         f.dsum[static_cast<std::size_t>(bin)] += d;
         f.count[static_cast<std::size_t>(bin)] += 1.0;
       };
+      if (binning_ == ProfileBinning::centre) {
+        // The whole sphere in its centre's bin (none outside the bins).
+        const double volume = units::sphere_volume(d);
+        const int iy = grid.y_bin(block_[k].y), ir = grid.r_bin(block_[k].rho);
+        if (iy >= 0 && static_cast<std::size_t>(iy) < ny) add_volume(y_, vy, iy, volume);
+        if (ir >= 0 && static_cast<std::size_t>(ir) < nr) add_volume(r_, vr, ir, volume);
+        count(y_, iy, ny);
+        count(r_, ir, nr);
+        continue;
+      }
       if (two_[k]) {
         // Without the lists: the same sums (a bin of zero volume adds +0).
         for (int j = 0; j < 2; ++j) add_volume(y_, vy, ty_[k].bin[j], ty_[k].volume[j]);

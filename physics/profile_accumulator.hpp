@@ -4,7 +4,8 @@
 // the window a sample time belongs to, the sums of one sample and the means of a window.
 //
 // Per sample (the particles streamed to its time t, the bottom wall at y_b(t)): each sphere's
-// exact volume in every y bin and radial shell it reaches (ProfileGrid), its tangential velocity
+// exact volume in every y bin and radial shell it reaches (ProfileGrid; ProfileBinning::centre:
+// its whole volume in its centre's bin), its tangential velocity
 // v_theta = v . (y x rho^) = (v_x z - v_z x) / rho and v_theta / (Omega_top rho), weighted by that
 // volume; the diameter and the count of the sphere whose centre is in the bin; the volume
 // fraction = solid volume / the bin's volume inside the cell at t (the bottom wall at y_b cuts
@@ -36,6 +37,11 @@ namespace shearcell {
 // `bins` equal bins of [lo, hi]: edge k = lo + (hi - lo) k / bins, as the run files have always
 // had them (the last edge is hi or within an ulp of it: (H n) / n is not always H).
 std::vector<double> profile_edges(double lo, double hi, int bins);
+
+// How a sphere's volume enters the bins: `exact`, its volume inside each bin it reaches (the
+// online profiles, and the default); `centre`, its whole volume in the bin of its centre ("all
+// particles are binned" as the paper counts them; a sphere across an edge is not split).
+enum class ProfileBinning { exact, centre };
 
 // What the profiles need of the Couette cell: the annulus R_i <= rho <= R_o, the top wall at
 // y_top (the bottom's rest position is y = 0) and the top wall's angular velocity.
@@ -77,7 +83,9 @@ class ProfileAccumulator {
 
   // Edges ascending (fewer than two: no bins of that family); window T > 0 in s (a pool of
   // samples without windows may give any).
-  ProfileAccumulator(std::vector<double> y_edges, std::vector<double> r_edges, const ProfileCell& cell, double window);
+  ProfileAccumulator(std::vector<double> y_edges, std::vector<double> r_edges, const ProfileCell& cell, double window,
+                     ProfileBinning binning = ProfileBinning::exact);
+  ProfileBinning binning() const { return binning_; }
 
   const std::vector<double>& y_edges() const { return y_edges_; }
   const std::vector<double>& r_edges() const { return r_edges_; }
@@ -142,6 +150,7 @@ class ProfileAccumulator {
 
   std::vector<double> y_edges_, r_edges_;
   double area_, y_top_, omega_, window_;
+  ProfileBinning binning_ = ProfileBinning::exact;
   std::int64_t window_index_ = -1;
   std::int64_t samples_ = 0;
   Sums y_, r_;

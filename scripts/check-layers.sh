@@ -23,17 +23,17 @@ declare -A allowed=(
 bad=0
 for folder in "${!allowed[@]}"; do
   [[ -d $root/$folder ]] || continue
-  while IFS= read -r hit; do
-    file=${hit%%:*}
-    inc=$(sed -E 's/.*#include "([^"]+)".*/\1/' <<<"$hit")
-    target=$(dirname "$inc")
-    [[ $target == analysis/* ]] && target=analysis
-    ok=0
-    for a in ${allowed[$folder]}; do [[ $target == "$a" ]] && ok=1; done
-    if ((!ok)); then
-      echo "check-layers: ${file#$root/} includes $inc (layer of $folder may include: ${allowed[$folder]})"
-      bad=1
-    fi
-  done < <(grep -rHE '^\s*#include "(core|physics|engine|checkpoints|analysis)/' "$root/$folder" --include='*.hpp' --include='*.cpp' --include='*.h' || true)
+  out=$(grep -rHoE '^\s*#include "(core|physics|engine|checkpoints|analysis)/[^"]+"' "$root/$folder" \
+          --include='*.hpp' --include='*.cpp' --include='*.h' |
+        awk -v root="$root/" -v folder="$folder" -v allowed="${allowed[$folder]}" '
+          BEGIN { n = split(allowed, a, " "); for (i = 1; i <= n; i++) ok[a[i]] = 1 }
+          {
+            file = substr($0, 1, index($0, ":") - 1); sub("^" root, "", file)
+            inc = $0; sub(/^[^"]*"/, "", inc); sub(/"$/, "", inc)
+            target = inc; sub(/\/[^\/]*$/, "", target)
+            if (target ~ /^analysis\//) target = "analysis"
+            if (!(target in ok)) printf "check-layers: %s includes %s (layer of %s may include: %s)\n", file, inc, folder, allowed
+          }')
+  if [[ -n $out ]]; then echo "$out"; bad=1; fi
 done
 exit $bad

@@ -11,6 +11,8 @@
 #include "core/units.hpp"
 #include "physics/bottom_motion.hpp"
 #include "physics/glued_path.hpp"
+#include "physics/particle.hpp"
+#include "physics/profile_accumulator.hpp"
 #include "physics/oscillating_wall.hpp"
 #include "physics/stress_wall.hpp"
 #include "tests/support/programs.hpp"
@@ -91,6 +93,29 @@ TEST(GluedPath, IsTheWallsRotation) {
     const Vec3 fd = (path.centre(c0, t + h) - path.centre(c0, t - h)) / (2 * h);
     EXPECT_LT((path.velocity(c) - fd).norm(), 1e-5) << t;
   }
+}
+
+// The two conventions for the volume fraction: a sphere wholly inside a bin counts the same in
+// both; one across an edge is split by its exact volumes, or counted whole in its centre's bin;
+// the solid volume over all bins is the spheres' in both.
+TEST(ProfileBinning, CentreCountsWholeSpheresWhereExactSplitsThem) {
+  const ProfileCell cell{3.0, 6.0, 4.0, 10.0};
+  const std::vector<double> y_edges{0.0, 2.0, 4.0}, r_edges{3.0, 4.5, 6.0};
+  const std::vector<Particle> ps{Particle::sphere(1.0, Vec3(4.0, 1.0, 0.0)),   // inside bin (0, 0)
+                                 Particle::sphere(1.0, Vec3(0.0, 2.2, 5.2))};  // across y = 2
+  ProfileAccumulator exact(y_edges, r_edges, cell, 1.0, ProfileBinning::exact);
+  ProfileAccumulator centre(y_edges, r_edges, cell, 1.0, ProfileBinning::centre);
+  exact.add(0.0, 0.0, ps);
+  centre.add(0.0, 0.0, ps);
+  const ProfileWindowMeans e = exact.means(), c = centre.means();
+  const double slab = units::annulus_area(3.0, 6.0) * 2.0, sphere = units::sphere_volume(1.0);
+  EXPECT_NEAR(c.y.nu[0], sphere / slab, 1e-15);      // only the first sphere
+  EXPECT_NEAR(c.y.nu[1], sphere / slab, 1e-15);      // the second whole, its centre above y = 2
+  EXPECT_GT(e.y.nu[0], c.y.nu[0] * 1.01);            // exact: part of the second below y = 2
+  EXPECT_LT(e.y.nu[1], c.y.nu[1] * 0.99);
+  EXPECT_NEAR(e.y.nu[0] + e.y.nu[1], c.y.nu[0] + c.y.nu[1], 1e-12);
+  EXPECT_EQ(e.y.count, c.y.count);  // centres are counted alike
+  EXPECT_EQ(e.r.count, c.r.count);
 }
 
 // The layers hold on the includes, and the check finds an include that breaks them.
