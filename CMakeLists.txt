@@ -54,7 +54,7 @@ file(GLOB PHYSICS_SOURCES CONFIGURE_DEPENDS engine/core/*.cpp engine/physics/*.c
 add_library(shearcell_physics STATIC ${PHYSICS_SOURCES})
 target_include_directories(shearcell_physics PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(shearcell_physics PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")
-target_link_libraries(shearcell_physics PUBLIC Eigen3::Eigen)
+target_link_libraries(shearcell_physics PUBLIC Eigen3::Eigen Boost::program_options)  # cli.cpp: both programs' command line
 
 file(GLOB IO_SOURCES CONFIGURE_DEPENDS checkpoints/*.cpp)
 add_library(shearcell_io STATIC ${IO_SOURCES})
