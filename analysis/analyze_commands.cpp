@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "analysis/cli_options.hpp"
 #include "analysis/correlation.hpp"
@@ -33,7 +34,9 @@ namespace {
 
 const char* const usage_text = R"(shearcell-analyze - offline analysis of shearcell run files (docs/analysis.md)
 
-usage: shearcell-analyze SUBCOMMAND RUNFILE... [options] [--out FILE] [--summary json]
+usage: shearcell-analyze SUBCOMMAND RUN... [options] [--out FILE] [--summary json]
+       shearcell-analyze SUBCOMMAND --help     (every option of SUBCOMMAND, its unit and default)
+RUN is a run file or a run directory (DIR stands for DIR/run.h5).
 
 subcommands:
   stress    RUN   binned normal/tangential stresses on a sensor layout, their PDFs and statistics
@@ -49,8 +52,11 @@ subcommands:
 common options:
   --wall top|bottom|inner|outer   (bottom)      --glued include|exclude   (include)
   --sensors square:D_S|sector:M|ring:K|wall     (square:1.09)
-  --from T, --to T   time range in s (the run's [t_start, t_end])
-  --dt T             averaging time in s (T_w/10)
+  --from T, --to T   time range (default: the steady window, the last quarter of the run,
+                     for every subcommand)
+  --dt T             averaging time (T_w/10)
+  times (--from, --to, --dt, --dts, --max-lag, --window): plain seconds (0.5), 0.5s, or a
+                     multiple of the run's wall period T_w (0.1Tw)
   --bins N           histogram bins (50)
   --summary json     print one JSON object of scalar results on stdout
   --out FILE         HDF5 result (CSV/XDMF for export), written to FILE.tmp-XXXXXX and renamed when
@@ -63,7 +69,7 @@ corr:     --max-lag T (half the range)
 energy:   --steady-fraction F (0.25)  --smooth N samples (series length / 50)
 profiles: --source online|snapshots  --ybins N --rbins N (snapshots; 10, 4)
           --window T (snapshots: group into windows [kT, (k+1)T) like the online profiles;
-          T in s or ending in Tw; default none: every snapshot one sample)
+          default none: every snapshot one sample)
 fit:      --x V|CONFIG.KEY (V = |top_omega - bottom_omega|; transition: top.mu)
           --steady-fraction F (0.25)  --wall, --glued (bagnold)
 export:   --dataset PATH (/log/walls)  --xdmf
@@ -73,11 +79,136 @@ version, empty range, impossible sensors, dt <= 0, --out refused); 4 the result 
 written; 1 internal.
 )";
 
-const std::set<std::string> common_valued{"wall", "glued", "sensors", "from", "to", "dt", "bins", "summary", "out"};
+// ------------------------------------------------------------------------- the options
 
-std::set<std::string> with(std::set<std::string> a, std::initializer_list<const char*> more) {
-  for (const char* m : more) a.insert(m);
+using cli::Option;
+
+const char* const kWindowHelp = "the default time range of every subcommand is the steady window, the last quarter of the run: "
+                                "[t_end - (t_end - t_start)/4, t_end]";
+
+Option opt_from() {
+  return {"from", "T", std::string("start of the time range: ") + cli::kTimeSyntax +
+                           " (default: t_end - (t_end - t_start)/4, the last quarter)"};
+}
+Option opt_to() { return {"to", "T", "end of the time range, as --from (default: t_end, the run's end)"}; }
+Option opt_wall() { return {"wall", "WALL", "top, bottom, inner or outer (default bottom)"}; }
+Option opt_glued() { return {"glued", "MODE", "include or exclude the glued particles' contacts (default include)"}; }
+Option opt_summary() { return {"summary", "json", "print one JSON object of the scalar results on stdout"}; }
+Option opt_out() {
+  return {"out", "FILE",
+          "the result (HDF5; export: CSV or XDMF), written to FILE.tmp-XXXXXX and renamed when complete; never an "
+          "input, a file of a run directory or an existing FILE (required unless --summary json)"};
+}
+Option opt_force() { return {"force", "", "replace an existing --out FILE (never a run file, a checkpoint or a directory)"}; }
+Option opt_steady_fraction() { return {"steady-fraction", "F", "the steady window: the last F of the run (default 0.25)"}; }
+Option opt_smooth() { return {"smooth", "N", "moving-average width in samples (default 0 = series length/50, made odd)"}; }
+
+std::vector<Option> binning_options() {
+  return {opt_wall(),
+          opt_glued(),
+          {"sensors", "LAYOUT", "square:D_S (D_S in <d>), sector:M, ring:K or wall (default square:1.09)"},
+          opt_from(),
+          opt_to(),
+          {"dt", "T",
+           std::string("averaging time: ") + cli::kTimeSyntax +
+               " (default 0.1Tw: T_w/10, T_w = 2 pi/bottom.angular_frequency from the run file, also with a fixed "
+               "bottom; refused when it is 0)"},
+          {"bins", "N", "histogram bins (default 50, at most 1000000)"},
+          opt_summary(),
+          opt_out(),
+          opt_force()};
+}
+
+std::vector<Option> plus(std::vector<Option> a, const std::vector<Option>& b) {
+  a.insert(a.end(), b.begin(), b.end());
   return a;
+}
+
+// The command line of every subcommand: its options, units and defaults (`SUB --help`).
+std::optional<cli::Command> subcommand(const std::string& sub) {
+  const std::string p = "  shearcell-analyze " + sub;
+  if (sub == "stress")
+    return cli::Command(sub, p + " RUN [options] (--out FILE | --summary json)",
+                        "binned normal/tangential stresses on a sensor layout, their PDFs and statistics; RUN is a run "
+                        "file or its directory.\n" + std::string(kWindowHelp),
+                        plus(binning_options(), {{"fit", "KIND", "n-fit of the non-zero PDF: none, mle, lsq or both (default none)"},
+                                                 {"component", "C", "the fitted component: normal or tangential (default normal)"},
+                                                 {"no-series", "", "omit the per-window arrays /stress/{sigma_n,sigma_t,count,t}"}}),
+                        -1);
+  if (sub == "nfit")
+    return cli::Command(sub, p + " RUN [options] (--out FILE | --summary json)",
+                        "both n-fits (MLE, LSQ) of the non-zero stress PDF, binned as stress.\n" + std::string(kWindowHelp),
+                        plus(binning_options(), {{"component", "C", "normal or tangential (default normal)"},
+                                                 {"no-series", "", "accepted for symmetry with stress (nfit writes no series)"}}));
+  if (sub == "widths")
+    return cli::Command(sub, p + " RUN [options] (--out FILE | --summary json)",
+                        "widths against sector area and averaging time, slopes and collapse.\n" + std::string(kWindowHelp),
+                        {opt_wall(), opt_glued(), opt_from(), opt_to(),
+                         {"sectors", "LIST", "sector counts, ranges and comma lists, strictly increasing (default 2-252)"},
+                         {"dts", "LIST",
+                          std::string("averaging times, comma list, strictly increasing; each ") + cli::kTimeSyntax +
+                              " (default 0.01Tw,0.1Tw,1Tw,10Tw,20Tw)"},
+                         {"threads", "N", "threads, 0 = all cores (default 0, at most 1024)"},
+                         {"sensors", "-", "refused: widths uses sector sensors, --sectors"},
+                         {"dt", "-", "refused: widths takes its averaging times as --dts"},
+                         opt_summary(), opt_out(), opt_force()});
+  if (sub == "corr")
+    return cli::Command(sub, p + " RUN [options] (--out FILE | --summary json)",
+                        "auto- and cross-correlation of sigma~_n and sigma~_t (FFT), binned as stress.\n" +
+                            std::string(kWindowHelp),
+                        plus(binning_options(),
+                             {{"max-lag", "T", std::string("the longest lag: ") + cli::kTimeSyntax + " (default half the range)"}}));
+  if (sub == "energy")
+    return cli::Command(sub, p + " RUN [options] (--out FILE | --summary json)",
+                        "scaled energy: steady level over the steady window (the last quarter by default), t_c and t_e "
+                        "by the tangent method",
+                        {opt_steady_fraction(), opt_smooth(), opt_summary(), opt_out(), opt_force()});
+  if (sub == "profiles")
+    return cli::Command(sub, p + " RUN [options] (--out FILE | --summary json)",
+                        "velocity, volume-fraction and diameter profiles, online or re-binned from snapshots.\n" +
+                            std::string(kWindowHelp),
+                        {opt_from(), opt_to(),
+                         {"source", "S", "online or snapshots (default online when /profiles has windows)"},
+                         {"ybins", "N", "snapshots: y bins (default 10)"},
+                         {"rbins", "N", "snapshots: radial shells (default 4)"},
+                         {"window", "T",
+                          std::string("snapshots: group into windows [kT, (k+1)T) like the online profiles; ") +
+                              cli::kTimeSyntax + " (default none: every snapshot one sample)"},
+                         opt_summary(), opt_out(), opt_force()});
+  if (sub == "fit")
+    return cli::Command(sub, p + " KIND RUN... [options] (--out FILE | --summary json)",
+                        "a fit across runs, KIND = bagnold (<sigma> = a V^b), transition (t_c = a/(mu-mu_c)^2), te (t_e = "
+                        "a/V) or cp (nu vs V); the steady window of each run: the last F (bagnold: --from/--to)",
+                        {{"x", "X", "the abscissa: V (= |top_omega - bottom_omega|) or a configuration key SECTION.KEY "
+                                    "(default V; transition: top.mu)"},
+                         opt_steady_fraction(), opt_smooth(), opt_wall(), opt_glued(),
+                         {"from", "T", std::string("bagnold: start of the range: ") + cli::kTimeSyntax +
+                                           " (default: the last F of each run)"},
+                         {"to", "T", "bagnold: end of the range (default: each run's end)"},
+                         opt_summary(), opt_out(), opt_force()});
+  if (sub == "export")
+    return cli::Command(sub, p + " FILE --out OUT [options]",
+                        "CSV of any dataset or group of a run or result file (FILE may be a run directory); --xdmf: "
+                        "XDMF for the snapshots",
+                        {{"dataset", "PATH", "the dataset or group to export (default /log/walls)"},
+                         {"xdmf", "", "write an XDMF description of /snapshots instead of CSV"},
+                         opt_summary(), opt_out(), opt_force()});
+  return std::nullopt;
+}
+
+// A run directory stands for its run file: DIR -> DIR/run.h5 (as `shearcell info DIR`).
+std::string run_file_of(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return (std::filesystem::path(path) / "run.h5").string();
+  return path;
+}
+
+// The time range of every subcommand: --from/--to, by default the steady window, the last quarter.
+std::pair<double, double> time_range(const CliOptions& o, const RunInput& run) {
+  const double t0 = run.header().t_start, t1 = run.header().t_end, t_w = run.header().wall_period;
+  const double from = o.time("from", t1 - 0.25 * (t1 - t0), t_w), to = o.time("to", t1, t_w);
+  run.check_range(from, to);
+  return {from, to};
 }
 
 // Before any work: --out names a file that can be created (a clear message instead of the HDF5
@@ -154,11 +285,9 @@ StressOptions stress_options(const CliOptions& o, const RunInput& run) {
   s.wall.wall = parse_wall(o.get("wall", "bottom"));
   s.wall.include_glued = parse_glued(o.get("glued", "include"));
   s.sensors = o.get("sensors", "square:1.09");
-  s.t_from = o.number("from", run.header().t_start);
-  s.t_to = o.number("to", run.header().t_end);
-  run.check_range(s.t_from, s.t_to);
+  std::tie(s.t_from, s.t_to) = time_range(o, run);
   const double t_w = run.header().wall_period;
-  const auto dt = o.number("dt");
+  const auto dt = o.time("dt", t_w);
   if (!dt && !(t_w > 0.0)) throw InputError("--dt: no default (the run's wall_period is 0); give --dt in s");
   s.dt = dt.value_or(t_w / 10.0);
   s.bins = o.integer("bins", 50);
@@ -366,9 +495,7 @@ int cmd_widths(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
   WidthsSpec spec;
   spec.wall.wall = parse_wall(o.get("wall", "bottom"));
   spec.wall.include_glued = parse_glued(o.get("glued", "include"));
-  spec.t_from = o.number("from", run.header().t_start);
-  spec.t_to = o.number("to", run.header().t_end);
-  run.check_range(spec.t_from, spec.t_to);
+  std::tie(spec.t_from, spec.t_to) = time_range(o, run);
   spec.sectors = o.integer_list("sectors", "2-252");
   check_increasing("sectors", o.get("sectors", "2-252"), spec.sectors);
   spec.dts = o.time_list("dts", "0.01Tw,0.1Tw,1Tw,10Tw,20Tw", run.header().wall_period);
@@ -478,7 +605,7 @@ int cmd_corr(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
   c.check_outputs();
   const StressSeries series = bin_stresses(run, layout, s);
   std::int64_t max_lag = series.n_windows / 2;
-  if (const auto ml = o.number("max-lag")) {
+  if (const auto ml = o.time("max-lag", run.header().wall_period)) {
     if (!(*ml >= 0.0)) throw InputError("--max-lag = " + fmt(*ml) + ": must be >= 0 (in s)");
     max_lag = static_cast<std::int64_t>(std::floor(*ml / s.dt * (1.0 + 1e-9)));
     if (max_lag >= series.n_windows)
@@ -495,6 +622,8 @@ int cmd_corr(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
       break;
     }
   c.summary.add("n_sensors", layout.size());
+  c.summary.add("t_from", s.t_from);
+  c.summary.add("t_to", series.t_from + series.span());
   c.summary.add("dt", s.dt);
   c.summary.add("n_windows", static_cast<long long>(series.n_windows));
   c.summary.add("max_lag", corr.lag.back());
@@ -610,19 +739,14 @@ int cmd_energy(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
 int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
   const CliOptions& o = *c.opts;
   const RunInput& run = single_run(runs, c.subcommand);
-  const double t0 = run.header().t_start, t1 = run.header().t_end;
   ProfileSpec spec;
-  spec.t_from = o.number("from", t1 - 0.25 * (t1 - t0));
-  spec.t_to = o.number("to", t1);
-  run.check_range(spec.t_from, spec.t_to);
+  std::tie(spec.t_from, spec.t_to) = time_range(o, run);
   spec.ybins = o.integer("ybins", 10);
   spec.rbins = o.integer("rbins", 4);
   if (o.has("window")) {
-    const std::vector<double> w = o.time_list("window", "", run.header().wall_period);
-    if (w.size() != 1 || !(w.front() > 0.0) || !std::isfinite(w.front()))
-      throw InputError("--window = " + shown_quoted(o.get("window", "")) +
-                       ": must be one time > 0 (s, or ending in Tw)");
-    spec.window = w.front();
+    const double w = *o.time("window", run.header().wall_period);
+    if (!(w > 0.0)) throw InputError("--window = " + shown_quoted(o.get("window", "")) + ": must be a time > 0");
+    spec.window = w;
   }
   std::string source = o.get("source", "");
   c.check_outputs();
@@ -722,7 +846,8 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
     const double t0 = run->header().t_start, t1 = run->header().t_end;
     if (kind == "bagnold") {
       WallSelection wall{parse_wall(o.get("wall", "bottom")), parse_glued(o.get("glued", "include"))};
-      const double from = o.number("from", t1 - frac * (t1 - t0)), to = o.number("to", t1);
+      const double from = o.time("from", t1 - frac * (t1 - t0), run->header().wall_period),
+                   to = o.time("to", t1, run->header().wall_period);
       run->check_range(from, to);
       const CellGeometry cell = run->cell();
       const bool horizontal = wall.horizontal();
@@ -921,36 +1046,26 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
       return 0;
     }
     const std::vector<std::string> rest(args.begin() + 1, args.end());
-    std::set<std::string> valued, flags;
-    if (sub == "stress" || sub == "nfit") {
-      valued = with(common_valued, {"fit", "component"});
-      if (sub == "nfit") valued.erase("fit");
-      flags = {"no-series"};
-    } else if (sub == "widths") {
-      valued = with(common_valued, {"sectors", "dts", "threads"});
-    } else if (sub == "corr") {
-      valued = with(common_valued, {"max-lag"});
-    } else if (sub == "energy") {
-      valued = {"summary", "out", "steady-fraction", "smooth"};
-    } else if (sub == "profiles") {
-      valued = {"summary", "out", "from", "to", "source", "ybins", "rbins", "window"};
-    } else if (sub == "fit") {
-      valued = {"summary", "out", "x", "steady-fraction", "smooth", "wall", "glued", "from", "to"};
-    } else if (sub == "export") {
-      valued = {"summary", "out", "dataset"};
-      flags = {"xdmf"};
-    } else {
+    const std::optional<cli::Command> command = subcommand(sub);
+    if (!command) {
       const std::string valid = "stress, nfit, widths, corr, energy, profiles, fit, export";
       return fail("unknown subcommand " + shown_quoted(sub) + " (valid: " + valid + ")", 2);
     }
-    flags.insert("force");  // every subcommand writes --out
-    const CliOptions opts(sub, rest, valued, flags);
+    if (cli::Command::wants_help(rest)) {
+      out << command->help();
+      return 0;
+    }
+    const CliOptions opts(*command, rest);
     Context c;
     c.subcommand = sub;
     c.opts = &opts;
     c.out = &out;
     for (const auto& a : args) c.command_line += (c.command_line.empty() ? "" : " ") + a;
-    if (sub == "export") return cmd_export(c, opts.positional());
+    if (sub == "export") {
+      std::vector<std::string> files = opts.positional();
+      for (auto& f : files) f = run_file_of(f);
+      return cmd_export(c, files);
+    }
 
     std::vector<std::string> files = opts.positional();
     std::vector<std::string> kind;
@@ -964,8 +1079,8 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
     if (files.empty()) throw InputError(sub + ": no run file given");
     std::vector<std::unique_ptr<RunInput>> runs;
     for (const auto& f : files) {
-      runs.push_back(std::make_unique<RunInput>(f));
-      c.inputs.emplace_back(f);
+      runs.push_back(std::make_unique<RunInput>(run_file_of(f)));
+      c.inputs.emplace_back(run_file_of(f));
     }
     if (sub == "stress") return cmd_stress(c, runs, false);
     if (sub == "nfit") return cmd_stress(c, runs, true);

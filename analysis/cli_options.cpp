@@ -11,12 +11,6 @@ namespace shearcell::analysis {
 
 namespace {
 
-std::string join(const std::set<std::string>& names) {
-  std::string s;
-  for (const auto& n : names) s += (s.empty() ? "--" : ", --") + n;
-  return s;
-}
-
 double to_double(const std::string& option, const std::string& text) {
   double v = 0.0;
   const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
@@ -42,47 +36,6 @@ std::vector<std::string> split(const std::string& s, char c) {
 }
 
 }  // namespace
-
-CliOptions::CliOptions(const std::string& subcommand, const std::vector<std::string>& args,
-                       const std::set<std::string>& valued, const std::set<std::string>& flags)
-    : subcommand_(subcommand) {
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a.size() < 3 || a.compare(0, 2, "--") != 0) {
-      positional_.push_back(a);
-      continue;
-    }
-    std::string name = a.substr(2), value;
-    const auto eq = name.find('=');
-    const bool inline_value = eq != std::string::npos;
-    if (inline_value) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-    }
-    if (flags.count(name)) {
-      if (inline_value) throw InputError(subcommand + ": option --" + shown(name) + " takes no value");
-      values_[name] = "";
-    } else if (valued.count(name)) {
-      if (!inline_value) {
-        // "--wall --out x": the next word is an option, not the missing value.
-        if (i + 1 >= args.size() || args[i + 1].compare(0, 2, "--") == 0)
-          throw InputError(subcommand + ": option --" + shown(name) + " needs a value");
-        value = args[++i];
-      }
-      values_[name] = value;
-    } else {
-      std::set<std::string> all = valued;
-      all.insert(flags.begin(), flags.end());
-      throw InputError(subcommand + ": unknown option --" + shown(name) + " (valid: " + join(all) + ")");
-    }
-  }
-}
-
-std::optional<std::string> CliOptions::get(const std::string& name) const {
-  const auto it = values_.find(name);
-  if (it == values_.end()) return std::nullopt;
-  return it->second;
-}
 
 std::string CliOptions::get(const std::string& name, const std::string& fallback) const {
   return get(name).value_or(fallback);
@@ -119,22 +72,18 @@ std::vector<int> CliOptions::integer_list(const std::string& name, const std::st
   return out;
 }
 
+std::optional<double> CliOptions::time(const std::string& name, double t_w) const {
+  const auto v = get(name);
+  if (!v) return std::nullopt;
+  return cli::parse_time(name, *v, t_w);
+}
+
+double CliOptions::time(const std::string& name, double fallback, double t_w) const {
+  return time(name, t_w).value_or(fallback);
+}
+
 std::vector<double> CliOptions::time_list(const std::string& name, const std::string& fallback, double t_w) const {
-  const std::string text = get(name, fallback);
-  std::vector<double> out;
-  for (const std::string& item : split(text, ',')) {
-    const bool in_tw = item.size() >= 2 && item.compare(item.size() - 2, 2, "Tw") == 0;
-    if (!in_tw) {
-      out.push_back(to_double(name, item));
-      continue;
-    }
-    if (!(t_w > 0.0))
-      throw InputError("--" + name + " = " + shown_quoted(text) + ": Tw is not defined for this run (wall_period = 0)");
-    const std::string number = item.substr(0, item.size() - 2);
-    out.push_back((number.empty() ? 1.0 : to_double(name, number)) * t_w);
-  }
-  if (out.empty()) throw InputError("--" + name + " = " + shown_quoted(text) + ": empty list");
-  return out;
+  return cli::parse_time_list(name, get(name, fallback), t_w);
 }
 
 }  // namespace shearcell::analysis

@@ -40,7 +40,7 @@ echo "== reading ($records wall records, stress over the whole log, best of $REP
 best() { sort -g | head -1; }
 for k in $(seq "$REPEAT"); do
   for f in old new; do
-    /usr/bin/time -f "%U %S" -o "$WORK/t" "$NEW/shearcell-analyze" stress "$WORK/$f/run.h5" --summary json >/dev/null
+    /usr/bin/time -f "%U %S" -o "$WORK/t" "$NEW/shearcell-analyze" stress "$WORK/$f/run.h5" --from 0 --summary json >/dev/null
     awk '{print $1 + $2}' "$WORK/t" >>"$WORK/$f.cpu"
   done
 done

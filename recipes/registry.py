@@ -671,10 +671,12 @@ def _gb_conf(R, fig):
 def _fsensors(R, fig):
     s = R.scene("gb_conf/typical.ini", fig.params["duration"])
     fig.groups["runs"] = [Entry("a", s.id, "typical cell")]
+    # The whole run, as before the analyses' default became the steady window (the last quarter).
+    whole = ("--from", "=T0", "--to", "=T")
     R.analysis(fig, s, "sensors-square", "stress", "--wall", "bottom", "--sensors", "square:1.09",
-               "--no-series")
+               "--no-series", *whole)
     R.analysis(fig, s, "sensors-sector", "stress", "--wall", "bottom", "--sensors",
-               f"sector:{fig.params['sectors']}", "--no-series")
+               f"sector:{fig.params['sectors']}", "--no-series", *whole)
 
 
 # --------------------------------------------------------------------------------------------
