@@ -1,9 +1,6 @@
 // shearcell: the simulation program. `shearcell --help` lists the commands.
 #include <unistd.h>
 
-#include <boost/program_options.hpp>
-#include <charconv>
-#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -11,11 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "checkpoints/run_file.hpp"
 #include "engine/app/commands.hpp"
+#include "engine/core/cli.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/text.hpp"
+#include "engine/scene/config.hpp"
 
-namespace po = boost::program_options;
 using namespace shearcell;
 
 namespace {
@@ -23,10 +22,10 @@ namespace {
 const char* kUsage = R"(shearcell - event-driven simulation of sheared granular matter in a Couette cell
 
 usage:
-  shearcell run CONFIG.ini [--set section.key=value]... --out DIR [--until T]
-      a new run into DIR (DIR/run.h5, checkpoints under DIR/checkpoints/); CONFIG may be an
-      empty file (the defaults are the paper's typical cell). --until stops at simulated time T
-      (default: run.start_time + run.duration).
+  shearcell run [CONFIG.ini] [--set section.key=value]... --out DIR [--until T]
+      a new run into DIR (DIR/run.h5, checkpoints under DIR/checkpoints/); without CONFIG (or
+      with an empty one) every key has its default, the paper's typical cell. --until stops at
+      simulated time T (default: run.start_time + run.duration).
   shearcell resume DIR [--until T] [--from-start]
       continue a run from its newest valid checkpoint; with none, it is refused (exit 4) unless
       --from-start is given, which runs it again from its start time and keeps the old run.h5 and
@@ -42,11 +41,15 @@ usage:
       scenes, the pressure and compressibility from the collision virial
   shearcell keys [--json]
       every configuration key with its unit, default and range (--json: one JSON document)
-  shearcell config CONFIG.ini [--set section.key=value]... [--json]
+  shearcell config [CONFIG.ini] [--set section.key=value]... [--json]
       the resolved configuration, as `run` would store it in run.h5 (every key, derived defaults
       filled in) and the derived wall period T_w, without running; a configuration `run` refuses
       on reading gets its one line and exit status (--json: one JSON document, docs/config.md)
   shearcell --help | --version
+  shearcell COMMAND --help      every option of COMMAND with its unit and default
+
+times (--until): plain seconds (40), 40s, or a multiple of the wall period T_w (100Tw); an option
+is given once, except --set; a repeated one is refused.
 
 exit status: 0 done; 2 bad input (configuration, command line, file; a run directory another
 process holds); 3 the simulation cannot go on (e.g. inelastic collapse, a non-finite number); 4 a
@@ -63,18 +66,65 @@ int print_error(const std::string& msg, int status) {
 
 int usage_error(const std::string& msg) { return print_error(msg + " (see shearcell --help)", 2); }
 
+using cli::Option;
+
+const std::string kUntilHelp = std::string("stop at simulated time T: ") + cli::kTimeSyntax +
+                               " (default: run.start_time + run.duration)";
+
+// The command line of every command: its options, units and defaults (`shearcell COMMAND --help`).
+std::optional<cli::Command> command(const std::string& cmd) {
+  const Option set{"set", "KEY=VALUE",
+                   "override one configuration key, section.key=value (repeatable; docs/config.md, shearcell keys)",
+                   true};
+  if (cmd == "run")
+    return cli::Command(cmd, "  shearcell run [CONFIG.ini] [--set section.key=value]... --out DIR [--until T]",
+                        "a new run into DIR (DIR/run.h5, checkpoints under DIR/checkpoints/). Without CONFIG every key "
+                        "has its default (the paper's typical cell) and --set changes it.",
+                        {set, {"out", "DIR", "the run directory (required; refused when it already holds a run)"},
+                         {"until", "T", kUntilHelp}},
+                        1, "CONFIG.ini");
+  if (cmd == "resume")
+    return cli::Command(cmd, "  shearcell resume DIR [--until T] [--from-start]",
+                        "continue a run from its newest valid checkpoint",
+                        {{"until", "T", std::string("stop at simulated time T: ") + cli::kTimeSyntax +
+                                            " (default: the run's configured end)"},
+                         {"from-start", "",
+                          "with no valid checkpoint, run again from the start time, keeping the old run.h5 and "
+                          "checkpoints aside (run.h5.aside-K, checkpoints.aside-K)"}},
+                        1, "DIR");
+  if (cmd == "verify")
+    return cli::Command(cmd, "  shearcell verify DIR",
+                        "read the whole run (every chunk against its checksum, every checkpoint, the flush journal) and "
+                        "print one line: ok (exit 0) or damaged and where (exit 4)",
+                        {}, 1, "DIR");
+  if (cmd == "repair")
+    return cli::Command(cmd, "  shearcell repair DIR",
+                        "rebuild a run file damaged at its end back to its newest checkpoint whose rows survive (the "
+                        "damaged file is kept as run.h5.damaged-K)",
+                        {}, 1, "DIR");
+  if (cmd == "info")
+    return cli::Command(cmd, "  shearcell info DIR|FILE [--json]",
+                        "configuration, simulated time, event counts by kind, wall-log length and, for periodic scenes, "
+                        "the pressure and compressibility",
+                        {{"json", "", "one JSON document instead of text"}}, 1, "DIR|FILE");
+  if (cmd == "keys")
+    return cli::Command(cmd, "  shearcell keys [--json]", "every configuration key with its unit, default and range",
+                        {{"json", "", "one JSON document instead of the table"}}, 0);
+  if (cmd == "config")
+    return cli::Command(cmd, "  shearcell config [CONFIG.ini] [--set section.key=value]... [--json]",
+                        "the resolved configuration, as `run` would store it (derived defaults filled in), and the wall "
+                        "period T_w, without running. Without CONFIG: the defaults and --set.",
+                        {set, {"json", "", "one JSON document (docs/config.md)"}}, 1, "CONFIG.ini");
+  return std::nullopt;
+}
+
 // --until is checked before anything is read or written (resume opens the run file for appending).
-// Read as text, not by Boost, whose message would echo the whole value.
-double until_value(const po::variables_map& vm) {
-  const std::string text = vm["until"].as<std::string>();
-  std::string_view v = text;
-  if (v.size() > 1 && v[0] == '+' && v[1] != '-') v.remove_prefix(1);
-  double t = 0.0;
-  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), t);
-  if (v.empty() || ec != std::errc{} || end != v.data() + v.size())
-    throw po::error("the argument (" + shown_quoted(text) + ") for option '--until' is invalid");
-  if (!std::isfinite(t)) throw InputError("--until " + std::to_string(t) + ": must be a finite time in s");
-  return t;
+// T_w, for a time in Tw, is the configuration's (run) or the run file's (resume).
+template <class WallPeriod>
+double until_value(const cli::Parsed& p, WallPeriod t_w) {
+  const std::string text = *p.get("until");
+  const bool in_tw = text.size() >= 2 && text.compare(text.size() - 2, 2, "Tw") == 0;
+  return cli::parse_time("until", text, in_tw ? t_w() : 0.0);
 }
 
 }  // namespace
@@ -91,88 +141,43 @@ int main(int argc, char** argv) {
       std::cout << "shearcell " << SHEARCELL_VERSION << "\n";
       return 0;
     }
-    std::vector<std::string> args(argv + 2, argv + argc);
-    // "--set --out DIR": Boost would take "--out" as the value; the value is missing.
-    for (std::size_t i = 0; i < args.size(); ++i)
-      if ((args[i] == "--set" || args[i] == "--out" || args[i] == "--until") &&
-          (i + 1 == args.size() || args[i + 1].rfind("--", 0) == 0))
-        return usage_error("the required argument for option '" + args[i] + "' is missing");
-    if (cmd == "keys") {
-      if (args.size() > 1 || (args.size() == 1 && args[0] != "--json"))
-        return usage_error("keys takes no arguments but --json");
-      return command_keys(std::cout, !args.empty());
+    const std::vector<std::string> args(argv + 2, argv + argc);
+    const std::optional<cli::Command> c = command(cmd);
+    if (!c)
+      return usage_error("unknown command " + shown_quoted(cmd) +
+                         " (commands: run, resume, verify, repair, info, keys, config)");
+    if (cli::Command::wants_help(args)) {
+      std::cout << c->help();
+      return 0;
     }
-    if (cmd == "config") {
-      po::options_description desc;
-      desc.add_options()("config", po::value<std::string>())("set", po::value<std::vector<std::string>>()->composing())(
-          "json", po::bool_switch());
-      po::positional_options_description pos;
-      pos.add("config", 1);
-      po::variables_map vm;
-      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
-      if (!vm.count("config")) return usage_error("config: missing CONFIG.ini");
-      const std::vector<std::string> sets =
-          vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>{};
-      return command_config(vm["config"].as<std::string>(), sets, vm["json"].as<bool>(), std::cout);
-    }
+    const cli::Parsed p = c->parse(args);
+    const auto positional = [&]() -> std::string { return p.positional().empty() ? "" : p.positional().front(); };
+    if (cmd == "keys") return command_keys(std::cout, p.has("json"));
+    if (cmd == "config") return command_config(positional(), p.all_of("set"), p.has("json"), std::cout);
     if (cmd == "run") {
-      po::options_description desc;
-      desc.add_options()("config", po::value<std::string>())("set", po::value<std::vector<std::string>>()->composing())(
-          "out", po::value<std::string>())("until", po::value<std::string>());
-      po::positional_options_description pos;
-      pos.add("config", 1);
-      po::variables_map vm;
-      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
-      if (!vm.count("config")) return usage_error("run: missing CONFIG.ini");
-      if (!vm.count("out")) return usage_error("run: missing --out DIR");
+      if (!p.has("out")) return usage_error("run: missing --out DIR");
       RunOptions o;
-      o.config_path = vm["config"].as<std::string>();
-      if (vm.count("set")) o.overrides = vm["set"].as<std::vector<std::string>>();
-      o.out_dir = vm["out"].as<std::string>();
-      if (vm.count("until")) o.until = until_value(vm);
+      o.config_path = positional();
+      o.overrides = p.all_of("set");
+      o.out_dir = *p.get("out");
+      if (p.has("until"))
+        o.until = until_value(p, [&] { return load_config(o.config_path, o.overrides).wall_period(); });
       return command_run(o);
     }
+    if (p.positional().empty()) return usage_error(cmd + ": missing " + (cmd == "info" ? "DIR or FILE" : "DIR"));
     if (cmd == "resume") {
-      po::options_description desc;
-      desc.add_options()("dir", po::value<std::string>())("until", po::value<std::string>())("from-start",
-                                                                                              po::bool_switch());
-      po::positional_options_description pos;
-      pos.add("dir", 1);
-      po::variables_map vm;
-      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
-      if (!vm.count("dir")) return usage_error("resume: missing DIR");
       RunOptions o;
-      o.out_dir = vm["dir"].as<std::string>();
-      if (vm.count("until")) o.until = until_value(vm);
-      o.from_start = vm["from-start"].as<bool>();
+      o.out_dir = positional();
+      if (p.has("until"))
+        o.until = until_value(p, [&] {
+          return RunFileReader((std::filesystem::path(o.out_dir) / "run.h5").string()).header().wall_period;
+        });
+      o.from_start = p.has("from-start");
       return command_resume(o);
     }
-    if (cmd == "verify" || cmd == "repair") {
-      po::options_description desc;
-      desc.add_options()("dir", po::value<std::string>());
-      po::positional_options_description pos;
-      pos.add("dir", 1);
-      po::variables_map vm;
-      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
-      if (!vm.count("dir")) return usage_error(cmd + ": missing DIR");
-      const std::string dir = vm["dir"].as<std::string>();
-      return cmd == "verify" ? command_verify(dir, std::cout) : command_repair(dir, std::cout);
-    }
-    if (cmd == "info") {
-      po::options_description desc;
-      desc.add_options()("path", po::value<std::string>())("json", po::bool_switch());
-      po::positional_options_description pos;
-      pos.add("path", 1);
-      po::variables_map vm;
-      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
-      if (!vm.count("path")) return usage_error("info: missing DIR or FILE");
-      return command_info(vm["path"].as<std::string>(), vm["json"].as<bool>(), std::cout);
-    }
-    return usage_error("unknown command " + shown_quoted(cmd) + " (commands: run, resume, verify, repair, info, keys, config)");
-  } catch (const po::unknown_option& e) {
-    return usage_error("unrecognised option " + shown_quoted(e.get_option_name()));
-  } catch (const po::error& e) {
-    return usage_error(e.what());
+    if (cmd == "verify") return command_verify(positional(), std::cout);
+    if (cmd == "repair") return command_repair(positional(), std::cout);
+    return command_info(positional(), p.has("json"), std::cout);
   } catch (const InputError& e) {
     return print_error(e.what(), 2);
   } catch (const SimulationError& e) {
