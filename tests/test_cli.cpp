@@ -43,7 +43,7 @@ TEST(Cli, BadInputsGiveOneLineAndTheDocumentedStatus) {
   const std::vector<BadCall> calls = {
       {"", 2, "missing command"},
       {"fly", 2, "unknown command"},
-      {"run", 2, "missing CONFIG"},
+      {"run", 2, "missing --out"},
       {"run " + empty, 2, "missing --out"},
       {"run /nonexistent/x.ini --out " + out, 4, "/nonexistent/x.ini"},
       {"run " + empty + " --set bottom.amplitude=-1 --out " + out, 2, "bottom.amplitude = -1"},
@@ -61,8 +61,7 @@ TEST(Cli, BadInputsGiveOneLineAndTheDocumentedStatus) {
       {"resume /nonexistent-dir", 4, "no such run directory"},
       {"info /nonexistent-dir", 4, "nonexistent"},
       {"info " + foreign, 4, "not an HDF5 file"},
-      {"keys extra", 2, "keys takes no arguments"},
-      {"config", 2, "config: missing CONFIG.ini"},
+      {"keys extra", 2, "keys: takes no arguments"},
       {"config " + empty + " --set cell.nonsense=1 --json", 2, "cell.nonsense"},
   };
   for (const BadCall& c : calls) {
@@ -189,7 +188,7 @@ TEST(Cli, ARunFileFromAnotherRunIsNotResumed) {
 TEST(Cli, HelpAndKeysDescribeTheInterface) {
   auto r = run_command(shearcell_bin() + " --help");
   EXPECT_EQ(r.status, 0);
-  for (const char* word : {"run CONFIG.ini", "resume DIR", "info DIR", "keys", "config CONFIG.ini", "75"})
+  for (const char* word : {"run [CONFIG.ini]", "resume DIR", "info DIR", "keys", "config [CONFIG.ini]", "75", "COMMAND --help"})
     EXPECT_NE(r.output.find(word), std::string::npos) << word;
   r = run_command(shearcell_bin() + " keys");
   EXPECT_EQ(r.status, 0);

@@ -234,9 +234,9 @@ TEST_F(ErrorLines, LongSetValuesAndKeys) {
   expect_one_short_line(run({shearcell(), "run", "empty.ini", "--set", v, "--out", "out"}), 2, "shearcell",
                         {"--set 7777", "expected section.key=value"});
   expect_one_short_line(run({shearcell(), "run", "empty.ini", "--out", "out", "--until", v + "x"}), 2, "shearcell",
-                        {"the argument ('7777", "for option '--until' is invalid"});
+                        {"--until = '7777", "not a time"});
   expect_one_short_line(run({shearcell(), "run", "empty.ini", "--out", "out", "--" + v}), 2, "shearcell",
-                        {"unrecognised option '--7777"});
+                        {"unknown option --7777", "(100000 bytes)"});
   expect_one_short_line(run({shearcell(), v}), 2, "shearcell", {"unknown command '7777", "(commands: run"});
 }
 
