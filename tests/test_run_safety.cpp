@@ -209,7 +209,7 @@ TEST_F(RunSafety, AFlippedBitIsReportedWithItsDatasetAndTimes) {
   ASSERT_EQ(v.status, 0) << v.output;
   EXPECT_NE(v.output.find(": ok:"), std::string::npos) << v.output;
   flip_bit_in_chunk(path("a/run.h5"), "/log/walls/jy", 1);
-  const auto s = run_command(analyze_bin() + " stress " + path("a/run.h5").string() + " --summary json");
+  const auto s = run_command(analyze_bin() + " stress " + path("a/run.h5").string() + " --from 0 --summary json");
   EXPECT_EQ(s.status, 4) << s.output;
   EXPECT_EQ(lines(s.output), 1) << s.output;
   for (const char* fragment : {"/log/walls/jy", "rows [8192, 16384)", "t = ", "checksum"})
@@ -232,7 +232,7 @@ TEST_F(RunSafety, ALiveRunIsReadWithoutFalseAlarms) {
   int reads = 0;
   for (int k = 0; k < 12 && live.running(); ++k) {
     for (const std::string& cmd :
-         {analyze_bin() + " stress " + path("live/run.h5").string() + " --summary json",
+         {analyze_bin() + " stress " + path("live/run.h5").string() + " --from 0 --summary json",
           analyze_bin() + " profiles " + path("live/run.h5").string() + " --source snapshots --summary json",
           bin() + " info " + path("live").string() + " --json"}) {
       const auto r = run_command(cmd);
