@@ -278,6 +278,7 @@ struct StressOptions {
   std::string sensors;
   double t_from, t_to, dt;
   int bins;
+  std::string dt_rule;  // where dt came from: "--dt" or the default's rule, stored in /parameters
 };
 
 StressOptions stress_options(const CliOptions& o, const RunInput& run) {
@@ -290,6 +291,11 @@ StressOptions stress_options(const CliOptions& o, const RunInput& run) {
   const auto dt = o.time("dt", t_w);
   if (!dt && !(t_w > 0.0)) throw InputError("--dt: no default (the run's wall_period is 0); give --dt in s");
   s.dt = dt.value_or(t_w / 10.0);
+  // The default is T_w/10 whatever the bottom's mode: said in the result, not only in --help.
+  s.dt_rule = dt ? "--dt" : "default T_w/10, T_w = wall_period = 2 pi/bottom.angular_frequency (bottom.mode = " +
+                                (run.config_value("bottom.mode").empty() ? std::string("fixed")
+                                                                          : run.config_value("bottom.mode")) +
+                                ")";
   s.bins = o.integer("bins", 50);
   if (s.bins < 1 || s.bins > 1000000) throw InputError("--bins = " + std::to_string(s.bins) + ": must be in [1, 1000000]");
   return s;
@@ -302,6 +308,7 @@ void put_stress_parameters(h5::Group& p, const StressOptions& s, const SensorLay
   p.set_attr("t_from", s.t_from);
   p.set_attr("t_to", s.t_to);
   p.set_attr("dt", s.dt);
+  p.set_attr("dt_rule", s.dt_rule);
   p.set_attr("bins", s.bins);
   p.set_attr("n_windows", static_cast<std::int64_t>(series.n_windows));
 }

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
 #include "engine/core/cli.hpp"
 #include "engine/core/error.hpp"
@@ -149,6 +150,16 @@ TEST_F(CommonCli, EveryTimeOptionTakesTwSecondsAndPlainSeconds) {
     EXPECT_EQ(a, c);
   }
   analyze("stress " + run() + " --dt 0.1Tw --dt 0.2Tw", 2);  // a repeated option is refused
+}
+
+TEST_F(CommonCli, TheDefaultDtSaysWhereItComesFrom) {
+  const fs::path a = testing::scratch_path("cli-common", "dt-default.h5"), b = testing::scratch_path("cli-common", "dt.h5");
+  analyze("stress " + run() + " --out " + a.string());
+  analyze("stress " + run() + " --dt 0.1Tw --out " + b.string());
+  const std::string rule = h5::File::open_read(a.string()).group("parameters").attr_string("dt_rule");
+  EXPECT_NE(rule.find("default T_w/10"), std::string::npos) << rule;
+  EXPECT_NE(rule.find("bottom.mode = fixed"), std::string::npos) << rule;
+  EXPECT_EQ(h5::File::open_read(b.string()).group("parameters").attr_string("dt_rule"), "--dt");
 }
 
 TEST_F(CommonCli, ARunDirectoryStandsForItsRunFile) {
