@@ -46,6 +46,7 @@ find_package(GTest REQUIRED)
 # includes follow the same order (tests: scripts/check-layers.sh).
 #   physics   core/, physics/               the rules: contact law, flight, walls, profiles (Eigen)
 #   io        checkpoints/                  run file and checkpoints (HDF5)
+#   cli       cli/                          the command line both programs share (Boost)
 #   engine    engine/{scene,init,scheduler,simulation,observers}   configuration and event loop (Boost)
 #   app       engine/app/                   what the commands do: run, resume, verify, repair, info
 #   analysis  analysis/                     the offline analyses: physics and io, not the engine
@@ -60,6 +61,10 @@ add_library(shearcell_io STATIC ${IO_SOURCES})
 target_include_directories(shearcell_io PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(shearcell_io PUBLIC shearcell_physics ${HDF5_C_LIBRARIES})
 
+# The command-line layer both programs share (Boost.Program_options).
+add_library(shearcell_cli STATIC cli/cli.cpp)
+target_link_libraries(shearcell_cli PUBLIC shearcell_physics Boost::program_options)
+
 file(GLOB ENGINE_SOURCES CONFIGURE_DEPENDS engine/scene/*.cpp engine/init/*.cpp engine/scheduler/*.cpp
      engine/simulation/*.cpp engine/observers/*.cpp)
 add_library(shearcell_engine STATIC ${ENGINE_SOURCES})
@@ -67,7 +72,7 @@ target_link_libraries(shearcell_engine PUBLIC shearcell_physics shearcell_io Boo
 
 file(GLOB APP_SOURCES CONFIGURE_DEPENDS engine/app/*.cpp)
 add_library(shearcell_app STATIC ${APP_SOURCES})
-target_link_libraries(shearcell_app PUBLIC shearcell_engine shearcell_io)
+target_link_libraries(shearcell_app PUBLIC shearcell_engine shearcell_io shearcell_cli)
 
 add_executable(shearcell engine/main/shearcell_main.cpp)
 target_link_libraries(shearcell PRIVATE shearcell_app)
@@ -75,7 +80,7 @@ target_link_libraries(shearcell PRIVATE shearcell_app)
 file(GLOB_RECURSE ANALYSIS_SOURCES CONFIGURE_DEPENDS analysis/*.cpp)
 list(FILTER ANALYSIS_SOURCES EXCLUDE REGEX ".*/analysis/main/.*")
 add_library(shearcell_analysis STATIC ${ANALYSIS_SOURCES})
-target_link_libraries(shearcell_analysis PUBLIC shearcell_physics shearcell_io GSL::gsl PkgConfig::FFTW3)
+target_link_libraries(shearcell_analysis PUBLIC shearcell_physics shearcell_io shearcell_cli GSL::gsl PkgConfig::FFTW3)
 add_executable(shearcell-analyze analysis/main/shearcell_analyze_main.cpp)
 target_link_libraries(shearcell-analyze PRIVATE shearcell_analysis)
 

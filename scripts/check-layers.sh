@@ -9,21 +9,22 @@ root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
 physics="core physics"
 io="$physics checkpoints"
 engine="$io engine/scene engine/init engine/scheduler engine/simulation engine/observers"
-app="$engine engine/app"
+app="$engine cli engine/app"
 declare -A allowed=(
   [core]="core"
   [physics]="$physics"
   [checkpoints]="$io"
+  [cli]="core cli"
   [engine/scene]="$engine" [engine/init]="$engine" [engine/scheduler]="$engine"
   [engine/simulation]="$engine" [engine/observers]="$engine"
   [engine/app]="$app"
   [engine/main]="$app"
-  [analysis]="$io analysis"
+  [analysis]="$io cli analysis"
 )
 bad=0
 for folder in "${!allowed[@]}"; do
   [[ -d $root/$folder ]] || continue
-  out=$(grep -rHoE '^\s*#include "(core|physics|engine|checkpoints|analysis)/[^"]+"' "$root/$folder" \
+  out=$(grep -rHoE '^\s*#include "(core|physics|cli|engine|checkpoints|analysis)/[^"]+"' "$root/$folder" \
           --include='*.hpp' --include='*.cpp' --include='*.h' |
         awk -v root="$root/" -v folder="$folder" -v allowed="${allowed[$folder]}" '
           BEGIN { n = split(allowed, a, " "); for (i = 1; i <= n; i++) ok[a[i]] = 1 }
