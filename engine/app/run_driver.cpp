@@ -20,6 +20,7 @@
 #include "checkpoints/h5.hpp"
 #include "engine/app/initial_from_run.hpp"
 #include "engine/app/run_lock.hpp"
+#include "engine/app/run_status.hpp"
 #include "engine/app/state_io.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/units.hpp"
@@ -153,21 +154,24 @@ class Run {
     store_.save(data);
   }
 
-  int go(double t_end, bool progress) {
+  // `verb`: "run" or "resume", for the start line.
+  int go(double t_end, bool progress, const std::string& verb) {
     install_stop_handlers();
     const bool tty = progress && isatty(STDERR_FILENO);
     const double every = config_.run.checkpoint_every;
     double next_ckpt = every > 0.0 ? (std::floor(sim_.time() / every) + 1.0) * every : INFINITY;
-    const auto start = std::chrono::steady_clock::now();
-    auto last_ckpt_wall = start;
-    const double t0 = sim_.time();
-    const std::uint64_t e0 = sim_.totals().events;
-    std::unique_ptr<Ticker> ticker;
-    if (tty || config_.run.checkpoint_wall > 0.0) {
-      // Every second, or a quarter of a shorter wall-clock checkpoint interval (at least 50 ms).
-      const double wall = config_.run.checkpoint_wall > 0.0 ? config_.run.checkpoint_wall : 1.0;
-      ticker = std::make_unique<Ticker>(static_cast<int>(std::clamp(wall / 4.0 / 0.05, 1.0, 20.0)));  // clamped first: wall may be 1e308
-    }
+    auto last_ckpt_wall = std::chrono::steady_clock::now();
+    // The status lines read the totals, the stored states and the wall log's impulse sums.
+    RunStatus::WallImpulse impulse;
+    if (wall_log_ && config_.output.log_walls[0] && config_.output.log_walls[1])
+      impulse = [log = wall_log_.get()] { return log->normal_impulse(); };
+    RunStatus status(dir_, sim_, config_text_, t_end, verb, tty, impulse);
+    status.start();
+    // Wakes the loop for the status lines and the crawl check (at least once a second) and
+    // wall-clock checkpoints (a quarter of their interval); at most every 50 ms.
+    double wake = status.tick_interval();
+    if (config_.run.checkpoint_wall > 0.0) wake = std::min(wake, config_.run.checkpoint_wall / 4.0);
+    auto ticker = std::make_unique<Ticker>(static_cast<int>(std::clamp(wake / 0.05, 1.0, 20.0)));
     while (true) {
       const double segment_end = std::min(t_end, next_ckpt);
       const StopReason why = sim_.run_until(segment_end, &g_interrupt);
@@ -180,16 +184,17 @@ class Run {
       g_interrupt.store(false);
       if (g_checkpoint.exchange(false) && !g_signal.load()) {
         checkpoint();
-        if (tty) std::cerr << "\n";
+        status.break_line();
         std::cerr << "shearcell: checkpoint written at t = " << sim_.time() << " s (SIGUSR1); the run goes on\n";
       }
       if (g_signal.load()) {
         ticker.reset();
         checkpoint();
         writer_.close();
-        if (tty) std::cerr << "\n";
+        status.break_line();
         std::cerr << "shearcell: stopped by signal at t = " << sim_.time() << " s; checkpoint written, continue with "
                   << "`shearcell resume " << dir_.string() << "`\n";
+        status.finish();
         return kExitStopped;
       }
       const auto now = std::chrono::steady_clock::now();
@@ -198,20 +203,14 @@ class Run {
         checkpoint();
         last_ckpt_wall = now;
       }
-      if (tty) {
-        const double wall = std::chrono::duration<double>(now - start).count();
-        const double rate = (sim_.totals().events - e0) / std::max(wall, 1e-9);
-        const double speed = (sim_.time() - t0) / std::max(wall, 1e-9);
-        const double eta = speed > 0.0 ? (t_end - sim_.time()) / speed : INFINITY;
-        std::fprintf(stderr, "\rshearcell: t = %.4g / %.4g s  %.3g events/s  ETA %.0f s   ", sim_.time(), t_end, rate,
-                     eta);
-      }
+      status.tick();
     }
     ticker.reset();
     if (profiles_) profiles_->close_complete_window(sim_.time());
     checkpoint();
     writer_.close();
-    if (tty) std::fprintf(stderr, "\n");
+    status.break_line();
+    status.finish();
     return 0;
   }
 
@@ -394,7 +393,8 @@ void rename_or_fail(const fs::path& from, const fs::path& to) {
 // while starting can simply be started again), the first checkpoint, then the run. A run that
 // fails before its first checkpoint removes what it wrote (disk full, read-only directory,
 // infeasible packing) and nothing else.
-int begin_run(RunLock& lock, const fs::path& dir, Config config, double t_end, bool progress) {
+int begin_run(RunLock& lock, const fs::path& dir, Config config, double t_end, bool progress,
+              const std::string& verb) {
   const fs::path part = part_file_of(dir);
   const fs::path ckpt_dir = dir / "checkpoints";
   std::error_code ec;
@@ -415,7 +415,7 @@ int begin_run(RunLock& lock, const fs::path& dir, Config config, double t_end, b
     lock.release_and_remove();
     throw;
   }
-  return run->go(t_end, progress);
+  return run->go(t_end, progress, verb);
 }
 
 // What `read` takes from the checkpoint `file`; its FileError (a section of another version, a
@@ -454,7 +454,7 @@ int start_run(const RunOptions& o) {
   if (fs::exists(part_file_of(dir), ec))
     std::cerr << "shearcell: replacing " << part_file_of(dir).string()
               << ", left by a run stopped before its first checkpoint\n";
-  return begin_run(lock, dir, std::move(config), t_end, o.progress);
+  return begin_run(lock, dir, std::move(config), t_end, o.progress, "run");
 }
 
 int resume_run(const RunOptions& o) {
@@ -494,7 +494,7 @@ int resume_run(const RunOptions& o) {
               << aside.filename().string()
               << (ckpt_aside.empty() ? std::string() : " and " + ckpt_aside.filename().string()) << "\n";
     const double t_end = end_time(stored, o);
-    return begin_run(lock, dir, std::move(stored), t_end, o.progress);
+    return begin_run(lock, dir, std::move(stored), t_end, o.progress, "resume --from-start");
   }
   std::optional<LoadedCheckpoint> loaded;
   try {
@@ -548,7 +548,7 @@ int resume_run(const RunOptions& o) {
     std::cerr << "shearcell: the run is already at t = " << run.sim().time() << " s (>= " << t_end << " s)\n";
     return 0;
   }
-  return run.go(t_end, o.progress);
+  return run.go(t_end, o.progress, "resume");
 }
 
 }  // namespace shearcell

@@ -13,6 +13,8 @@
 namespace shearcell {
 
 void WallLogObserver::on_wall_contact(const WallContact& c) {
+  if (c.wall == WallId::top) normal_impulse_[0] -= c.impulse.y();
+  if (c.wall == WallId::bottom) normal_impulse_[1] += c.impulse.y();
   out_.append_wall(WallRecord{c.t, static_cast<std::uint8_t>(c.wall), static_cast<std::uint8_t>(c.glued ? 1 : 0),
                               c.pid, c.d, c.point.x(), c.point.y(), c.point.z(), c.impulse.x(), c.impulse.y(),
                               c.impulse.z(), c.vb});

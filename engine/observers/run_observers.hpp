@@ -23,10 +23,14 @@ class WallLogObserver final : public Observer {
   WallLogObserver(RunFileWriter& out, std::array<bool, 4> walls) : out_(out), walls_(walls) {}
   bool wants_wall(WallId w) const override { return walls_[static_cast<int>(w)]; }
   void on_wall_contact(const WallContact& c) override;
+  // The y impulse the particles have put on the top wall (its glued spheres included) and on the
+  // bottom wall since this observer was made, as positive numbers (the status lines' sigma_n).
+  std::array<double, 2> normal_impulse() const { return normal_impulse_; }
 
  private:
   RunFileWriter& out_;
   std::array<bool, 4> walls_;
+  std::array<double, 2> normal_impulse_{};
 };
 
 // Energies, angular momentum and the walls' running totals every `dt`.

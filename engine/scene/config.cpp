@@ -519,6 +519,10 @@ std::vector<KeyDef> make_key_defs() {
   k.push_back(real_key("output.snapshot_dt", "s", non_negative,
                        "interval of the full-state /snapshots; 0 = off",
                        SHEARCELL_FIELD(output.snapshot_dt)));
+  k.push_back(real_key("output.status_wall", "s", non_negative,
+                       "wall-clock time between status lines (stderr and DIR/run.log); 0 = 30 s when stderr "
+                       "is not a terminal, 1 s on one (run.log: every 30 s); never changes the trajectory",
+                       SHEARCELL_FIELD(output.status_wall)));
 
   k.push_back({"init.from",
                "path",

@@ -77,6 +77,7 @@ struct Config {
     int ybins = 10;
     int rbins = 4;
     double snapshot_dt = 0.0;     // s; 0 = off
+    double status_wall = 0.0;     // wall-clock s between status lines; 0 = 30 off a terminal, 1 on one
     bool operator==(const Output&) const = default;
   } output;
 
