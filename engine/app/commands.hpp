@@ -22,6 +22,9 @@ inline constexpr int kExitStopped = 75;
 int command_run(const RunOptions& options);
 int command_resume(const RunOptions& options);
 int command_info(const std::string& path, bool json, std::ostream& out);
+// A run's progress every `interval` s (engine/app/watch.cpp) until no process holds DIR: one line
+// per refresh (redrawn in place on a terminal).
+int command_watch(const std::string& dir, double interval, std::ostream& out);
 int command_verify(const std::string& dir, std::ostream& out);  // engine/app/verify.hpp
 int command_repair(const std::string& dir, std::ostream& out);  // engine/app/repair.hpp
 // The key table: aligned text, or one JSON document {"program_version", "keys": [{"name", "unit",

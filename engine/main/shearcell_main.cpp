@@ -40,6 +40,9 @@ usage:
   shearcell info DIR|FILE [--json]
       configuration, simulated time, event counts by kind, wall-log length and, for periodic
       scenes, the pressure and compressibility from the collision virial
+  shearcell watch DIR [--interval S]
+      a running run's status (its run.log) and last series values (its run file), every S seconds
+      (default 2) until the run ends; writes nothing
   shearcell keys [--json]
       every configuration key with its unit, default and range (--json: one JSON document)
   shearcell config CONFIG.ini [--set section.key=value]... [--json]
@@ -158,6 +161,16 @@ int main(int argc, char** argv) {
       const std::string dir = vm["dir"].as<std::string>();
       return cmd == "verify" ? command_verify(dir, std::cout) : command_repair(dir, std::cout);
     }
+    if (cmd == "watch") {
+      po::options_description desc;
+      desc.add_options()("dir", po::value<std::string>())("interval", po::value<double>()->default_value(2.0));
+      po::positional_options_description pos;
+      pos.add("dir", 1);
+      po::variables_map vm;
+      po::store(po::command_line_parser(args).options(desc).positional(pos).run(), vm);
+      if (!vm.count("dir")) return usage_error("watch: missing DIR");
+      return command_watch(vm["dir"].as<std::string>(), vm["interval"].as<double>(), std::cout);
+    }
     if (cmd == "info") {
       po::options_description desc;
       desc.add_options()("path", po::value<std::string>())("json", po::bool_switch());
@@ -168,7 +181,7 @@ int main(int argc, char** argv) {
       if (!vm.count("path")) return usage_error("info: missing DIR or FILE");
       return command_info(vm["path"].as<std::string>(), vm["json"].as<bool>(), std::cout);
     }
-    return usage_error("unknown command " + shown_quoted(cmd) + " (commands: run, resume, verify, repair, info, keys, config)");
+    return usage_error("unknown command " + shown_quoted(cmd) + " (commands: run, resume, verify, repair, info, watch, keys, config)");
   } catch (const po::unknown_option& e) {
     return usage_error("unrecognised option " + shown_quoted(e.get_option_name()));
   } catch (const po::error& e) {
