@@ -439,6 +439,10 @@ bool has_checkpoint_files(const fs::path& dir) { return !CheckpointStore(dir, 1)
 int start_run(const RunOptions& o) {
   install_stop_handlers();  // a closed terminal during the packing must not kill the run silently
   Config config = load_config(o.config_path, o.overrides);
+  if (config.init.from.empty() && config.particles.n < 2)
+    throw InputError("particles.n = " + std::to_string(config.particles.n) +
+                     ": a run needs >= 2 particles (the initial velocities are drawn about a zero mean, "
+                     "which leaves a single particle at rest, with no event to execute)");
   const fs::path dir(o.out_dir);
   const double t_end = end_time(config, o);
   if (!(t_end >= config.run.start_time))

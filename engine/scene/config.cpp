@@ -445,7 +445,7 @@ std::vector<KeyDef> make_key_defs() {
   k.back().range = "0 or > particles.d_max";
   k.push_back(box_key());
 
-  k.push_back(int_key("particles.n", "count", {Range::closed, 1.0}, "number of free particles N",
+  k.push_back(int_key("particles.n", "count", {Range::closed, 1.0}, "number of free particles N (`shearcell run` needs >= 2)",
                       SHEARCELL_FIELD(particles.n)));
   // At least the contact resolution: a smaller sphere cannot be resolved at all, and its mass,
   // moment of inertia and spin jumps (~1/d) leave the doubles' range as d -> 0.
