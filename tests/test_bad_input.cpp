@@ -78,6 +78,7 @@ std::vector<Row> shearcell_rows() {
       {"shearcell run", "run empty.ini --set init.from=text.h5 --out {OUT}", 4, "text.h5: not an HDF5 file"},
       {"shearcell run", "run empty.ini --set init.from=foreign.h5 --out {OUT}", 4, "not a shearcell run file"},
       {"shearcell run", "run empty.ini --set init.from=run --set particles.n=7 --out {OUT}", 2, "particles.n = 7"},
+      {"shearcell run", "run empty.ini --set particles.n=1 --out {OUT}", 2, "particles.n = 1: a run needs >= 2"},
       {"shearcell run", "run empty.ini --set init.from=" + kRun + " --set init.snapshot=99 --out {OUT}", 2,
        "init.snapshot = 99"},
       // resume
@@ -102,6 +103,11 @@ std::vector<Row> shearcell_rows() {
       {"shearcell resume", "resume run --until -inf", 2, "--until -inf"},
       {"shearcell resume", "resume run --until 1e20", 2, "--until 1e+20: beyond the"},
       // info
+      {"shearcell watch", "watch", 2, "missing DIR"},
+      {"shearcell watch", "watch missing", 4, "missing: no such run directory"},
+      {"shearcell watch", "watch text.h5", 4, "text.h5: no such run directory"},
+      {"shearcell watch", "watch trunc", 4, "trunc/run.h5"},
+      {"shearcell watch", "watch run --interval 0", 2, "--interval 0: must be > 0"},
       {"shearcell info", "info", 2, "missing DIR or FILE"},
       {"shearcell info", "info missing.h5", 4, "missing.h5: cannot open (no such file)"},
       {"shearcell info", "info adir.h5", 4, "adir.h5/run.h5"},
@@ -668,6 +674,7 @@ TEST_F(BadInput, ShearcellRun) { check("shearcell run"); }
 TEST_F(BadInput, ShearcellRunConfiguration) { check("shearcell run: configuration"); }
 TEST_F(BadInput, ShearcellResume) { check("shearcell resume"); }
 TEST_F(BadInput, ShearcellInfo) { check("shearcell info"); }
+TEST_F(BadInput, ShearcellWatch) { check("shearcell watch"); }
 TEST_F(BadInput, ShearcellKeys) { check("shearcell keys"); }
 TEST_F(BadInput, ShearcellConfig) { check("shearcell config"); }
 TEST_F(BadInput, Analyze) { check("shearcell-analyze"); }
@@ -686,6 +693,7 @@ TEST(BadInputRows, EveryRowBelongsToATest) {
                                            "shearcell run: configuration",
                                            "shearcell resume",
                                            "shearcell info",
+                                           "shearcell watch",
                                            "shearcell keys",
                                            "shearcell config",
                                            "shearcell-analyze",
