@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <sstream>
 #include <string>
 
 #include "checkpoints/checkpoint_file.hpp"
@@ -71,8 +72,16 @@ TEST(CollapseGuard, AnExplodingEventRateStopsTheRunWithOneLineNamingTheRemedy) {
   r = run_command(shearcell_bin() + " run " + empty + cell + " --set cell.nu=0.53 --set init.from=" + source.string() +
                   " --set run.duration=0.01 --out " + out.string());
   EXPECT_EQ(r.status, 3) << r.output;
-  // The nearly jammed start's warning, then the guard's line.
-  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 2) << r.output;
+  // The nearly jammed start's warning, then the guard's line; on a machine slow enough for the
+  // crawl check's 2 s window before the collapse, the crawl warning (after the start line) too,
+  // and a status line after 30 s (docs/config.md, "Status, run.log and watch").
+  std::string lines_but_crawl;
+  std::istringstream in(r.output);
+  for (std::string line; std::getline(in, line);)
+    if (!line.starts_with("shearcell: start (") && !line.starts_with("shearcell: t = ") &&
+        line.find("warning: the run crawls: ") == std::string::npos)
+      lines_but_crawl += line + "\n";
+  EXPECT_EQ(std::count(lines_but_crawl.begin(), lines_but_crawl.end(), '\n'), 2) << r.output;
   EXPECT_NE(r.output.find("warning: the initial state from init.from"), std::string::npos) << r.output;
   const auto guard = r.output.find("inelastic collapse: ");
   ASSERT_NE(guard, std::string::npos) << r.output;
