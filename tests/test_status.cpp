@@ -74,7 +74,7 @@ TEST(Status, LinesGoToStderrAndRunLogAndAResumeAppends) {
   EXPECT_EQ(log1.find("crawls"), std::string::npos) << log1;
   // Every run.log line starts with its UTC time.
   std::istringstream in(log1);
-  for (std::string line; std::getline(in, line);) EXPECT_EQ(line.substr(0, 2), "20") << line;
+  for (std::string line; std::getline(in, line);) EXPECT_TRUE(line.starts_with("20")) << line;
 
   r = run_command(shearcell_bin() + " resume " + out.string() + " --until 11");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -131,11 +131,11 @@ TEST(Status, WatchAFinishedRunPrintsOneLineAndEnds) {
 TEST(Status, WatchFollowsALiveRunUntilItEnds) {
   const fs::path out = testing::scratch_path("status", "watch-live");
   const fs::path run_out = testing::scratch_path("status", "watch-live.out");
-  const std::string cmd = "(" + run_cmd(out, " --set run.duration=15 --set run.checkpoint_wall=0.2") + " > " +
-                          run_out.string() + " 2>&1; echo $? >> " + run_out.string() + ") & " +
-                          "while [ ! -e " + (out / "run.h5").string() + " ]; do sleep 0.02; done; " + shearcell_bin() +
-                          " watch " + out.string() + " --interval 0.2; wait";
-  const auto r = run_command(cmd);
+  std::ostringstream cmd;
+  cmd << "(" << run_cmd(out, " --set run.duration=15 --set run.checkpoint_wall=0.2") << " > " << run_out.string()
+      << " 2>&1; echo $? >> " << run_out.string() << ") & while [ ! -e " << (out / "run.h5").string()
+      << " ]; do sleep 0.02; done; " << shearcell_bin() << " watch " << out.string() << " --interval 0.2; wait";
+  const auto r = run_command(cmd.str());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_GE(occurrences(r.output, "running (pid "), 2) << r.output;
   EXPECT_EQ(occurrences(r.output, "not running: committed t = 15 s"), 1) << r.output;
