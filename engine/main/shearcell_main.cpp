@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ usage:
   shearcell info DIR|FILE [--json]
       configuration, simulated time, event counts by kind, wall-log length and, for periodic
       scenes, the pressure and compressibility from the collision virial
+  shearcell watch DIR [--interval S]
+      a running run's status (its run.log) and last series values (its run file), every S seconds
+      (default 2) until the run ends; writes nothing
   shearcell keys [--json]
       every configuration key with its unit, default and range (--json: one JSON document)
   shearcell config [CONFIG.ini] [--set section.key=value]... [--json]
@@ -107,6 +111,11 @@ std::optional<cli::Command> command(const std::string& cmd) {
                         "configuration, simulated time, event counts by kind, wall-log length and, for periodic scenes, "
                         "the pressure and compressibility",
                         {{"json", "", "one JSON document instead of text"}}, 1, "DIR|FILE");
+  if (cmd == "watch")
+    return cli::Command(cmd, "  shearcell watch DIR [--interval S]",
+                        "a running run's status, refreshed until it ends: whether a process holds it, what its run "
+                        "file's last flush holds, run.log's last line; reads only",
+                        {{"interval", "S", "seconds between refreshes (default 2)"}}, 1, "DIR");
   if (cmd == "keys")
     return cli::Command(cmd, "  shearcell keys [--json]", "every configuration key with its unit, default and range",
                         {{"json", "", "one JSON document instead of the table"}}, 0);
@@ -145,7 +154,7 @@ int main(int argc, char** argv) {
     const std::optional<cli::Command> c = command(cmd);
     if (!c)
       return usage_error("unknown command " + shown_quoted(cmd) +
-                         " (commands: run, resume, verify, repair, info, keys, config)");
+                         " (commands: run, resume, verify, repair, info, watch, keys, config)");
     if (cli::Command::wants_help(args)) {
       std::cout << c->help();
       return 0;
@@ -177,6 +186,15 @@ int main(int argc, char** argv) {
     }
     if (cmd == "verify") return command_verify(positional(), std::cout);
     if (cmd == "repair") return command_repair(positional(), std::cout);
+    if (cmd == "watch") {
+      double interval = 2.0;
+      if (p.has("interval")) {
+        interval = cli::parse_time("interval", *p.get("interval"), 0.0);
+        if (!(interval > 0.0 && interval <= 3600.0))
+          throw InputError("--interval = " + shown_quoted(*p.get("interval")) + ": must be a time in (0, 3600] s");
+      }
+      return command_watch(positional(), interval, std::cout);
+    }
     return command_info(positional(), p.has("json"), std::cout);
   } catch (const InputError& e) {
     return print_error(e.what(), 2);

@@ -445,7 +445,7 @@ std::vector<KeyDef> make_key_defs() {
   k.back().range = "0 or > particles.d_max";
   k.push_back(box_key());
 
-  k.push_back(int_key("particles.n", "count", {Range::closed, 1.0}, "number of free particles N",
+  k.push_back(int_key("particles.n", "count", {Range::closed, 1.0}, "number of free particles N (`shearcell run` needs >= 2)",
                       SHEARCELL_FIELD(particles.n)));
   // At least the contact resolution: a smaller sphere cannot be resolved at all, and its mass,
   // moment of inertia and spin jumps (~1/d) leave the doubles' range as d -> 0.
@@ -519,6 +519,10 @@ std::vector<KeyDef> make_key_defs() {
   k.push_back(real_key("output.snapshot_dt", "s", non_negative,
                        "interval of the full-state /snapshots; 0 = off",
                        SHEARCELL_FIELD(output.snapshot_dt)));
+  k.push_back(real_key("output.status_wall", "s", non_negative,
+                       "wall-clock time between status lines (stderr and DIR/run.log); 0 = 30 s when stderr "
+                       "is not a terminal, 1 s on one (run.log: every 30 s); never changes the trajectory",
+                       SHEARCELL_FIELD(output.status_wall)));
 
   k.push_back({"init.from",
                "path",
