@@ -15,6 +15,7 @@
 #include "analysis/energy_analysis.hpp"
 #include "analysis/format.hpp"
 #include "analysis/n_fit.hpp"
+#include "analysis/particle_export.hpp"
 #include "analysis/result_writer.hpp"
 #include "analysis/run_fits.hpp"
 #include "analysis/run_input.hpp"
@@ -22,6 +23,7 @@
 #include "analysis/stress_binner.hpp"
 #include "analysis/stress_statistics.hpp"
 #include "analysis/table_export.hpp"
+#include "analysis/wall_surfaces.hpp"
 #include "analysis/widths_table.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/json.hpp"
@@ -44,7 +46,8 @@ subcommands:
   profiles  RUN   velocity / volume-fraction / diameter profiles (online or from snapshots)
   fit KIND  RUN...  across runs: bagnold (<sigma> = a V^b), transition (t_c = a/(mu-mu_c)^2),
                   te (t_e = a/V), cp (nu from the settled bottom wall vs V)
-  export    FILE  CSV of any dataset or group of a run or result file; --xdmf: XDMF for snapshots
+  export    FILE  CSV of any dataset or group of a run or result file; the snapshots for OVITO and
+                  ParaView (--format extxyz|lammps-dump|xdmf|vtu) and the cell's walls (walls)
 
 common options:
   --wall top|bottom|inner|outer   (bottom)      --glued include|exclude   (include)
@@ -66,7 +69,8 @@ profiles: --source online|snapshots  --ybins N --rbins N (snapshots; 10, 4)
           T in s or ending in Tw; default none: every snapshot one sample)
 fit:      --x V|CONFIG.KEY (V = |top_omega - bottom_omega|; transition: top.mu)
           --steady-fraction F (0.25)  --wall, --glued (bagnold)
-export:   --dataset PATH (/log/walls)  --xdmf
+export:   --dataset PATH (/log/walls)  --format csv|extxyz|lammps-dump|xdmf|vtu|walls (csv)
+          --xdmf (= --format xdmf); vtu: --out X.pvd, walls: --out X.vtk.series (frames beside)
 
 exit status: 0 done; 2 bad input (command line, missing/foreign/truncated run file, wrong format
 version, empty range, impossible sensors, dt <= 0, --out refused); 4 the result could not be
@@ -887,14 +891,27 @@ int cmd_export(Context& c, const std::vector<std::string>& files) {
   const std::string out = o.get("out", "");
   const bool force = o.flag("force");
   check_out("export", out, {files.front()}, force);
-  if (o.flag("xdmf")) {
-    if (o.has("dataset")) throw InputError("export: --xdmf writes the snapshots; --dataset does not apply");
-    export_xdmf(files.front(), out, force);
-  } else {
+  std::string format = o.get("format", o.flag("xdmf") ? "xdmf" : "csv");
+  if (o.flag("xdmf") && format != "xdmf")
+    throw InputError("export: --xdmf is --format xdmf; --format " + shown_quoted(format) + " contradicts it");
+  if (format != "csv" && o.has("dataset"))
+    throw InputError("export: " + (o.flag("xdmf") ? std::string("--xdmf") : "--format " + format) + " writes the " +
+                     (format == "walls" ? "walls" : "snapshots") + "; --dataset does not apply");
+  if (format == "csv") {
     const ExportInfo info = export_csv(files.front(), o.get("dataset", "/log/walls"), out, force);
     c.summary.add("rows", static_cast<unsigned long long>(info.rows));
     c.summary.add("columns", static_cast<int>(info.columns));
+  } else if (format == "walls") {
+    const WallExportInfo info = export_walls(files.front(), out, force);
+    c.summary.add("frames", static_cast<unsigned long long>(info.frames));
+    c.summary.add("files", static_cast<unsigned long long>(info.files.size()));
+  } else {
+    const ParticleExportInfo info = export_particles(files.front(), parse_particle_format(format), out, force);
+    c.summary.add("frames", static_cast<unsigned long long>(info.frames));
+    c.summary.add("particles", static_cast<unsigned long long>(info.particles));
+    c.summary.add("files", static_cast<unsigned long long>(info.files.size()));
   }
+  c.summary.add("format", format);
   c.summary.add("out", out);
   if (c.json()) *c.out << c.summary.str() << "\n";
   return 0;
@@ -937,7 +954,7 @@ int analyze_main(const std::vector<std::string>& args, std::ostream& out, std::o
     } else if (sub == "fit") {
       valued = {"summary", "out", "x", "steady-fraction", "smooth", "wall", "glued", "from", "to"};
     } else if (sub == "export") {
-      valued = {"summary", "out", "dataset"};
+      valued = {"summary", "out", "dataset", "format"};
       flags = {"xdmf"};
     } else {
       const std::string valid = "stress, nfit, widths, corr, energy, profiles, fit, export";

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "analysis/format.hpp"
+#include "analysis/particle_export.hpp"
 #include "analysis/run_input.hpp"
 #include "engine/core/error.hpp"
 #include "engine/core/text.hpp"
@@ -198,7 +199,7 @@ ProfileResult snapshot_profiles(const RunInput& run, const ProfileSpec& spec) {
   const RunHeader& h = run.header();
   const RunFileReader& rd = run.reader();
   const std::vector<double> times = rd.snapshot_times();
-  if (times.empty()) throw InputError(shown(run.path()) + ": /snapshots is empty; no profile to re-bin");
+  if (times.empty()) throw InputError(no_snapshots_message(run.path(), "no profile to re-bin"));
   const std::vector<double> diam = rd.snapshot_diameters();
   ProfileResult res;
   res.y_edges = profile_edges(0.0, h.y_top, spec.ybins);

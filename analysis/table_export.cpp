@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "analysis/result_writer.hpp"
-#include "analysis/run_input.hpp"
 #include "checkpoints/checkpoint_file.hpp"
 #include "checkpoints/h5.hpp"
 #include "checkpoints/output_guard.hpp"
@@ -146,41 +145,6 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
   for (const auto& c : cols) ncols += c.width;
   text.commit();
   return {rows, ncols};
-}
-
-void export_xdmf(const std::string& run_file, const std::string& out, bool replace) {
-  const RunInput run(run_file);
-  const std::vector<double> t = run.reader().snapshot_times();
-  if (t.empty()) throw InputError(shown(run_file) + ": /snapshots is empty; nothing to describe in XDMF");
-  const std::size_t n = run.reader().snapshot_diameters().size();
-  const std::filesystem::path out_dir = std::filesystem::absolute(out).parent_path();
-  std::string h5 = std::filesystem::relative(std::filesystem::absolute(run_file), out_dir).string();
-  if (h5.empty()) h5 = std::filesystem::absolute(run_file).string();
-  const std::string K = std::to_string(t.size()), N = std::to_string(n);
-  AtomicText text(out, replace);
-  std::ofstream& os = text.stream();
-  os.precision(17);
-  os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
-     << "  <Grid Name=\"snapshots\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  const auto slab = [&](std::size_t k, const char* ds) {
-    return "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " + N + " 3\" Type=\"HyperSlab\">"
-           "<DataItem Dimensions=\"3 3\" Format=\"XML\">" + std::to_string(k) + " 0 0 1 1 1 1 " + N + " 3</DataItem>"
-           "<DataItem Dimensions=\"" + K + " " + N + " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + h5 +
-           ":/snapshots/" + ds + "</DataItem></DataItem>";
-  };
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    os << "   <Grid Name=\"t" << k << "\" GridType=\"Uniform\">\n"
-       << "    <Time Value=\"" << t[k] << "\"/>\n"
-       << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\"/>\n"
-       << "    <Geometry GeometryType=\"XYZ\">" << slab(k, "r") << "</Geometry>\n"
-       << "    <Attribute Name=\"diameter\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"" << N
-       << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5 << ":/snapshots/d</DataItem></Attribute>\n"
-       << "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">" << slab(k, "v") << "</Attribute>\n"
-       << "    <Attribute Name=\"spin\" AttributeType=\"Vector\" Center=\"Node\">" << slab(k, "w") << "</Attribute>\n"
-       << "   </Grid>\n";
-  }
-  os << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  text.commit();
 }
 
 }  // namespace shearcell::analysis

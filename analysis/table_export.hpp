@@ -1,13 +1,11 @@
 #pragma once
-// `shearcell-analyze export`: any numeric dataset or group of a run or result file as CSV, and an
-// XDMF description of a run's /snapshots so ParaView opens them.
+// `shearcell-analyze export`: any numeric dataset or group of a run or result file as CSV (the
+// snapshots for visualisation tools: particle_export.hpp; the walls: wall_surfaces.hpp).
 //  * A dataset: one column (1-D) or one column per trailing index (2-D [rows, k]: name[0] ...).
 //  * A group: every child dataset whose length equals the most common length among them, as
 //    columns in name order (others are left out). Rows are read in chunks: bounded memory.
 //  * Values are printed with %.17g (integers print as integers). The header row holds the names.
-//  * XDMF: one temporal collection, one Polyvertex grid per snapshot referencing /snapshots/r
-//    (geometry), d, v and w (attributes) of the run file by hyperslab; nothing is copied.
-// Both write a temporary of their own beside OUT and rename it onto OUT (OutputFile); with
+// It writes a temporary of its own beside OUT and renames it onto OUT (OutputFile); with
 // `replace` an existing OUT is replaced (--force, after check_output).
 #include <cstdint>
 #include <string>
@@ -20,6 +18,5 @@ struct ExportInfo {
 };
 
 ExportInfo export_csv(const std::string& file, const std::string& path, const std::string& out, bool replace);
-void export_xdmf(const std::string& run_file, const std::string& out, bool replace);
 
 }  // namespace shearcell::analysis

@@ -1,5 +1,6 @@
 // `shearcell-analyze export` on a short simulated run: the XDMF description of /snapshots is
-// well-formed XML whose grids reference the run file's datasets with their true dimensions, and
+// well-formed XML whose grids reference the run file's datasets with their true dimensions (read
+// back by the Xdmf3 library in tests/test_particle_export.cpp), and
 // the CSV of /log/walls has one row per record and one column per dataset, with the values of
 // the log.
 #include <gtest/gtest.h>
@@ -252,20 +253,33 @@ TEST_F(AnalysisExport, XdmfIsValidXmlReferencingTheSnapshotsWithTheirDimensions)
     EXPECT_EQ(actual, dims);
     EXPECT_EQ(d.type(), h5::Type::f64);
   };
-  // A per-snapshot [1, N, 3] hyperslab of a [K, N, 3] dataset: start (k, 0, 0), stride 1, count (1, N, 3).
-  const auto check_slab = [&](const Element* parent, std::size_t k, const std::string& dataset) {
+  // Snapshot k's rows of a [K, N, 3] dataset by the Xdmf3 library's own selection
+  // "FILE:PATH|start:stride:count:dataset dimensions" (its HyperSlab item reads the wrong rows).
+  const auto check_rows = [&](const Element* parent, std::size_t k, const std::string& dataset) {
     SCOPED_TRACE(dataset + " snapshot " + std::to_string(k));
     ASSERT_TRUE(parent);
-    const Element* slab = parent->one("DataItem");
-    ASSERT_TRUE(slab);
-    EXPECT_EQ(slab->attr("ItemType"), "HyperSlab");
-    EXPECT_EQ(numbers(slab->attr("Dimensions")), (std::vector<double>{1.0, double(N), 3.0}));
-    const auto items = slab->all("DataItem");
-    ASSERT_EQ(items.size(), 2u);
-    EXPECT_EQ(items[0]->attr("Format"), "XML");
-    EXPECT_EQ(numbers(items[0]->attr("Dimensions")), (std::vector<double>{3.0, 3.0}));
-    EXPECT_EQ(numbers(items[0]->text), (std::vector<double>{double(k), 0, 0, 1, 1, 1, 1, double(N), 3}));
-    check_hdf(*items[1], dataset, {double(K), double(N), 3.0});
+    const Element* item = parent->one("DataItem");
+    ASSERT_TRUE(item);
+    EXPECT_EQ(item->attr("Format"), "HDF");
+    EXPECT_EQ(item->attr("NumberType"), "Float");
+    EXPECT_EQ(item->attr("Precision"), "8");
+    EXPECT_EQ(numbers(item->attr("Dimensions")), (std::vector<double>{double(N), 3.0}));
+    const std::string text = trim(item->text);
+    const auto bar = text.find('|');
+    ASSERT_NE(bar, std::string::npos) << text;
+    Element ref;
+    ref.text = text.substr(0, bar);
+    const HdfRef r = hdf_ref(ref, out.parent_path());
+    ASSERT_TRUE(fs::exists(r.file)) << text;
+    EXPECT_TRUE(fs::equivalent(r.file, run)) << r.file;
+    EXPECT_EQ(r.path, dataset);
+    std::string sel = text.substr(bar + 1);
+    std::replace(sel.begin(), sel.end(), ':', ' ');
+    EXPECT_EQ(numbers(sel), (std::vector<double>{double(k), 0, 0, 1, 1, 1, 1, double(N), 3, double(K), double(N), 3}));
+    const h5::Dataset d = h5.dataset(dataset);
+    EXPECT_EQ(d.rows(), K);
+    EXPECT_EQ(d.row_dims(), (std::vector<hsize_t>{N, 3}));
+    EXPECT_EQ(d.type(), h5::Type::f64);
   };
   for (std::size_t k = 0; k < K; ++k) {
     const Element& g = *grids[k];
@@ -278,10 +292,15 @@ TEST_F(AnalysisExport, XdmfIsValidXmlReferencingTheSnapshotsWithTheirDimensions)
     ASSERT_TRUE(topo);
     EXPECT_EQ(topo->attr("TopologyType"), "Polyvertex");
     EXPECT_EQ(topo->attr("NumberOfElements"), std::to_string(N));
+    EXPECT_EQ(topo->attr("NodesPerElement"), "1");
+    ASSERT_TRUE(topo->one("DataItem"));
+    std::vector<double> ids(N);
+    for (std::size_t i = 0; i < N; ++i) ids[i] = double(i);
+    EXPECT_EQ(numbers(topo->one("DataItem")->text), ids);
     const Element* geo = g.one("Geometry");
     ASSERT_TRUE(geo);
     EXPECT_EQ(geo->attr("GeometryType"), "XYZ");
-    check_slab(geo, k, "/snapshots/r");
+    check_rows(geo, k, "/snapshots/r");
     std::map<std::string, const Element*> attrs;
     for (const Element* a : g.all("Attribute")) attrs[a->attr("Name")] = a;
     ASSERT_EQ(attrs.size(), 3u);
@@ -294,7 +313,7 @@ TEST_F(AnalysisExport, XdmfIsValidXmlReferencingTheSnapshotsWithTheirDimensions)
     for (const auto& [name, ds] : {std::pair{"velocity", "/snapshots/v"}, std::pair{"spin", "/snapshots/w"}}) {
       EXPECT_EQ(attrs[name]->attr("AttributeType"), "Vector");
       EXPECT_EQ(attrs[name]->attr("Center"), "Node");
-      check_slab(attrs[name], k, ds);
+      check_rows(attrs[name], k, ds);
     }
   }
 }
@@ -309,6 +328,8 @@ TEST_F(AnalysisExport, XdmfOfARunWithoutSnapshotsIsBadInput) {
   const auto r = analyze("export " + (dir_ / "nosnap" / "run.h5").string() + " --xdmf --out " + out);
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_NE(r.output.find("/snapshots is empty"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--set output.snapshot_dt="), std::string::npos) << r.output;  // how to get them
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out + ".tmp"));
 }
