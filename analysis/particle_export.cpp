@@ -221,7 +221,7 @@ std::string base64_block(const void* data, std::size_t bytes) {
 template <class T>
 void data_array(std::ostream& os, const char* type, const char* name, int components, const std::vector<T>& v) {
   os << "    <DataArray type=\"" << type << "\" Name=\"" << name << "\" NumberOfComponents=\"" << components
-     << "\" format=\"binary\">" << base64_block(v.data(), v.size() * sizeof(T)) << "</DataArray>\n";
+     << "\" NumberOfTuples=\"" << v.size() / components << "\" format=\"binary\">" << base64_block(v.data(), v.size() * sizeof(T)) << "</DataArray>\n";
 }
 
 void write_vtu_frame(const Frames& fr, std::size_t k, std::ostream& os) {

@@ -60,15 +60,17 @@ void write_vtk(const WallMesh& m, double t, std::ostream& os) {
     std::snprintf(num, sizeof num, "%.*g", digits, x);
     return num;
   };
-  os << "# vtk DataFile Version 3.0\nshearcell walls t = " << f(t) << " s\nASCII\nDATASET POLYDATA\n"
+  os << "# vtk DataFile Version 3.0\nshearcell walls t = " << f(t) << " s\nASCII\nDATASET UNSTRUCTURED_GRID\n"
      << "POINTS " << m.points.size() << " double\n";
   for (const auto& p : m.points) {
     os << f(p[0]) << ' ';
     os << f(p[1]) << ' ';
     os << f(p[2]) << '\n';
   }
-  os << "POLYGONS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << "\n";
+  os << "CELLS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << "\n";
   for (const auto& tr : m.triangles) os << "3 " << tr[0] << ' ' << tr[1] << ' ' << tr[2] << '\n';
+  os << "CELL_TYPES " << m.triangles.size() << "\n";
+  for (std::size_t i = 0; i < m.triangles.size(); ++i) os << "5\n";  // VTK_TRIANGLE
   os << "CELL_DATA " << m.triangles.size() << "\nSCALARS wall int 1\nLOOKUP_TABLE default\n";
   for (int w : m.wall) os << w << '\n';
 }

@@ -1,6 +1,6 @@
 #pragma once
 // `shearcell-analyze export --format walls`: the Couette cell's four walls as triangulated
-// surfaces, one legacy VTK POLYDATA file per snapshot (docs/visualisation.md), so that ParaView
+// surfaces, one legacy VTK file (ASCII UNSTRUCTURED_GRID of triangles) per snapshot (docs/visualisation.md), so that ParaView
 // and OVITO show them beside the particles:
 //  * inner and outer cylinders (radii R_i, R_o) from the bottom to the top plane,
 //  * the top plane, an annulus R_i <= rho <= R_o at y_top,

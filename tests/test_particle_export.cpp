@@ -5,7 +5,7 @@
 //    diameters, velocities, spins, ids and times against the run file (h5py);
 //  * the XDMF by the Xdmf3 library (tests/support/xdmf3_check.cpp, libxdmf-dev), the one ParaView's
 //    Xdmf3 readers are built on: every frame's N points, N vertex cells, first and last point;
-//  * the walls by VTK's legacy reader (python3-vtk9): cylinder radii, plane heights and areas,
+//  * the walls by meshio's legacy VTK reader: cylinder radii, plane heights and areas,
 //    the bottom at y_b(t) of each frame for a fixed, an oscillating and a stress-controlled bottom.
 // A test whose reader is not installed skips, naming the package (scripts/setup.sh installs them).
 #include <gtest/gtest.h>

@@ -154,6 +154,8 @@ def check_vtu(out, snaps):
         close(m.point_data["spin"], w[k], f"frame {k} spin", 0.0)
         if list(scalar["id"]) != list(range(len(d))):
             fail(f"frame {k}: ids are not 0 ... N-1")
+        if np.ravel(m.field_data.get("TimeValue", [None])).tolist() != [t[k]]:
+            fail(f"frame {k}: field data TimeValue {m.field_data.get('TimeValue')} != {t[k]}")
         if sum(len(c.data) for c in m.cells) != len(d):
             fail(f"frame {k}: not one vertex cell per particle")
     return f"{len(frames)} frames of {len(d)} particles"
@@ -161,10 +163,9 @@ def check_vtu(out, snaps):
 
 def check_walls(out, snaps, expect_yb):
     try:
-        from vtkmodules.vtkIOLegacy import vtkPolyDataReader
-        from vtkmodules.util.numpy_support import vtk_to_numpy
+        import meshio
     except ImportError as e:
-        skip("python3-vtk9", e)
+        skip("python3-meshio", e)
     t, d, r, v, w, attrs = snaps
     series = json.load(open(out))
     files = series["files"]
@@ -174,18 +175,15 @@ def check_walls(out, snaps, expect_yb):
     for k, entry in enumerate(files):
         if entry["time"] != t[k]:
             fail(f"frame {k}: time {entry['time']} != {t[k]}")
-        reader = vtkPolyDataReader()
-        reader.SetFileName(os.path.join(os.path.dirname(out), entry["name"]))
-        reader.Update()
-        poly = reader.GetOutput()
-        pts = vtk_to_numpy(poly.GetPoints().GetData())
-        polys = vtk_to_numpy(poly.GetPolys().GetData()).reshape(-1, 4)
-        if not (polys[:, 0] == 3).all():
-            fail(f"frame {k}: not every face is a triangle")
-        wall = vtk_to_numpy(poly.GetCellData().GetArray("wall"))
+        m = meshio.read(os.path.join(os.path.dirname(out), entry["name"]), file_format="vtk")
+        if [c.type for c in m.cells] != ["triangle"]:
+            fail(f"frame {k}: cells {[c.type for c in m.cells]}, not triangles only")
+        pts = m.points
+        polys = m.cells[0].data
+        wall = np.ravel(m.cell_data["wall"][0])
         yb = expect_yb[k]
         for wid, name in enumerate(["top", "bottom", "inner", "outer"]):
-            tri = polys[wall == wid, 1:]
+            tri = polys[wall == wid]
             if len(tri) == 0:
                 fail(f"frame {k}: no {name} wall")
             p = pts[np.unique(tri)]
