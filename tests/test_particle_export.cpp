@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -30,19 +31,19 @@ namespace {
 
 class ParticleExport : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    const std::string ini = shearcell::testing::empty_config_file("particle-export");
-    const auto make = [&](const std::string& name, const std::string& sets) {
-      const fs::path dir = shearcell::testing::scratch_path("particle-export", name);
-      const auto r = run_command(shearcell::testing::shearcell_bin() + " run " + ini +
-                                 " --set run.duration=0.03 " + sets + " --out " + dir.string());
-      EXPECT_EQ(r.status, 0) << r.output;
-      return dir / "run.h5";
-    };
-    fixed_ = make("fixed", "--set output.snapshot_dt=0.01");
-    oscillating_ = make("oscillating", "--set output.snapshot_dt=0.01 --set bottom.mode=oscillating");
-    stress_ = make("stress", "--set output.snapshot_dt=0.01 --set bottom.mode=stress");
-    none_ = make("none", "");
+  // A 0.03 s run of the default cell with snapshots every 0.01 s ("none": without), made once
+  // per process when a test first needs it.
+  static fs::path run(const std::string& name) {
+    static std::map<std::string, fs::path> made;
+    if (const auto it = made.find(name); it != made.end()) return it->second;
+    static const std::string ini = shearcell::testing::empty_config_file("particle-export");
+    const std::string sets = name == "none" ? "" : name == "fixed" ? "--set output.snapshot_dt=0.01"
+                                                                   : "--set output.snapshot_dt=0.01 --set bottom.mode=" + name;
+    const fs::path dir = shearcell::testing::scratch_path("particle-export", name);
+    const auto r = run_command(shearcell::testing::shearcell_bin() + " run " + ini + " --set run.duration=0.03 " + sets +
+                               " --out " + dir.string());
+    EXPECT_EQ(r.status, 0) << r.output;
+    return made[name] = dir / "run.h5";
   }
   static shearcell::testing::CommandResult analyze(const std::string& args) {
     return run_command(std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze " + args);
@@ -54,7 +55,6 @@ class ParticleExport : public ::testing::Test {
                        mode + " " + out.string() + " " + run.string() + (extra.empty() ? "" : " " + extra));
   }
   static fs::path out(const std::string& name) { return shearcell::testing::scratch_path("particle-export", name); }
-  static inline fs::path fixed_, oscillating_, stress_, none_;
 };
 
 // No temporary of ours is left beside the outputs.
@@ -75,34 +75,34 @@ void expect_no_temporaries(const fs::path& dir) {
 
 TEST_F(ParticleExport, ExtendedXyzReadsBackInAse) {
   const fs::path xyz = out("extxyz/run.xyz");
-  const auto r = analyze("export " + fixed_.string() + " --format extxyz --summary json --out " + xyz.string());
+  const auto r = analyze("export " + run("fixed").string() + " --format extxyz --summary json --out " + xyz.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("\"frames\": 3"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("\"particles\": 2000"), std::string::npos) << r.output;
   expect_no_temporaries(xyz.parent_path());
-  const auto c = check("extxyz", xyz, fixed_);
+  const auto c = check("extxyz", xyz, run("fixed"));
   SKIP_OR_PASS(c);
 }
 
 TEST_F(ParticleExport, LammpsDumpReadsBackInAseAndAPlainParser) {
   const fs::path dump = out("dump/run.dump");
-  const auto r = analyze("export " + oscillating_.string() + " --format lammps-dump --out " + dump.string());
+  const auto r = analyze("export " + run("oscillating").string() + " --format lammps-dump --out " + dump.string());
   ASSERT_EQ(r.status, 0) << r.output;
-  const auto plain = check("lammps-plain", dump, oscillating_);
+  const auto plain = check("lammps-plain", dump, run("oscillating"));
   ASSERT_EQ(plain.status, 0) << plain.output;
-  const auto c = check("lammps-ase", dump, oscillating_);
+  const auto c = check("lammps-ase", dump, run("oscillating"));
   SKIP_OR_PASS(c);
 }
 
 TEST_F(ParticleExport, VtuSeriesReadsBackInMeshio) {
   const fs::path pvd = out("vtu/run.pvd");
-  const auto r = analyze("export " + fixed_.string() + " --format vtu --summary json --out " + pvd.string());
+  const auto r = analyze("export " + run("fixed").string() + " --format vtu --summary json --out " + pvd.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("\"files\": 4"), std::string::npos) << r.output;  // 3 frames + the collection
   for (const char* f : {"run_000000.vtu", "run_000001.vtu", "run_000002.vtu"})
     EXPECT_TRUE(fs::exists(pvd.parent_path() / f)) << f;
   expect_no_temporaries(pvd.parent_path());
-  const auto c = check("vtu", pvd, fixed_);
+  const auto c = check("vtu", pvd, run("fixed"));
   SKIP_OR_PASS(c);
 }
 
@@ -110,11 +110,11 @@ TEST_F(ParticleExport, XdmfLoadsEveryFrameInTheXdmf3Library) {
   const std::string checker = std::string(SHEARCELL_BIN_DIR) + "/xdmf3_check";
   if (!fs::exists(checker)) GTEST_SKIP() << "xdmf3_check not built: libxdmf-dev is not installed";
   const fs::path xdmf = out("xdmf/view/run.xdmf");  // another directory than the run's
-  const auto r = analyze("export " + stress_.string() + " --format xdmf --out " + xdmf.string());
+  const auto r = analyze("export " + run("stress").string() + " --format xdmf --out " + xdmf.string());
   ASSERT_EQ(r.status, 0) << r.output;
   const auto c = run_command(checker + " " + xdmf.string());
   ASSERT_EQ(c.status, 0) << c.output;
-  const RunFileReader reader(stress_);
+  const RunFileReader reader(run("stress"));
   const std::vector<double> times = reader.snapshot_times();
   const std::size_t N = reader.snapshot_diameters().size();
   ASSERT_EQ(times.size(), 3u);
@@ -156,15 +156,15 @@ TEST_F(ParticleExport, XdmfLoadsEveryFrameInTheXdmf3Library) {
 }
 
 TEST_F(ParticleExport, WallsSitWhereTheRunHasThem) {
-  for (const fs::path& run : {fixed_, oscillating_, stress_}) {
-    const std::string mode = run.parent_path().filename().string();
+  for (const fs::path& run_file : {run("fixed"), run("oscillating"), run("stress")}) {
+    const std::string mode = run_file.parent_path().filename().string();
     SCOPED_TRACE(mode);
     const fs::path series = out("walls-" + mode + "/walls.vtk.series");
-    const auto r = analyze("export " + run.string() + " --format walls --summary json --out " + series.string());
+    const auto r = analyze("export " + run_file.string() + " --format walls --summary json --out " + series.string());
     ASSERT_EQ(r.status, 0) << r.output;
     expect_no_temporaries(series.parent_path());
     // y_b at each snapshot, from the header's law or the controller's steps, computed here.
-    const RunFileReader reader(run);
+    const RunFileReader reader(run_file);
     const RunHeader& h = reader.header();
     const std::vector<ControllerRow> steps = reader.controller();
     std::string yb;
@@ -184,7 +184,7 @@ TEST_F(ParticleExport, WallsSitWhereTheRunHasThem) {
     if (mode != "fixed") {
       EXPECT_NE(yb, "0,0,0");
     }
-    const auto c = check("walls", series, run, yb);
+    const auto c = check("walls", series, run_file, yb);
     SKIP_OR_PASS(c);
   }
 }
@@ -195,7 +195,7 @@ TEST_F(ParticleExport, EveryFormatOfARunWithoutSnapshotsSaysHowToGetThem) {
            {"walls", "a.vtk.series"}}) {
     SCOPED_TRACE(format);
     const fs::path o = out("none-" + format + "/" + name);
-    const auto r = analyze("export " + none_.string() + " --format " + format + " --out " + o.string());
+    const auto r = analyze("export " + run("none").string() + " --format " + format + " --out " + o.string());
     EXPECT_EQ(r.status, 2) << r.output;
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
     EXPECT_NE(r.output.find("/snapshots is empty"), std::string::npos) << r.output;
@@ -208,7 +208,7 @@ TEST_F(ParticleExport, ASeriesRefusesAnExistingFrameWithoutForceAndWritesNothing
   const fs::path pvd = out("guard/run.pvd");
   const fs::path frame = pvd.parent_path() / "run_000001.vtu";
   std::ofstream(frame) << "mine";
-  const auto r = analyze("export " + fixed_.string() + " --format vtu --out " + pvd.string());
+  const auto r = analyze("export " + run("fixed").string() + " --format vtu --out " + pvd.string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("run_000001.vtu: --out already exists"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(pvd));
@@ -217,7 +217,7 @@ TEST_F(ParticleExport, ASeriesRefusesAnExistingFrameWithoutForceAndWritesNothing
   std::string kept;
   f >> kept;
   EXPECT_EQ(kept, "mine");
-  const auto forced = analyze("export " + fixed_.string() + " --format vtu --force --out " + pvd.string());
+  const auto forced = analyze("export " + run("fixed").string() + " --format vtu --force --out " + pvd.string());
   ASSERT_EQ(forced.status, 0) << forced.output;
   EXPECT_GT(fs::file_size(frame), 1000u);
   expect_no_temporaries(pvd.parent_path());
