@@ -9,7 +9,6 @@
 #include <fstream>
 #include <memory>
 
-#include "analysis/run_input.hpp"
 #include "checkpoints/h5.hpp"
 #include "checkpoints/output_guard.hpp"
 #include "checkpoints/run_file.hpp"
@@ -41,12 +40,26 @@ class AtomicText {
   std::ofstream f_;
 };
 
-// The snapshots of a run, frame by frame.
+}  // namespace
+
+std::unique_ptr<RunFileReader> open_run_for_export(const std::string& run_file) {
+  if (!fs::exists(run_file)) throw InputError(shown(run_file) + ": no such run file");
+  try {
+    return std::make_unique<RunFileReader>(run_file);
+  } catch (const FileError& e) {
+    throw InputError(e.what());
+  }
+}
+
+namespace {
+
+// The snapshots of a run (Couette or periodic), frame by frame.
 struct Frames {
-  explicit Frames(const std::string& run_file) : run(run_file) {
+  explicit Frames(const std::string& run_file) : path(run_file), reader(open_run_for_export(run_file)) {
     try {
-      times = run.reader().snapshot_times();
-      diameters = run.reader().snapshot_diameters();
+      header = reader->header();
+      times = reader->snapshot_times();
+      diameters = reader->snapshot_diameters();
     } catch (const h5::ChecksumError&) {
       throw;
     } catch (const FileError& e) {
@@ -55,11 +68,11 @@ struct Frames {
   }
   Snapshot frame(std::size_t k) const {
     try {
-      Snapshot s = run.reader().snapshot(k);
+      Snapshot s = reader->snapshot(k);
       const std::size_t n = diameters.size();
       if (s.r.size() < 3 * n || s.v.size() < 3 * n || s.w.size() < 3 * n)
-        throw InputError(shown(run.path()) + ": snapshot " + std::to_string(k) + " holds fewer than " +
-                         std::to_string(n) + " particles");
+        throw InputError(shown(path) + ": snapshot " + std::to_string(k) + " holds fewer than " + std::to_string(n) +
+                         " particles");
       return s;
     } catch (const h5::ChecksumError&) {
       throw;
@@ -67,7 +80,9 @@ struct Frames {
       throw InputError(e.what());
     }
   }
-  RunInput run;
+  std::string path;
+  std::unique_ptr<RunFileReader> reader;
+  RunHeader header;
   std::vector<double> times, diameters;
 };
 
@@ -315,7 +330,7 @@ ParticleExportInfo export_particles(const std::string& run_file, ParticleFormat 
   switch (format) {
     case ParticleFormat::extxyz:
     case ParticleFormat::lammps_dump: {
-      const Box box = bounding_box(fr.run.header(), fr);
+      const Box box = bounding_box(fr.header, fr);
       AtomicText text(out, replace);
       if (format == ParticleFormat::extxyz)
         write_extxyz(fr, box, text.stream());

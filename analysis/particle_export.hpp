@@ -19,8 +19,13 @@
 // series are checked with check_output before any is written, then the index last.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
+
+namespace shearcell {
+class RunFileReader;
+}
 
 namespace shearcell::analysis {
 
@@ -41,6 +46,10 @@ std::vector<std::filesystem::path> series_frame_files(const std::filesystem::pat
 
 ParticleExportInfo export_particles(const std::string& run_file, ParticleFormat format, const std::string& out,
                                     bool replace);
+
+// The run file's reader; a missing, foreign, truncated or newer file is an InputError (exit 2).
+// Unlike RunInput it takes a periodic run too.
+std::unique_ptr<RunFileReader> open_run_for_export(const std::string& run_file);
 
 // The one-line error for a run without snapshots, with how to get them.
 std::string no_snapshots_message(const std::string& run_file, const std::string& what);

@@ -8,7 +8,6 @@
 #include <numbers>
 
 #include "analysis/particle_export.hpp"
-#include "analysis/run_input.hpp"
 #include "checkpoints/h5.hpp"
 #include "checkpoints/output_guard.hpp"
 #include "checkpoints/run_file.hpp"
@@ -109,16 +108,17 @@ WallExportInfo export_walls(const std::string& run_file, const std::string& out,
   if (out.size() < suffix.size() || out.compare(out.size() - suffix.size(), suffix.size(), suffix) != 0)
     throw InputError("export --format walls: --out " + shown_quoted(out) +
                      " must end in .vtk.series (ParaView's file series; the frames STEM_KKKKKK.vtk are written beside it)");
-  const RunInput run(run_file);
-  const RunHeader& h = run.header();
-  if (h.geometry != "couette")
-    throw InputError(shown(run_file) + ": a " + shown(h.geometry) + " cell has no walls to export");
+  const std::unique_ptr<RunFileReader> reader = open_run_for_export(run_file);
+  RunHeader h;
   WallExportInfo info;
   std::vector<double> times;
   std::vector<ControllerRow> steps;
   try {
-    times = run.reader().snapshot_times();
-    if (h.bottom_mode == "stress") steps = run.reader().controller();
+    h = reader->header();
+    if (h.geometry != "couette")
+      throw InputError(shown(run_file) + ": a " + shown(h.geometry) + " cell has no walls to export");
+    times = reader->snapshot_times();
+    if (h.bottom_mode == "stress") steps = reader->controller();
   } catch (const h5::ChecksumError&) {
     throw;
   } catch (const FileError& e) {

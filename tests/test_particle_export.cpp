@@ -31,14 +31,17 @@ namespace {
 
 class ParticleExport : public ::testing::Test {
  protected:
-  // A 0.03 s run of the default cell with snapshots every 0.01 s ("none": without), made once
+  // A 0.03 s run of the default cell with snapshots every 0.01 s ("none": without; "periodic": the
+  // periodic box; "oscillating", "stress": that bottom), made once
   // per process when a test first needs it.
   static fs::path run(const std::string& name) {
     static std::map<std::string, fs::path> made;
     if (const auto it = made.find(name); it != made.end()) return it->second;
     static const std::string ini = shearcell::testing::empty_config_file("particle-export");
-    const std::string sets = name == "none" ? "" : name == "fixed" ? "--set output.snapshot_dt=0.01"
-                                                                   : "--set output.snapshot_dt=0.01 --set bottom.mode=" + name;
+    const std::string sets = name == "none"       ? ""
+                             : name == "fixed"    ? "--set output.snapshot_dt=0.01"
+                             : name == "periodic" ? "--set output.snapshot_dt=0.01 --set cell.geometry=periodic"
+                                                  : "--set output.snapshot_dt=0.01 --set bottom.mode=" + name;
     const fs::path dir = shearcell::testing::scratch_path("particle-export", name);
     const auto r = run_command(shearcell::testing::shearcell_bin() + " run " + ini + " --set run.duration=0.03 " + sets +
                                " --out " + dir.string());
@@ -221,4 +224,25 @@ TEST_F(ParticleExport, ASeriesRefusesAnExistingFrameWithoutForceAndWritesNothing
   ASSERT_EQ(forced.status, 0) << forced.output;
   EXPECT_GT(fs::file_size(frame), 1000u);
   expect_no_temporaries(pvd.parent_path());
+}
+
+TEST_F(ParticleExport, APeriodicBoxExportsWithItsLatticeAndHasNoWalls) {
+  const fs::path xyz = out("periodic/run.xyz");
+  const auto r = analyze("export " + run("periodic").string() + " --format extxyz --out " + xyz.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream f(xyz);
+  std::string count, comment;
+  std::getline(f, count);
+  std::getline(f, comment);
+  const double L = RunFileReader(run("periodic")).header().box[0];
+  char lattice[120];
+  std::snprintf(lattice, sizeof lattice, "Lattice=\"%.17g 0 0 0 %.17g 0 0 0 %.17g\" Origin=\"0 0 0\"", L, L, L);
+  EXPECT_NE(comment.find(lattice), std::string::npos) << comment;
+  EXPECT_NE(comment.find("pbc=\"T T T\""), std::string::npos) << comment;
+  const auto walls = analyze("export " + run("periodic").string() + " --format walls --out " +
+                             out("periodic/walls.vtk.series").string());
+  EXPECT_EQ(walls.status, 2) << walls.output;
+  EXPECT_NE(walls.output.find("has no walls to export"), std::string::npos) << walls.output;
+  const auto c = check("extxyz", xyz, run("periodic"));
+  SKIP_OR_PASS(c);
 }
