@@ -56,8 +56,9 @@ common options:
   --dt T             averaging time in s (T_w/10)
   --bins N           histogram bins (50)
   --summary json     print one JSON object of scalar results on stdout
-  --out FILE         HDF5 result (CSV/XDMF for export), written to FILE.tmp-XXXXXX and renamed when
-                     complete; never an input, a file of a run directory or an existing FILE
+  --out FILE         HDF5 result (export: CSV, XYZ, dump, XDMF or VTK), written to FILE.tmp-XXXXXX
+                     and renamed when complete; never an input, a file of a run directory or an
+                     existing FILE
   --force            replace an existing FILE (never a run file, a checkpoint or a directory)
 stress:   --fit none|mle|lsq|both (none)   --no-series (omit the per-window arrays)
 nfit:     --component normal|tangential (normal)
