@@ -111,7 +111,7 @@ std::vector<Row> shearcell_rows() {
       {"shearcell watch", "watch missing", 4, "missing: no such run directory"},
       {"shearcell watch", "watch text.h5", 4, "text.h5: no such run directory"},
       {"shearcell watch", "watch trunc", 4, "trunc/run.h5"},
-      {"shearcell watch", "watch run --interval 0", 2, "--interval 0: must be > 0"},
+      {"shearcell watch", "watch run --interval 0", 2, "--interval = '0': must be a time in (0, 3600] s"},
       {"shearcell info", "info", 2, "missing DIR or FILE"},
       {"shearcell info", "info missing.h5", 4, "missing.h5: cannot open (no such file)"},
       {"shearcell info", "info adir.h5", 4, "adir.h5/run.h5"},

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -147,7 +148,8 @@ TEST_F(Restart, SigkillAtRandomMomentsThenResumeIsBitIdentical) {
       const pid_t pid = ::fork();
       ASSERT_GE(pid, 0);
       if (pid == 0) {
-        ::execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+        ::execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>" + (dir.string() + ".stderr")).c_str(),
+                static_cast<char*>(nullptr));
         ::_exit(127);
       }
       const int wait_ms = attempt < 2 ? delay_ms(rng) : 1000000;  // at most two kills per trial
@@ -166,7 +168,12 @@ TEST_F(Restart, SigkillAtRandomMomentsThenResumeIsBitIdentical) {
         ++kills;
         continue;
       }
-      ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "trial " << trial << " attempt " << attempt;
+      ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+          << "trial " << trial << " attempt " << attempt << " (" << cmd << "): status " << status << ", stderr: "
+          << [&] {
+               std::ifstream in(dir.string() + ".stderr");
+               return std::string(std::istreambuf_iterator<char>(in), {});
+             }();
       break;
     }
     total_kills += kills;
