@@ -19,28 +19,6 @@ namespace shearcell::analysis {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-// Text through an OutputFile: a temporary of its own, renamed onto OUT by commit(); removed by
-// the destructor otherwise.
-class AtomicText {
- public:
-  AtomicText(const fs::path& out, bool replace) : output_(out, replace), f_(output_.temporary(), std::ios::binary) {
-    if (!f_) throw FileError(shown(out.string()) + ": cannot write the result (" + std::strerror(errno) + ")");
-  }
-  std::ofstream& stream() { return f_; }
-  void commit() {
-    f_.close();
-    if (!f_) throw FileError(shown(output_.temporary().string()) + ": cannot write the result: write failed");
-    output_.commit();
-  }
-
- private:
-  OutputFile output_;
-  std::ofstream f_;
-};
-
-}  // namespace
 
 std::unique_ptr<RunFileReader> open_run_for_export(const std::string& run_file) {
   if (!fs::exists(run_file)) throw InputError(shown(run_file) + ": no such run file");

@@ -28,24 +28,6 @@ struct Column {
   std::size_t width = 1;
 };
 
-// Text through an OutputFile: a temporary of its own, renamed onto OUT by commit(); removed by
-// the destructor otherwise.
-class AtomicText {
- public:
-  AtomicText(const std::string& out, bool replace) : output_(out, replace), f_(output_.temporary()) {
-    if (!f_) throw FileError(shown(out) + ": cannot write the result (" + std::strerror(errno) + ")");
-  }
-  std::ofstream& stream() { return f_; }
-  void commit() {
-    f_.close();
-    if (!f_) throw FileError(shown(output_.temporary().string()) + ": cannot write the result: write failed");
-    output_.commit();
-  }
-
- private:
-  OutputFile output_;
-  std::ofstream f_;
-};
 
 std::unique_ptr<h5::Dataset> try_dataset(const h5::File& f, const std::string& path) {
   try {

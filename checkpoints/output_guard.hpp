@@ -17,9 +17,15 @@
 // with O_EXCL, so it is never an existing file) and renames it onto OUT on commit(); without
 // `replace` it refuses, at that moment, an OUT that has appeared meanwhile. Until then the
 // destructor, and a SIGINT/SIGTERM/SIGHUP, remove only that temporary (and its flush journal).
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
+
+#include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace shearcell {
 
@@ -40,6 +46,25 @@ class OutputFile {
   std::filesystem::path out_, tmp_;
   bool replace_;
   bool done_ = false;
+};
+
+// Text through an OutputFile: a temporary of its own, renamed onto OUT by commit(); removed by
+// the destructor otherwise.
+class AtomicText {
+ public:
+  AtomicText(const std::filesystem::path& out, bool replace) : output_(out, replace), f_(output_.temporary(), std::ios::binary) {
+    if (!f_) throw FileError(shown(out.string()) + ": cannot write the result (" + std::strerror(errno) + ")");
+  }
+  std::ofstream& stream() { return f_; }
+  void commit() {
+    f_.close();
+    if (!f_) throw FileError(shown(output_.temporary().string()) + ": cannot write the result: write failed");
+    output_.commit();
+  }
+
+ private:
+  OutputFile output_;
+  std::ofstream f_;
 };
 
 }  // namespace shearcell

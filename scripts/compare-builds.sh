@@ -50,9 +50,22 @@ failed=0
 same() {  # every dataset and attribute of two HDF5 files equal (NaN equal to NaN)
   /usr/bin/python3 - "$1" "$2" <<'EOF'
 import sys, h5py, numpy as np
+def config_eq(x, y):  # keys either build lacks (added with a default) are not compared
+    def keys(t):
+        t = t.decode() if isinstance(t, bytes) else str(t)
+        sec, out = "", {}
+        for line in t.splitlines():
+            line = line.strip()
+            if line.startswith("[") and line.endswith("]"): sec = line[1:-1]
+            elif "=" in line and not line.startswith("#"):
+                k, v = line.split("=", 1); out[sec + "." + k.strip()] = v.strip()
+        return out
+    a, b = keys(x), keys(y)
+    return all(a[k] == b[k] for k in a.keys() & b.keys())
 a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
 bad = []
-def eq(x, y):
+def eq(x, y, name=""):
+    if name == "config": return config_eq(x, y)
     x, y = np.asarray(x), np.asarray(y)
     if x.shape != y.shape or x.dtype != y.dtype: return False
     return np.array_equal(x, y, equal_nan=x.dtype.kind == "f")
@@ -62,10 +75,10 @@ def visit(name, obj):
     if isinstance(obj, h5py.Dataset) and not eq(obj[()], other[()]): bad.append(name)
     for k, v in obj.attrs.items():
         if k in ("program_version",): continue
-        if k not in other.attrs or not eq(v, other.attrs[k]): bad.append(name + "@" + k)
+        if k not in other.attrs or not eq(v, other.attrs[k], k): bad.append(name + "@" + k)
 visit("/", a); a.visititems(visit)
 for k, v in a.attrs.items():
-    if k != "program_version" and (k not in b.attrs or not eq(v, b.attrs[k])): bad.append("/@" + k)
+    if k != "program_version" and (k not in b.attrs or not eq(v, b.attrs[k], k)): bad.append("/@" + k)
 print("same" if not bad else "differs: " + ", ".join(sorted(set(bad))[:6]))
 EOF
 }
@@ -103,8 +116,22 @@ def state(path):
         s["f64/glued.c0"] = g[:, :3].reshape(-1).copy(); s["f64/glued.radius"] = g[:, 3].copy()
     for k in [k for k in s if "/profile." in k]: s[k.replace("/profile.", "/profiles.")] = s.pop(k)
     return s
+def config_eq(x, y):  # keys either build lacks (added with a default) are not compared
+    def keys(t):
+        t = t.decode() if isinstance(t, bytes) else str(t)
+        sec, out = "", {}
+        for line in t.splitlines():
+            line = line.strip()
+            if line.startswith("[") and line.endswith("]"): sec = line[1:-1]
+            elif "=" in line and not line.startswith("#"):
+                k, v = line.split("=", 1); out[sec + "." + k.strip()] = v.strip()
+        return out
+    a, b = keys(x), keys(y)
+    return all(a[k] == b[k] for k in a.keys() & b.keys())
 a, b = state(sys.argv[1]), state(sys.argv[2])
-bad = sorted(k for k in set(a) | set(b) if k not in a or k not in b or not (
+ca, cb = a.pop("@config", ""), b.pop("@config", "")
+bad = [] if config_eq(ca, cb) else ["@config"]
+bad += sorted(k for k in set(a) | set(b) if k not in a or k not in b or not (
     np.asarray(a[k]).shape == np.asarray(b[k]).shape and
     np.array_equal(a[k], b[k], equal_nan=np.asarray(a[k]).dtype.kind == "f")))
 print("same" if not bad else "differs: " + ", ".join(bad[:6]))

@@ -4,6 +4,7 @@
 // that root searches are bounded by, and the members of the 27 cells about a cell.
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -106,6 +107,22 @@ void for_cells_about(const CellGrid& grid, std::int32_t cell, F&& f) {
         n += count;
       }
   return n;
+}
+
+// f(j) for every member of the grid layers from the one holding y_from up to the last whose lower
+// edge lies within `margin` of `reach` (the stress-controlled bottom's controller step: the
+// particles the wall can reach in its new interval).
+template <class F>
+void for_each_in_layers(const CellGrid& grid, const CellMembers& members, double y_from, double margin, double reach,
+                        F&& f) {
+  int iy = static_cast<int>(std::floor((y_from - grid.lower(1, 0)) / grid.size(1)));
+  iy = std::max(iy, 0);
+  for (; iy < grid.dim(1) && grid.lower(1, iy) - margin <= reach; ++iy)
+    for (int iz = 0; iz < grid.dim(2); ++iz)
+      for (int ix = 0; ix < grid.dim(0); ++ix) {
+        const std::int32_t cell = grid.index(ix, iy, iz);
+        for (int k = 0; k < members.count(cell); ++k) f(members.row(cell)[k]);
+      }
 }
 
 }  // namespace shearcell

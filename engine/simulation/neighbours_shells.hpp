@@ -213,15 +213,7 @@ class NeighbourShells {
   // centre until its next event.
   template <class F>
   void for_each_near_floor(double y_floor, double reach, double d_max, F&& f) const {
-    const double a_max = 0.5 * d_max + shell_;
-    int iy = static_cast<int>(std::floor((y_floor - d_max - shell_ - grid_.lower(1, 0)) / grid_.size(1)));
-    iy = std::max(iy, 0);
-    for (; iy < grid_.dim(1) && grid_.lower(1, iy) - a_max <= reach; ++iy)
-      for (int iz = 0; iz < grid_.dim(2); ++iz)
-        for (int ix = 0; ix < grid_.dim(0); ++ix) {
-          const std::int32_t cell = grid_.index(ix, iy, iz);
-          for (int k = 0; k < members_.count(cell); ++k) f(members_.row(cell)[k]);
-        }
+    for_each_in_layers(grid_, members_, y_floor - d_max - shell_, 0.5 * d_max + shell_, reach, f);
   }
 
  private:
