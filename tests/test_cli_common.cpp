@@ -74,6 +74,7 @@ TEST(CommonCliHelp, EveryCommandAndSubcommandListsItsOptions) {
       {shearcell_bin(), "verify", {}},
       {shearcell_bin(), "repair", {}},
       {shearcell_bin(), "info", {"json"}},
+      {shearcell_bin(), "watch", {"interval"}},
       {shearcell_bin(), "keys", {"json"}},
       {shearcell_bin(), "config", {"set", "json"}},
       {analyze_bin(), "stress", with(binning, {"fit", "component", "no-series"})},
@@ -93,11 +94,13 @@ TEST(CommonCliHelp, EveryCommandAndSubcommandListsItsOptions) {
     EXPECT_NE(r.output.find("usage:"), std::string::npos) << r.output;
     for (const std::string& o : with(h.options, {"help"}))
       EXPECT_NE(r.output.find("--" + o + " "), std::string::npos) << "--" << o << " not in\n" << r.output;
-    if (h.program == analyze_bin() && h.command != "export" && h.command != "fit")
+    if (h.program == analyze_bin() && h.command != "export" && h.command != "fit") {
       EXPECT_NE(r.output.find("last quarter"), std::string::npos) << r.output;
+    }
     if (h.command != "verify" && h.command != "repair" && h.command != "keys" && h.command != "info" &&
-        h.command != "config" && h.command != "export")
+        h.command != "config" && h.command != "export") {
       EXPECT_NE(r.output.find("default"), std::string::npos) << r.output;
+    }
   }
 }
 
