@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <sstream>
 #include <vector>
 
@@ -22,6 +23,14 @@ void check_sizes(std::span<const double> x, std::span<const double> y, std::size
   if (x.size() < min)
     throw InputError(std::string(what) + ": " + std::to_string(x.size()) + " points; need at least " +
                      std::to_string(min));
+  // A slope needs two abscissae: runs that all share x (the same V, say) leave every fit undefined.
+  if (std::adjacent_find(x.begin(), x.end(), std::not_equal_to<>()) == x.end()) {
+    std::ostringstream s;
+    s.precision(6);
+    s << what << ": every point has x = " << x.front()
+      << "; the fit needs runs at two or more different values (of V, or of the --x key)";
+    throw InputError(s.str());
+  }
 }
 
 struct TransitionData {

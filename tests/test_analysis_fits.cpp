@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "analysis/run_fits.hpp"
 #include "core/error.hpp"
@@ -93,4 +96,22 @@ TEST(AnalysisFits, VolumeFractionFromTheSettledWall) {
   EXPECT_NEAR(volume_fraction(v_free, 8.0, 12.0, h, 0.0), 0.40, 1e-12);
   EXPECT_NEAR(volume_fraction(v_free, 8.0, 12.0, h, h * 0.2), 0.50, 1e-12);
   EXPECT_THROW(volume_fraction(v_free, 8.0, 12.0, 1.0, 1.0), InputError);
+}
+
+// Runs that all share the abscissa leave every fit undefined: refused with the reason (before,
+// `fit bagnold` on three runs at one V exited 0 with a = b = null).
+TEST(AnalysisFits, OneAbscissaIsRefusedWithTheReason) {
+  const std::vector<double> x{5.0, 5.0, 5.0}, y{1.0, 1.2, 0.9};
+  for (const auto& f : std::vector<std::function<void()>>{[&] { (void)shearcell::analysis::fit_power_law(x, y); },
+                                                          [&] { (void)shearcell::analysis::fit_inverse(x, y); },
+                                                          [&] { (void)shearcell::analysis::fit_transition(x, y); }}) {
+    try {
+      f();
+      ADD_FAILURE() << "a fit on one abscissa was accepted";
+    } catch (const shearcell::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("every point has x = 5; the fit needs runs at two or more different values"),
+                std::string::npos)
+          << e.what();
+    }
+  }
 }
