@@ -70,13 +70,16 @@ template <class F> std::string file_error(F&& f) {
 fs::path fixture_run(const std::string& scene, const fs::path& into) {
   const fs::path dir = into / scene;
   fs::create_directories(dir / "checkpoints");
-  fs::copy_file(fixtures / scene / "checkpoints" / "ckpt-000002.h5", dir / "checkpoints" / "ckpt-000002.h5");
+  gunzip(fixtures / scene / "ckpt-000002.h5.gz", dir / "checkpoints" / "ckpt-000002.h5");
   gunzip(fixtures / scene / "run.h5.gz", dir / "run.h5");
   return dir;
 }
 
 CheckpointData fixture_checkpoint(const std::string& scene) {
-  return read_checkpoint_file(fixtures / scene / "checkpoints" / "ckpt-000002.h5");
+  const fs::path dir = test_dir() / ("fixture-" + scene);
+  fs::create_directories(dir);
+  gunzip(fixtures / scene / "ckpt-000002.h5.gz", dir / "ckpt-000002.h5");
+  return read_checkpoint_file(dir / "ckpt-000002.h5");
 }
 
 // ----------------------------------------------------------------------------- comparing
