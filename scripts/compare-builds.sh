@@ -29,6 +29,20 @@ keep=1
 if [[ -z $work ]]; then work=$(mktemp -d "${TMPDIR:-/tmp}/shearcell-compare.XXXXXX"); keep=0; fi
 mkdir -p "$work"
 : >"$work/empty.ini"
+cat >"$work/compare_lib.py" <<'EOF'
+def config_eq(x, y):  # keys either build lacks (added with a default) are not compared
+    def keys(t):
+        t = t.decode() if isinstance(t, bytes) else str(t)
+        sec, out = "", {}
+        for line in t.splitlines():
+            line = line.strip()
+            if line.startswith("[") and line.endswith("]"): sec = line[1:-1]
+            elif "=" in line and not line.startswith("#"):
+                k, v = line.split("=", 1); out[sec + "." + k.strip()] = v.strip()
+        return out
+    a, b = keys(x), keys(y)
+    return all(a[k] == b[k] for k in a.keys() & b.keys())
+EOF
 f=1; ((quick)) && f=0.2
 t() { awk -v a="$1" -v f="$f" 'BEGIN {print a * f}'; }
 
@@ -48,20 +62,9 @@ scenes=(
 )
 failed=0
 same() {  # every dataset and attribute of two HDF5 files equal (NaN equal to NaN)
-  /usr/bin/python3 - "$1" "$2" <<'EOF'
+  PYTHONPATH="$work" /usr/bin/python3 - "$1" "$2" <<'EOF'
 import sys, h5py, numpy as np
-def config_eq(x, y):  # keys either build lacks (added with a default) are not compared
-    def keys(t):
-        t = t.decode() if isinstance(t, bytes) else str(t)
-        sec, out = "", {}
-        for line in t.splitlines():
-            line = line.strip()
-            if line.startswith("[") and line.endswith("]"): sec = line[1:-1]
-            elif "=" in line and not line.startswith("#"):
-                k, v = line.split("=", 1); out[sec + "." + k.strip()] = v.strip()
-        return out
-    a, b = keys(x), keys(y)
-    return all(a[k] == b[k] for k in a.keys() & b.keys())
+from compare_lib import config_eq
 a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
 bad = []
 def eq(x, y, name=""):
@@ -86,7 +89,7 @@ EOF
 # sections), its arrays moved to the sections' names as docs/checkpoints.md's conversion table
 # says, and every value equal bit for bit.
 same_state() {
-  /usr/bin/python3 - "$1" "$2" <<'EOF'
+  PYTHONPATH="$work" /usr/bin/python3 - "$1" "$2" <<'EOF'
 import sys, h5py, numpy as np
 def state(path):
     f = h5py.File(path, "r")
@@ -116,18 +119,7 @@ def state(path):
         s["f64/glued.c0"] = g[:, :3].reshape(-1).copy(); s["f64/glued.radius"] = g[:, 3].copy()
     for k in [k for k in s if "/profile." in k]: s[k.replace("/profile.", "/profiles.")] = s.pop(k)
     return s
-def config_eq(x, y):  # keys either build lacks (added with a default) are not compared
-    def keys(t):
-        t = t.decode() if isinstance(t, bytes) else str(t)
-        sec, out = "", {}
-        for line in t.splitlines():
-            line = line.strip()
-            if line.startswith("[") and line.endswith("]"): sec = line[1:-1]
-            elif "=" in line and not line.startswith("#"):
-                k, v = line.split("=", 1); out[sec + "." + k.strip()] = v.strip()
-        return out
-    a, b = keys(x), keys(y)
-    return all(a[k] == b[k] for k in a.keys() & b.keys())
+from compare_lib import config_eq
 a, b = state(sys.argv[1]), state(sys.argv[2])
 ca, cb = a.pop("@config", ""), b.pop("@config", "")
 bad = [] if config_eq(ca, cb) else ["@config"]

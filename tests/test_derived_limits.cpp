@@ -23,6 +23,7 @@
 #include "engine/scene/config.hpp"
 #include "engine/scene/scene.hpp"
 #include "engine/simulation/simulation.hpp"
+#include "tests/support/error_of.hpp"
 #include "tests/support/programs.hpp"
 
 namespace fs = std::filesystem;
@@ -61,19 +62,7 @@ void expect_refused(const Timed& t, const std::vector<std::string>& fragments, d
   for (const std::string& f : fragments) EXPECT_NE(t.result.output.find(f), std::string::npos) << t.result.output;
 }
 
-template <class E, class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected " << typeid(E).name() << ", got " << typeid(e).name() << ": " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected " << typeid(E).name() << ", nothing was thrown";
-  return {};
-}
+using shearcell::testing::error_of;
 
 // The non-finite values in every float dataset of an HDF5 file.
 std::vector<std::string> non_finite_datasets(const fs::path& file) {

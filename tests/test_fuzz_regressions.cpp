@@ -19,6 +19,7 @@
 #include "core/error.hpp"
 #include "engine/scene/config.hpp"
 #include "engine/simulation/simulation.hpp"
+#include "tests/support/error_of.hpp"
 #include "tests/support/scratch.hpp"
 
 namespace fs = std::filesystem;
@@ -28,18 +29,7 @@ namespace {
 
 fs::path test_dir() { return shearcell::testing::per_test_dir("shearcell_test_fuzz_regressions"); }
 
-template <class E, class F> std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected " << typeid(E).name() << ", got " << typeid(e).name() << ": " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected " << typeid(E).name() << ", nothing was thrown";
-  return {};
-}
+using shearcell::testing::error_of;
 
 // The fuzz_checkpoint base state: 8 particles on a ring under a top wall with 2 glued particles.
 const Config& ring_config() {
