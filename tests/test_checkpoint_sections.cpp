@@ -76,10 +76,10 @@ fs::path fixture_run(const std::string& scene, const fs::path& into) {
 }
 
 CheckpointData fixture_checkpoint(const std::string& scene) {
-  const fs::path dir = test_dir() / ("fixture-" + scene);
-  fs::create_directories(dir);
-  gunzip(fixtures / scene / "ckpt-000002.h5.gz", dir / "ckpt-000002.h5");
-  return read_checkpoint_file(dir / "ckpt-000002.h5");
+  // Unpacked beside, not inside, the test's own directory (which test_dir() may clear).
+  const fs::path file = shearcell::testing::scratch_path("checkpoint_sections", "fixture-" + scene + ".h5");
+  gunzip(fixtures / scene / "ckpt-000002.h5.gz", file);
+  return read_checkpoint_file(file);
 }
 
 // ----------------------------------------------------------------------------- comparing
