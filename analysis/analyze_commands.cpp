@@ -706,7 +706,7 @@ TangentResult tangent_or_steady(const EnergySeries& s, const TangentSpec& spec, 
     *has_tangent = false;
     TangentResult r;
     r.steady = steady_level(s.t, s.e, spec.steady_fraction);
-    r.t_c = r.t_e = r.slope = r.t_max_slope = r.e_max_slope = std::nan("");
+    r.t_c = r.t_e = r.slope = r.t_max_slope = r.e_max_slope = r.tangent_zero = r.tangent_steady = std::nan("");
     return r;
   }
 }
@@ -718,11 +718,16 @@ int cmd_energy(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
   const EnergySeries s = energy_series(run);
   bool has = false;
   const TangentResult r = tangent_or_steady(s, spec, &has);
+  for (const auto& [name, why] : {std::pair{"t_c", &r.t_c_none}, std::pair{"t_e", &r.t_e_none}})
+    if (!why->empty()) std::cerr << one_line("shearcell-analyze: energy: " + std::string(name) + " none: " + *why) << "\n";
   c.summary.add("steady", r.steady.mean);
   c.summary.add("steady_error", r.steady.error);
   c.summary.add("steady_from", r.steady.t_from);
   c.summary.add("t_c", r.t_c);
+  if (!r.t_c_none.empty()) c.summary.add("t_c_none", r.t_c_none);
   c.summary.add("t_e", r.t_e);
+  if (!r.t_e_none.empty()) c.summary.add("t_e_none", r.t_e_none);
+  c.summary.add("tangent_zero", r.tangent_zero);
   c.summary.add("t_max_slope", r.t_max_slope);
   c.summary.add("max_slope", r.slope);
   c.summary.add("smooth", r.smooth);
@@ -744,6 +749,10 @@ int cmd_energy(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
     g.set_attr("steady_from", r.steady.t_from);
     g.set_attr("t_c", r.t_c);
     g.set_attr("t_e", r.t_e);
+    g.set_attr("t_c_none", r.t_c_none);
+    g.set_attr("t_e_none", r.t_e_none);
+    g.set_attr("tangent_zero", r.tangent_zero);
+    g.set_attr("tangent_steady", r.tangent_steady);
     g.set_attr("t_max_slope", r.t_max_slope);
     g.set_attr("e_max_slope", r.e_max_slope);
     g.set_attr("max_slope", r.slope);
@@ -896,7 +905,9 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
       std::string why;
       try {
         r = tangent_method(s.t, s.e, spec);
-        if (kind == "transition" && !(r.t_c > 0.0)) why = "t_c = " + fmt(r.t_c) + " s <= 0: the energy rises from the start";
+        if (kind == "transition" && !r.t_c_none.empty()) why = "t_c none: " + r.t_c_none;
+        else if (kind == "te" && !r.t_e_none.empty()) why = "t_e none: " + r.t_e_none;
+        else if (kind == "transition" && !(r.t_c > 0.0)) why = "t_c = " + fmt(r.t_c) + " s <= 0: the energy rises from the start";
       } catch (const NoTransition& e) {
         why = e.what();
       }

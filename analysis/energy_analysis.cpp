@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "analysis/format.hpp"
 #include "core/error.hpp"
 
 namespace shearcell::analysis {
@@ -122,8 +123,20 @@ TangentResult tangent_method(std::span<const double> t, std::span<const double> 
   r.t_max_slope = t[best];
   r.e_max_slope = s[best];
   r.slope = best_slope;
-  r.t_c = r.t_max_slope - r.e_max_slope / r.slope;
-  r.t_e = r.t_max_slope + (r.steady.mean - r.e_max_slope) / r.slope;
+  r.tangent_zero = r.t_max_slope - r.e_max_slope / r.slope;
+  r.tangent_steady = r.t_max_slope + (r.steady.mean - r.e_max_slope) / r.slope;
+  r.t_c = r.tangent_zero;
+  r.t_e = r.tangent_steady;
+  const std::string range = "the series [" + fmt(t.front()) + ", " + fmt(t.back()) + "] s";
+  if (!(r.t_c >= t.front())) {
+    r.t_c_none = "the tangent crosses 0 at t = " + fmt(r.tangent_zero) + " s, before " + range +
+                 ": the energy rises from the start";
+    r.t_c = std::nan("");
+  }
+  if (!(r.t_e <= t.back())) {
+    r.t_e_none = "the tangent reaches the steady level at t = " + fmt(r.tangent_steady) + " s, after " + range;
+    r.t_e = std::nan("");
+  }
   return r;
 }
 

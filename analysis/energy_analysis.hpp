@@ -8,9 +8,13 @@
 //    truncated symmetrically at the ends), its slope at sample i is the central difference
 //    (s[i+h] - s[i-h]) / (t[i+h] - t[i-h]) with h = max(1, smooth/2), and the tangent is taken at
 //    the sample of maximum slope before the steady window.
-//    t_c = where the tangent crosses zero, t_e = where it reaches the steady level.
+//    t_c = where the tangent crosses zero, t_e = where it reaches the steady level. A crossing
+//    outside the analysed series [t.front(), t.back()] is not a time the run shows: it is
+//    reported as none (NaN) with the reason in t_c_none / t_e_none, the crossing itself kept in
+//    tangent_zero / tangent_steady (e.g. t_c = -4.2 s: the energy rises from the series' start).
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/error.hpp"
@@ -42,8 +46,11 @@ struct TangentResult {
   double t_max_slope = 0.0;  // s
   double e_max_slope = 0.0;  // smoothed energy there
   double slope = 0.0;        // 1/s
-  double t_c = 0.0;          // s
-  double t_e = 0.0;          // s
+  double t_c = 0.0;          // s; NaN when the crossing is outside the series (t_c_none says why)
+  double t_e = 0.0;          // s; NaN likewise (t_e_none)
+  double tangent_zero = 0.0;    // s: where the tangent crosses zero, inside the series or not
+  double tangent_steady = 0.0;  // s: where it reaches the steady level
+  std::string t_c_none, t_e_none;  // empty when t_c / t_e lie inside the series
   int smooth = 1;
 };
 

@@ -116,3 +116,17 @@ TEST(AnalysisEnergy, BadSeriesAreInputErrors) {
   EXPECT_THROW(steady_level(t, std::vector<double>{1.0}, 0.25), InputError);
   EXPECT_THROW(steady_level(t, flat, 0.0), InputError);
 }
+
+// A rise under way when the series starts: the tangent crosses 0 at t0 - 2 tau = -4 s, before the
+// series' first sample at 0. That is no time the run shows: t_c is none (NaN) with the reason,
+// the crossing itself kept; t_e = t0 + 2 tau = 16 s is inside and stays.
+TEST(AnalysisEnergy, ACrossingBeforeTheSeriesIsNone) {
+  const Series s = sigmoid(1.5, 6.0, 5.0, 200.0, 0.01, 0.0, 1);
+  const TangentResult r = tangent_method(s.t, s.e, {.steady_fraction = 0.25, .smooth = 11});
+  EXPECT_TRUE(std::isnan(r.t_c));
+  EXPECT_NEAR(r.tangent_zero, -4.0, 0.02);
+  EXPECT_NE(r.t_c_none.find("before the series [0, 200"), std::string::npos) << r.t_c_none;
+  EXPECT_NEAR(r.t_e, 16.0, 0.02);
+  EXPECT_TRUE(r.t_e_none.empty());
+}
+
