@@ -218,7 +218,7 @@ TEST_F(AnalysisExport, XdmfIsValidXmlReferencingTheSnapshotsWithTheirDimensions)
   const RunFileReader reader(run);
   const std::vector<double> times = reader.snapshot_times();
   const std::size_t K = times.size(), N = reader.snapshot_diameters().size();
-  ASSERT_EQ(K, 5u);
+  ASSERT_EQ(K, 6u);  // the initial state and five more
   ASSERT_EQ(N, static_cast<std::size_t>(reader.header().n_particles));
 
   XmlParser parser(slurp(out));
@@ -391,7 +391,7 @@ TEST_F(AnalysisExport, CsvOfTwoDimensionalSnapshotsNamesTheComponents) {
   const std::size_t N = RunFileReader(run).snapshot_diameters().size();
   EXPECT_EQ(std::count(head.begin(), head.end(), ','), static_cast<long>(3 * N - 1));
   EXPECT_EQ(head.substr(0, 10), "r[0],r[1],");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 5);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 1 + 6);  // header, the initial state and five more
 }
 
 TEST(AnalysisExportXml, TheTestsXmlReaderRejectsMalformedDocuments) {

@@ -167,7 +167,8 @@ TEST_F(AnalysisProfiles, OtherBinCountsConserveTheParticleVolumeAndCoverEveryTwe
   const RunFileReader reader(run);
   const std::vector<double> d = reader.snapshot_diameters();
   const std::vector<double> times = reader.snapshot_times();
-  ASSERT_EQ(times.size(), static_cast<std::size_t>(std::lround(duration / sample_dt)));
+  // the initial state at t = 0 and one snapshot every sample_dt
+  ASSERT_EQ(times.size(), static_cast<std::size_t>(std::lround(duration / sample_dt)) + 1);
   double volume = 0.0, dsum = 0.0;
   for (double di : d) {
     volume += units::sphere_volume(di);

@@ -156,14 +156,15 @@ TEST(InitFromRun, AStressControlledSourcesWallIsWhereItsControllerLeftIt) {
   EXPECT_LT(worst, 1e-4);
   EXPECT_GE(minimum_gap(scene, s.particles), 0.0);
 
-  // From its first snapshot (t = 0.025 s): the wall from the controller log's last step before it.
+  // From its second snapshot (t = 0.025 s; the first is the initial state at t = 0): the wall from
+  // the controller log's last step before it.
   const RunFileReader reader(a / "run.h5");
-  const Snapshot snap = reader.snapshot(0);
+  const Snapshot snap = reader.snapshot(1);
   double yb = 0.0;
   for (const ControllerRow& row : reader.controller())
     if (row.t <= snap.t) yb = row.yb + row.vb * (snap.t - row.t);
   ASSERT_GT(yb, 0.05);
-  const fs::path c = run("stress-snapshot", "--set run.seed=5 --set run.duration=0.01 --set init.snapshot=0 "
+  const fs::path c = run("stress-snapshot", "--set run.seed=5 --set run.duration=0.01 --set init.snapshot=1 "
                                             "--set init.from=" + (a / "run.h5").string());
   const EngineState t = first_state(c);
   const double stretch = scene.y_top / (scene.y_top - yb);

@@ -80,7 +80,7 @@ TEST_F(ParticleExport, ExtendedXyzReadsBackInAse) {
   const fs::path xyz = out("extxyz/run.xyz");
   const auto r = analyze("export " + run("fixed").string() + " --format extxyz --summary json --out " + xyz.string());
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("\"frames\": 3"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"frames\": 4"), std::string::npos) << r.output;  // t = 0, 0.01, 0.02, 0.03
   EXPECT_NE(r.output.find("\"particles\": 2000"), std::string::npos) << r.output;
   expect_no_temporaries(xyz.parent_path());
   const auto c = check("extxyz", xyz, run("fixed"));
@@ -101,8 +101,8 @@ TEST_F(ParticleExport, VtuSeriesReadsBackInMeshio) {
   const fs::path pvd = out("vtu/run.pvd");
   const auto r = analyze("export " + run("fixed").string() + " --format vtu --summary json --out " + pvd.string());
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("\"files\": 4"), std::string::npos) << r.output;  // 3 frames + the collection
-  for (const char* f : {"run_000000.vtu", "run_000001.vtu", "run_000002.vtu"})
+  EXPECT_NE(r.output.find("\"files\": 5"), std::string::npos) << r.output;  // 4 frames + the collection
+  for (const char* f : {"run_000000.vtu", "run_000001.vtu", "run_000002.vtu", "run_000003.vtu"})
     EXPECT_TRUE(fs::exists(pvd.parent_path() / f)) << f;
   expect_no_temporaries(pvd.parent_path());
   const auto c = check("vtu", pvd, run("fixed"));
@@ -120,7 +120,7 @@ TEST_F(ParticleExport, XdmfLoadsEveryFrameInTheXdmf3Library) {
   const RunFileReader reader(run("stress"));
   const std::vector<double> times = reader.snapshot_times();
   const std::size_t N = reader.snapshot_diameters().size();
-  ASSERT_EQ(times.size(), 3u);
+  ASSERT_EQ(times.size(), 4u);  // the initial state and t = 0.01, 0.02, 0.03
   std::istringstream in(c.output);
   std::string line;
   std::size_t grids = 0, attrs = 0;

@@ -315,7 +315,7 @@ TEST_P(Observation, AllObserversOnExecutesTheSameEventsAsAllOff) {
   EXPECT_EQ(quiet.totals().events, watched.totals().events);
   expect_same_state(quiet.state(), watched.state());
   EXPECT_GT(RunFileReader(file).lengths().walls, 1000u);
-  EXPECT_EQ(RunFileReader(file).lengths().snapshots, 5u);  // t = 0.05 ... 0.25
+  EXPECT_EQ(RunFileReader(file).lengths().snapshots, 6u);  // t = 0 (the initial state), 0.05, ..., 0.25
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, Observation, ::testing::Values("", "top.glued=100 bottom.mode=oscillating"));

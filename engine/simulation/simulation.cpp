@@ -27,8 +27,12 @@ void EngineBase::add_observer(Observer* o) {
   observers.push_back(o);
   if (next_sample.size() < observers.size()) {
     const double dt = o->sample_interval();
-    // The first sample is the first multiple of dt after the current time.
-    next_sample.push_back(dt > 0.0 ? static_cast<std::int64_t>(std::floor(time / dt)) + 1 : 0);
+    // The first sample is the first multiple of dt at or after the current time: a run's first
+    // rows are its initial state (t_start on the grid; a resumed run has its next sample from
+    // the checkpoint instead). k dt is computed as fire_samples compares it.
+    std::int64_t k = dt > 0.0 ? static_cast<std::int64_t>(std::floor(time / dt)) : 0;
+    if (dt > 0.0 && static_cast<double>(k) * dt < time) ++k;
+    next_sample.push_back(k);
   }
   for (int w = 0; w < 4; ++w)
     if (o->wants_wall(static_cast<WallId>(w))) wall_observers[w].push_back(o);
