@@ -36,7 +36,7 @@ endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
-find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(HDF5 REQUIRED COMPONENTS C HL)
 find_package(GSL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
@@ -59,7 +59,7 @@ target_link_libraries(shearcell_physics PUBLIC Eigen3::Eigen)
 file(GLOB IO_SOURCES CONFIGURE_DEPENDS checkpoints/*.cpp)
 add_library(shearcell_io STATIC ${IO_SOURCES})
 target_include_directories(shearcell_io PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(shearcell_io PUBLIC shearcell_physics ${HDF5_C_LIBRARIES})
+target_link_libraries(shearcell_io PUBLIC shearcell_physics ${HDF5_C_LIBRARIES} ${HDF5_C_HL_LIBRARIES})
 
 # The command-line layer both programs share (Boost.Program_options).
 add_library(shearcell_cli STATIC cli/cli.cpp)

@@ -349,10 +349,12 @@ void write_sensors(ResultWriter& w, const SensorLayout& layout) {
   g.set_attr("layout", layout.spec());
   g.set_attr("bounds", "square: x in [a0,a1), z in [b0,b1); sector: theta in [a0,a1), rho or y in [b0,b1]; "
                        "ring: rho (or y on a side wall) in [a0,a1); wall: [a0,a1]");
-  g.write_dataset<double>("a0", a0);
-  g.write_dataset<double>("a1", a1);
-  g.write_dataset<double>("b0", b0);
-  g.write_dataset<double>("b1", b1);
+  // square: x and z; sector: theta and rho; ring and wall: rho or y (b unused).
+  const bool angle = layout.kind() == SensorKind::sector;
+  g.write_dataset<double>("a0", a0).set_attr("units", angle ? "rad" : "<d>");
+  g.write_dataset<double>("a1", a1).set_attr("units", angle ? "rad" : "<d>");
+  g.write_dataset<double>("b0", b0).set_attr("units", "<d>");
+  g.write_dataset<double>("b1", b1).set_attr("units", "<d>");
   g.write_dataset<double>("area", area);
 }
 
@@ -474,7 +476,6 @@ int cmd_stress(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs, b
     h5::Group g = w->group("stress");
     g.set_attr("mean_sigma_n", st.mean_sigma_n);
     g.set_attr("mean_sigma_t", st.mean_sigma_t);
-    g.set_attr("units", "rho_s <d>^2/s^2; sigma~ = sigma / mean_sigma");
     if (!o.flag("no-series") && !nfit_only) {
       std::vector<double> sn(series.jn.size()), stt(series.jn.size());
       std::vector<std::int32_t> cnt(series.jn.size());
@@ -1002,9 +1003,14 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
     w->parameters().set_attr("x", xkey);
     w->parameters().set_attr("steady_fraction", frac);
     h5::Group g = w->group("fit");
-    g.write_dataset<double>("x", x);
-    g.write_dataset<double>("y", y);
-    g.write_dataset<double>("y_error", y_err);
+    // x: V, or a configuration key's value (its units: `shearcell keys`); y per kind.
+    const std::string x_units = xkey == "V" ? "rad/s"
+                                : xkey.ends_with(".mu") ? "1"
+                                                        : "the units of " + xkey + " (shearcell keys)";
+    const std::string y_units = kind == "bagnold" ? "rho_s <d>^2/s^2" : kind == "cp" ? "1" : "s";
+    g.write_dataset<double>("x", x).set_attr("units", x_units);
+    g.write_dataset<double>("y", y).set_attr("units", y_units);
+    g.write_dataset<double>("y_error", y_err).set_attr("units", y_units);
     if (kind == "transition" || kind == "te") {
       // The runs left out and why (one line each: "path: reason"; empty when none was).
       std::string list;
@@ -1015,6 +1021,9 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
                     : kind == "transition" ? "t_c, s" : kind == "te" ? "t_e, s" : "volume fraction nu");
     if (pl) {
       h5::Group f = g.require_group("power_law");
+      // y = a x^b
+      for (const char* n : {"a", "a_error"}) w->attribute_units(f.path(), n, y_units + " (" + x_units + ")^-b");
+      for (const char* n : {"b", "b_error", "cov_lna_b"}) w->attribute_units(f.path(), n, "1");
       f.set_attr("a", pl->a);
       f.set_attr("a_error", pl->a_error);
       f.set_attr("b", pl->b);
@@ -1023,6 +1032,10 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
     }
     if (tf) {
       h5::Group f = g.require_group("transition");
+      // t_c = a / (x - mu_c)^2; cov: the covariance matrix of (a, mu_c), row-major
+      for (const char* n : {"a", "a_error"}) w->attribute_units(f.path(), n, x_units == "1" ? "s" : "s (" + x_units + ")^2");
+      for (const char* n : {"mu_c", "mu_c_error"}) w->attribute_units(f.path(), n, x_units);
+      w->attribute_units(f.path(), "cov", "[a a, a mu_c; mu_c a, mu_c mu_c] in the units of a and mu_c");
       f.set_attr("a", tf->a);
       f.set_attr("a_error", tf->a_error);
       f.set_attr("mu_c", tf->mu_c);
@@ -1031,6 +1044,8 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
     }
     if (inv) {
       h5::Group f = g.require_group("inverse");
+      // t_e = a / x
+      for (const char* n : {"a", "a_error"}) w->attribute_units(f.path(), n, x_units == "1" ? "s" : "s " + x_units);
       f.set_attr("a", inv->a);
       f.set_attr("a_error", inv->a_error);
     }

@@ -1,6 +1,8 @@
 #include "analysis/result_writer.hpp"
 
+#include "analysis/result_units.hpp"
 #include "analysis/run_input.hpp"
+#include "checkpoints/units.hpp"
 #include "core/error.hpp"
 
 namespace shearcell::analysis {
@@ -51,8 +53,17 @@ void ResultWriter::provenance(const std::vector<const RunInput*>& inputs) {
   g.write_dataset<double>("input_t_end", t_end);
 }
 
+void ResultWriter::attribute_units(const std::string& path, const std::string& name, std::string units) {
+  attribute_units_[{path, name}] = std::move(units);
+}
+
 void ResultWriter::commit() {
   parameters_.reset();
+  h5units::describe_file(file_, [this](const std::string& path, const std::string& name, bool attribute) {
+    if (attribute)
+      if (auto it = attribute_units_.find({path, name}); it != attribute_units_.end()) return std::optional(it->second);
+    return result_units(path, name, attribute);
+  });
   file_.flush_and_sync();
   file_.close();
   output_.commit();

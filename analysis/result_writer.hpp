@@ -6,8 +6,11 @@
 // Root attributes: format = "shearcell-analysis", result_format_version = 1, program_version,
 // subcommand, command_line. /provenance: input_files (one per line), datasets input_log_length,
 // input_t_start, input_t_end, and input_program_versions; /parameters: one attribute per option.
+// Units on everything (checkpoints/units.hpp): every dataset's `units`, every object's
+// `attribute_units`.
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,6 +37,10 @@ class ResultWriter {
   h5::Group group(const std::string& name) { return file_.root().require_group(name); }
   void provenance(const std::vector<const RunInput*>& inputs);
   h5::Group& parameters() { return *parameters_; }
+  // The units of attribute `name` of the object at `path` where they depend on the analysis (a
+  // fit's coefficients); the others come from analysis/result_units.hpp's table. commit() writes
+  // every object's `attribute_units` and every dataset's missing `units` (docs/analysis.md).
+  void attribute_units(const std::string& path, const std::string& name, std::string units);
 
   // Flush, close and rename the temporary onto FILE.
   void commit();
@@ -42,6 +49,7 @@ class ResultWriter {
   OutputFile output_;
   h5::File file_;
   std::optional<h5::Group> parameters_;
+  std::map<std::pair<std::string, std::string>, std::string> attribute_units_;
   bool committed_ = false;
 };
 

@@ -3,6 +3,7 @@
 #include "checkpoints/h5.hpp"
 
 #include <fcntl.h>
+#include <hdf5_hl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include <limits>
 #include <numeric>
 #include <system_error>
+#include <type_traits>
 
 #include "checkpoints/journal_driver.hpp"
 #include "core/error.hpp"
@@ -329,6 +331,13 @@ Dataset::Dataset(std::shared_ptr<const FileRef> file, std::string path, Id id)
   const H5T_class_t cls = type.valid() ? H5Tget_class(type.get()) : H5T_NO_CLASS;
   if (cls == H5T_FLOAT) {
     type_ = Type::f64;
+  } else if (cls == H5T_ENUM) {
+    Id base(H5Tget_super(type.get()));
+    if (!base.valid() || H5Tget_size(base.get()) != 1 || H5Tget_sign(base.get()) != H5T_SGN_NONE)
+      fail("unsupported element type (an enumeration not of unsigned bytes)");
+    type_ = Type::u8;
+    enum_memory_type_ = Id(H5Tget_native_type(type.get(), H5T_DIR_ASCEND));
+    if (!enum_memory_type_.valid()) fail("cannot read its enumeration type" + hint_for(last_failure(), nullptr));
   } else if (cls == H5T_INTEGER) {
     const std::size_t size = H5Tget_size(type.get());
     const bool sign = H5Tget_sign(type.get()) == H5T_SGN_2;
@@ -360,6 +369,58 @@ Dataset::Dataset(std::shared_ptr<const FileRef> file, std::string path, Id id)
     first_max = maxdims[0];
   }
   extendable_ = rank > 0 && dcpl.valid() && H5Pget_layout(dcpl.get()) == H5D_CHUNKED && first_max == H5S_UNLIMITED;
+}
+
+template <class T> hid_t Dataset::memory_type() const {
+  if constexpr (std::is_same_v<T, std::uint8_t>)
+    if (enum_memory_type_.valid()) return enum_memory_type_.get();
+  if (enum_memory_type_.valid()) fail(std::string("cannot write an enumeration from ") + type_name(type_of<T>()));
+  return native_type(type_of<T>());
+}
+
+std::vector<std::string> Dataset::enum_labels() const {
+  std::vector<std::string> out;
+  if (!enum_memory_type_.valid()) return out;
+  const int n = H5Tget_nmembers(enum_memory_type_.get());
+  for (int k = 0; k < n; ++k) {
+    std::uint8_t v = 0;
+    H5Tget_member_value(enum_memory_type_.get(), static_cast<unsigned>(k), &v);
+    char* name = H5Tget_member_name(enum_memory_type_.get(), static_cast<unsigned>(k));
+    if (out.size() <= v) out.resize(v + 1u);
+    if (name) out[v] = name;
+    H5free_memory(name);
+  }
+  return out;
+}
+
+void Dataset::make_scale(const std::string& name) {
+  if (H5DSset_scale(id(), name.c_str()) < 0) fail("cannot make it a dimension scale" + hint_for(last_failure(), nullptr));
+}
+
+void Dataset::attach_scale(const Dataset& scale, unsigned dim) {
+  if (H5DSattach_scale(id(), scale.id(), dim) < 0)
+    fail("cannot attach the dimension scale " + scale.path() + hint_for(last_failure(), nullptr));
+}
+
+std::string Dataset::attached_scale(unsigned dim) const {
+  std::string found;
+  if (H5DSget_num_scales(id(), dim) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    return found;
+  }
+  H5DSiterate_scales(
+      id(), dim, nullptr,
+      [](hid_t, unsigned, hid_t scale, void* out) -> herr_t {
+        const ssize_t n = H5Iget_name(scale, nullptr, 0);
+        if (n > 0) {
+          std::string name(static_cast<std::size_t>(n), '\0');
+          H5Iget_name(scale, name.data(), static_cast<std::size_t>(n) + 1);
+          *static_cast<std::string*>(out) = name;
+        }
+        return 1;
+      },
+      &found);
+  return found;
 }
 
 std::uint64_t Dataset::rows() const {
@@ -421,7 +482,7 @@ template <class T> void Dataset::write_at(std::uint64_t i0, std::span<const T> v
          std::to_string(len) + ")");
   Selection s = select_rows(id(), row_dims_, i0, n);
   if (!s.mem_space.valid() ||
-      H5Dwrite(id(), native_type(type_of<T>()), s.mem_space.get(), s.file_space.get(), H5P_DEFAULT, values.data()) < 0)
+      H5Dwrite(id(), memory_type<T>(), s.mem_space.get(), s.file_space.get(), H5P_DEFAULT, values.data()) < 0)
     fail("cannot write" + hint_for(last_failure(), nullptr));
 }
 
@@ -429,19 +490,19 @@ namespace {
 
 // Reads rows [i0, i1) of `dataset` into `out`; the failure (if any) is left in `failure`.
 template <class T>
-bool read_rows(hid_t dataset, const std::vector<hsize_t>& row_dims, std::uint64_t i0, std::uint64_t i1, T* out,
-               Failure& failure) {
+bool read_rows(hid_t dataset, hid_t mem_type, const std::vector<hsize_t>& row_dims, std::uint64_t i0, std::uint64_t i1,
+               T* out, Failure& failure) {
   Id space(H5Dget_space(dataset));
   const bool scalar = space.valid() && H5Sget_simple_extent_ndims(space.get()) == 0;
   // The selection lives until the failure is read: closing an identifier clears HDF5's error stack.
   Selection s;
   herr_t r;
   if (scalar) {
-    r = H5Dread(dataset, native_type(type_of<T>()), H5S_ALL, H5S_ALL, H5P_DEFAULT, out);
+    r = H5Dread(dataset, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out);
   } else {
     s = select_rows(dataset, row_dims, i0, i1 - i0);
     r = s.mem_space.valid()
-            ? H5Dread(dataset, native_type(type_of<T>()), s.mem_space.get(), s.file_space.get(), H5P_DEFAULT, out)
+            ? H5Dread(dataset, mem_type, s.mem_space.get(), s.file_space.get(), H5P_DEFAULT, out)
             : -1;
   }
   if (r >= 0) return true;
@@ -457,14 +518,23 @@ template <class T> void Dataset::read_into(std::uint64_t i0, std::uint64_t i1, T
     fail("cannot read rows [" + std::to_string(i0) + ", " + std::to_string(i1) + ") (length " +
          std::to_string(len) + ")");
   if (i0 == i1 || row_size_ == 0) return;
+  if constexpr (!std::is_same_v<T, std::uint8_t>) {
+    // An enumeration read as numbers (a generic reader, e.g. the CSV export): its values.
+    if (enum_memory_type_.valid()) {
+      std::vector<std::uint8_t> values((i1 - i0) * row_size_);
+      read_into(i0, i1, values.data());
+      std::copy(values.begin(), values.end(), out);
+      return;
+    }
+  }
   Failure failure;
-  if (read_rows(id(), row_dims_, i0, i1, out, failure)) return;
+  if (read_rows(id(), memory_type<T>(), row_dims_, i0, i1, out, failure)) return;
   if (file_->read_only) {
     // A writer may have been committing a flush into the rewritten last chunk of a column just
     // then: read again once no commit is under way (the chunk is whole again, its first rows
     // unchanged) before calling the data damaged.
     journal::CommitLock wait(file_->name, F_RDLCK, journal::kReaderWait);
-    if (read_rows(id(), row_dims_, i0, i1, out, failure)) return;
+    if (read_rows(id(), memory_type<T>(), row_dims_, i0, i1, out, failure)) return;
   }
   if (failure.checksum) {
     // Name the first chunk that fails, not the whole request.
@@ -474,7 +544,7 @@ template <class T> void Dataset::read_into(std::uint64_t i0, std::uint64_t i1, T
       const std::uint64_t a = std::max(c0, i0), b = std::min(c0 + step, i1);
       probe.resize((b - a) * row_size_);
       Failure f;
-      if (read_rows(id(), row_dims_, a, b, probe.data(), f) || !f.checksum) continue;
+      if (read_rows(id(), memory_type<T>(), row_dims_, a, b, probe.data(), f) || !f.checksum) continue;
       throw ChecksumError(where() + ": rows [" + std::to_string(c0) + ", " + std::to_string(std::min(c0 + step, len)) +
                               ") fail their checksum (the data is damaged on disk)",
                           path_, c0, std::min(c0 + step, len));
@@ -654,7 +724,17 @@ template <class T> Dataset Group::create_dataset(const std::string& name, const 
   if (ok && options.compress) ok = H5Pset_shuffle(dcpl.get()) >= 0 && H5Pset_deflate(dcpl.get(), 1) >= 0;
   // The checksum last in the pipeline: it covers the bytes as stored.
   if (ok && options.checksum) ok = H5Pset_fletcher32(dcpl.get()) >= 0;
-  Id ds(ok ? H5Dcreate2(id(), name.c_str(), file_type(t), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT)
+  Id enum_type;
+  if (ok && !options.enum_labels.empty()) {
+    if (t != Type::u8) throw FileError(file_->name + ": dataset " + child_path(name) + ": an enumeration must be u8");
+    enum_type = Id(H5Tenum_create(H5T_STD_U8LE));
+    for (std::size_t k = 0; ok && k < options.enum_labels.size(); ++k) {
+      const std::uint8_t v = static_cast<std::uint8_t>(k);
+      ok = enum_type.valid() && H5Tenum_insert(enum_type.get(), options.enum_labels[k].c_str(), &v) >= 0;
+    }
+  }
+  Id ds(ok ? H5Dcreate2(id(), name.c_str(), enum_type.valid() ? enum_type.get() : file_type(t), space.get(),
+                        H5P_DEFAULT, dcpl.get(), H5P_DEFAULT)
            : H5I_INVALID_HID);
   if (!ds.valid())
     throw FileError(file_->name + ": dataset " + child_path(name) + ": cannot create (" + type_name(t) + ")" +

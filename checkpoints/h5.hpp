@@ -110,11 +110,16 @@ struct DatasetOptions {
   hsize_t chunk_rows = 0;         // rows per chunk; 0 = about 64 KiB per chunk
   bool compress = true;           // deflate level 1 + shuffle
   bool checksum = true;           // Fletcher-32 over each stored chunk, verified on every read
+  // u8 datasets only: stored as an HDF5 enumeration whose value k is named enum_labels[k]
+  // (h5dump and h5py show the names; the values read and written are the same bytes).
+  std::vector<std::string> enum_labels = {};
 };
 
 class Dataset : public Object {
  public:
   Type type() const { return type_; }
+  // The names of an enumeration's values in value order (value k: label k), empty for plain numbers.
+  std::vector<std::string> enum_labels() const;
   // Length of the first axis.
   std::uint64_t rows() const;
   // Trailing dimensions (empty for 1-D) and their product, the number of elements per row.
@@ -135,6 +140,12 @@ class Dataset : public Object {
   void check_read_size(std::uint64_t i0, std::uint64_t i1, std::size_t element_size) const;
   // Same, into a caller's buffer of at least (i1 - i0) * row_size() elements.
   template <class T> void read_into(std::uint64_t i0, std::uint64_t i1, T* out) const;
+  // HDF5 dimension scales (h5py: ds.dims[0][0]): makes this dataset a scale named `name`, and
+  // attaches a scale to dimension `dim` of this dataset (the run file's time columns to the others).
+  void make_scale(const std::string& name);
+  void attach_scale(const Dataset& scale, unsigned dim);
+  // The scale attached to dimension `dim`, by its path, or empty.
+  std::string attached_scale(unsigned dim) const;
   // Sets the length of the first axis (growing fills with zeros; shrinking drops rows).
   void resize(std::uint64_t rows);
   // Whether the stored chunks carry a Fletcher-32 checksum (files from before 0.2 do not), and the
@@ -155,7 +166,11 @@ class Dataset : public Object {
 
  private:
   Dataset(std::shared_ptr<const FileRef> file, std::string path, Id id);
+  // The type values are read and written as: the native type of T, or for an enumeration (u8
+  // only) its native enumeration type (HDF5 converts no enumeration to plain integers).
+  template <class T> hid_t memory_type() const;
   Type type_;
+  Id enum_memory_type_;  // valid for an enumeration
   std::vector<hsize_t> row_dims_;
   std::size_t row_size_ = 1;
   bool extendable_ = false;

@@ -10,7 +10,9 @@
 
 #include "checkpoints/chunk_map.hpp"
 #include "checkpoints/h5.hpp"
+#include "checkpoints/units.hpp"
 #include "core/error.hpp"
+#include "physics/cell_model.hpp"
 
 #ifndef SHEARCELL_VERSION
 #define SHEARCELL_VERSION "unknown"
@@ -290,6 +292,25 @@ std::vector<Row> read_rows(const Field<Row> (&fields)[N], const Table& table, st
 }
 
 // ---------------------------------------------------------------------- header and validation
+
+// The units of the root's and /log/walls' attributes (docs/run-file.md, "Root attributes").
+const std::pair<const char*, const char*> attribute_units[] = {
+    {"format_version", "1"},  {"program_version", "text"},   {"config", "text"},
+    {"geometry", "text"},     {"n_particles", "count"},      {"r_inner", kLength},
+    {"r_outer", kLength},     {"height", kLength},           {"y_top", kLength},
+    {"box", kLength},         {"top_omega", "rad/s"},        {"bottom_omega", "rad/s"},
+    {"bottom_mode", "text"},  {"bottom_amplitude", kLength}, {"bottom_angular_frequency", "rad/s"},
+    {"bottom_phase", "rad"},  {"wall_period", "s"},          {"t_start", "s"},
+    {"t_end", "s"},           {"walls_logged", "text"},
+};
+
+// Every dataset has its units from its table; the attributes have theirs from attribute_units.
+std::optional<std::string> run_file_units(const std::string&, const std::string& name, bool attribute) {
+  if (attribute)
+    for (const auto& [n, u] : attribute_units)
+      if (name == n) return std::string(u);
+  return std::nullopt;
+}
 
 void write_header(h5::Group& root, const RunHeader& h) {
   root.set_attr("format_version", run_file_format_version);
@@ -580,8 +601,10 @@ RunFileWriter RunFileWriter::create(const std::filesystem::path& path, const Run
   for (const auto& w : wall_fields)
     std::visit([&](auto m) {
       using F = Elem<decltype(std::declval<WallColumns&>().*m)>;
-      t.walls.columns.push_back(
-          create_column<F>(walls, w.name, w.units, {.row_dims = {}, .chunk_rows = kWallFileChunk, .compress = w.compress}));
+      h5::DatasetOptions o{.row_dims = {}, .chunk_rows = kWallFileChunk, .compress = w.compress};
+      // `wall` as an HDF5 enumeration of the walls' names (0 top ... 3 outer).
+      if (std::string_view(w.name) == "wall") o.enum_labels.assign(wall_names.begin(), wall_names.end());
+      t.walls.columns.push_back(create_column<F>(walls, w.name, w.units, o));
     }, w.member);
 
   h5::Group series = root.create_group("series");
@@ -617,6 +640,16 @@ RunFileWriter RunFileWriter::create(const std::filesystem::path& path, const Run
     throw std::invalid_argument("RunLayout.glued: x, y, z and d must have the same length");
   for (auto [name, v] : {std::pair{"x", &g.x}, std::pair{"y", &g.y}, std::pair{"z", &g.z}, std::pair{"d", &g.d}})
     glued.write_dataset<double>(name, *v).set_attr("units", kLength);
+  // Each table's time column is the dimension scale of its rows (h5py: ds.dims[0][0]).
+  for (auto [table, scale] : {std::pair{&t.walls, &t.walls}, std::pair{&t.series, &t.series},
+                              std::pair{&t.controller, &t.controller}, std::pair{&t.windows, &t.windows},
+                              std::pair{&t.y_bins, &t.windows}, std::pair{&t.r_bins, &t.windows},
+                              std::pair{&t.snapshots, &t.snapshots}}) {
+    h5::Dataset& time = scale->columns.front();
+    if (table == scale) time.make_scale(table == &t.windows ? "t_from" : "t");
+    for (std::size_t k = table == scale ? 1 : 0; k < table->columns.size(); ++k) table->columns[k].attach_scale(time, 0);
+  }
+  h5units::describe_file(f, run_file_units);
 
   f.flush_and_sync();
   impl->build_mapped();

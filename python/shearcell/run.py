@@ -18,6 +18,7 @@ for bit), so all the arrays of one Run belong to its t_end however much the writ
 Call open_run again to see more.
 """
 import collections.abc
+import json
 import os
 
 import h5py
@@ -29,6 +30,7 @@ from .live import open_run_file
 FORMAT_VERSION = 1
 
 # Units of the root attributes (docs/run-file.md, "Root attributes"; "" for text).
+# Units of the root attributes of run files written before they carried them (attribute_units).
 HEADER_UNITS = {
     "format_version": "1", "program_version": "", "config": "", "geometry": "enum",
     "n_particles": "count", "r_inner": "<d>", "r_outer": "<d>", "height": "<d>", "y_top": "<d>",
@@ -57,8 +59,18 @@ def _value(v):
     return v
 
 
+# Attributes that describe the others (units) or belong to HDF5's dimension scales.
+_RESERVED = {"attribute_units", "CLASS", "NAME", "REFERENCE_LIST", "DIMENSION_LIST", "DIMENSION_LABELS"}
+
+
 def _attrs(obj):
-    return {k: _value(v) for k, v in obj.attrs.items()}
+    return {k: _value(v) for k, v in obj.attrs.items() if k not in _RESERVED}
+
+
+def _attribute_units(obj):
+    """The units of obj's attributes (its attribute_units, a JSON object), or {}."""
+    text = obj.attrs.get("attribute_units")
+    return json.loads(_value(text)) if text is not None else {}
 
 
 def _read(ds, rows=()):
@@ -152,12 +164,14 @@ class Run:
         except OSError as e:
             raise RunFileError(f"{path}: {e}") from e
         self.header = header
-        self.header_units = {k: HEADER_UNITS.get(k, "") for k in header}
+        units = self._header_units
+        self.header_units = {k: units.get(k, HEADER_UNITS.get(k, "")) for k in header}
         self.config = Config(header["config"], f"{path}: config")
 
     def _check(self, f):
         """The header and the tables' lengths of the open file f, refusing a foreign one."""
         header = _attrs(f)
+        self._header_units = _attribute_units(f)
         version = header.get("format_version")
         if version is None:
             raise RunFileError(f"{self.path}: not a shearcell run file (no format_version attribute)")
@@ -242,11 +256,12 @@ class Result(dict):
     units attribute of each dataset or group that has one; `attrs` the attributes of the root ("") and of
     every group and dataset that has some, by path."""
 
-    def __init__(self, path, arrays, units, attrs):
+    def __init__(self, path, arrays, units, attrs, attribute_units):
         super().__init__(arrays)
         self.path = path
         self.units = units
         self.attrs = attrs
+        self.attribute_units = attribute_units
 
     @property
     def failed(self):
@@ -273,7 +288,7 @@ def load_result(path):
             if root.get("result_format_version") != RESULT_FORMAT_VERSION:
                 raise RunFileError(f"{path}: result format version {root.get('result_format_version')}; "
                                    f"this reader knows {RESULT_FORMAT_VERSION}")
-        arrays, units, attrs = {}, {}, {"": root}
+        arrays, units, attrs, attribute_units = {}, {}, {"": root}, {"": _attribute_units(f)}
 
         def visit(name, obj):
             a = _attrs(obj)
@@ -283,6 +298,8 @@ def load_result(path):
                 units[name] = a["units"]
             if a:
                 attrs[name] = a
+            if "attribute_units" in obj.attrs:
+                attribute_units[name] = _attribute_units(obj)
 
         f.visititems(visit)
-        return Result(path, arrays, units, attrs)
+        return Result(path, arrays, units, attrs, attribute_units)

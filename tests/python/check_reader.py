@@ -77,7 +77,11 @@ with h5py.File(os.path.join(RUN, "run.h5"), "r", locking=False) as f:
             same(table[k], want, f"{group}/{k}")
             assert table.units[k] == ds.attrs["units"], f"{group}/{k}: units {table.units[k]!r}"
             assert table.units[k], f"{group}/{k}: no units"
-        assert table.attrs == {k: (v.decode() if isinstance(v, bytes) else v) for k, v in g.attrs.items()}
+        reserved = {"attribute_units", "CLASS", "NAME", "REFERENCE_LIST", "DIMENSION_LIST"}
+        assert table.attrs == {k: (v.decode() if isinstance(v, bytes) else v) for k, v in g.attrs.items()
+                               if k not in reserved}
+    # the header's units are the file's own (attribute_units)
+    assert run.header_units == json.loads(f.attrs["attribute_units"]), run.header_units
     walls = f["/log/walls"]
     # a slice of the wall log, some of its columns
     w = run.walls(["t", "jy"], start=5, stop=17)
@@ -161,7 +165,9 @@ n_windows = res.attrs["parameters"]["n_windows"]
 assert res["stress/sigma_n"].shape == (summary["n_sensors"], summary["n_windows"]) == (124, n_windows)
 for k in ("mean_sigma_n", "width", "zero_fraction", "mean_contacts"):
     assert res.attrs["summary"][k] == summary[k], (k, res.attrs["summary"][k], summary[k])
-assert res.units["stress"].startswith("rho_s <d>^2/s^2")
+assert res.units["stress/sigma_n"] == "rho_s <d>^2/s^2" and set(res.units) == set(names)
+assert res.attribute_units["summary"]["mean_sigma_n"] == "rho_s <d>^2/s^2"
+assert res.attribute_units[""]["command_line"] == "text"
 energy = load_result(os.path.join(WORK, "energy.h5"))
 assert energy.attrs[""]["subcommand"] == "energy" and energy["energy/t"].shape == energy["energy/scaled_energy"].shape
 failed = load_result(os.path.join(WORK, "failed.h5"))
