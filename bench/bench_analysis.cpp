@@ -1,7 +1,7 @@
 // Analysis throughput on synthetic wall logs (Poisson impacts on the bottom wall of the typical
 // cell). Goals (task brief): stress binning >= 2e7 records/s; the full widths table (m = 2..252,
 // dt = T_w/100, T_w/10, T_w, 10 T_w, 20 T_w) on a 10^7-record log in <= 10 s. Measured numbers:
-// docs/analysis.md, "Performance".
+// docs/analysis-methods.md, "Performance".
 #include <benchmark/benchmark.h>
 
 #include "analysis/stress_binner.hpp"

@@ -1,5 +1,5 @@
 #pragma once
-// The range of numbers in which the engine keeps its invariants (docs/reliability.md §5): every
+// The range of numbers in which the engine keeps its invariants (docs/reliability.md, "Numerical range"): every
 // contact, pair overlap and wall penetration within 1e-9 <d>. Inputs whose derived quantities
 // leave this range are refused before the packing (engine/scene/config.cpp, scene.cpp).
 #include <cmath>
@@ -21,7 +21,7 @@ inline constexpr double max_speed = 1e100;
 inline constexpr double max_acceleration = max_speed * max_speed;  // <d>/s^2
 
 // Contact times p.t + s round to ulp(t), and particle and wall are both evaluated at the rounded
-// time, so a contact is placed to ulp(t) V at speed V (measured: docs/reliability.md §5). The
+// time, so a contact is placed to ulp(t) V at speed V (measured: docs/reliability.md, "Numerical range"). The
 // first time from which ulp(t) V exceeds contact_resolution: 2^(k + 53) with
 // k = floor(log2(contact_resolution / V)), since ulp(t) = 2^(floor(log2 t) - 52); +inf for V = 0.
 inline double precise_until(double speed) {

@@ -1,5 +1,5 @@
 #pragma once
-// The bottom wall's height y_b(t), written once for each mode (docs/model.md, The bottom wall):
+// The bottom wall's height y_b(t), written once for each mode (docs/model.md, "Walls"):
 // fixed at 0; oscillating, y_b = A sin(omega t + phi); stress-controlled, moving linearly from
 // each controller step. The engine's walls, the observers, the offline re-binning and a new run
 // continuing another's state all take it from here.

@@ -75,7 +75,7 @@ TEST(Config, DefaultsAreThePapersTypicalConfiguration) {
   EXPECT_EQ(c.inner, (Material{0.9, 0.1, 0.35, 100.0}));
   EXPECT_EQ(c.outer, (Material{0.9, 0.1, 0.35, 100.0}));
 
-  // Oscillation and stress control (docs/model.md, §4).
+  // Oscillation and stress control (docs/model.md, "Walls", "The stress-controlled bottom wall").
   EXPECT_EQ(c.bottom.mode, BottomMode::fixed);
   EXPECT_EQ(c.bottom.amplitude, 1.0);
   EXPECT_EQ(c.bottom.angular_frequency, 230.0);

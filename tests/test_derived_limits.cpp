@@ -135,7 +135,7 @@ TEST(DerivedLimits, ATopWallSpeedBeyondTheDoublesIsRefused) {
 }
 
 // run.start_time = 1e12 was accepted; the final state had pair overlaps of ~1e-3 <d>. Contacts are
-// placed to ulp(t) V (docs/reliability.md §5): at V = 120 <d>/s the 1e-9 <d> invariant holds for
+// placed to ulp(t) V (docs/reliability.md, "Numerical range"): at V = 120 <d>/s the 1e-9 <d> invariant holds for
 // t < 2^16 s.
 TEST(DerivedLimits, ARunEndingBeyondThePrecisionLimitIsRefused) {
   expect_refused(run_with("t0", "--set run.start_time=1e12"),

@@ -810,7 +810,7 @@ const std::string& speed_key(const Config::Speed& s, const Checker& chk) {
 // The scene's speeds must stay where the engine's arithmetic holds (a top.omega of 1e308 gave
 // NaN impulses, and with glued particles an infinite curvature bound in the root search), and the
 // run's end where contact times still resolve to 1e-9 <d> at the fastest of them: a contact is
-// placed to ulp(t) V (docs/reliability.md §5, measured up to t = 1e10 s).
+// placed to ulp(t) V (docs/reliability.md, "Numerical range": measured up to t = 1e10 s).
 void check_speeds(const Config& c, const Checker& chk) {
   namespace nr = numerical_range;
   const std::vector<Config::Speed> speeds = c.speeds();

@@ -91,7 +91,7 @@ struct Config {
 
   // Derived quantities.
   double wall_period() const;  // T_w = 2 pi / bottom.angular_frequency
-  // The scene's characteristic speeds (docs/reliability.md §5): in the Couette cell the top and
+  // The scene's characteristic speeds (docs/reliability.md, "Numerical range"): in the Couette cell the top and
   // bottom walls' surface speeds |Omega| R_o, the oscillating bottom's A omega, the
   // stress-controlled bottom's bottom.vmax; everywhere the initial thermal speed sqrt(3 T). In
   // long double, so that a product beyond the doubles still shows its size in a message.

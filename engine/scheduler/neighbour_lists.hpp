@@ -1,5 +1,5 @@
 #pragma once
-// Neighbour shells and lists of the engine (docs/architecture.md, "neighbour shells"):
+// Neighbour shells and lists of the engine (docs/event-loop.md, "Neighbour finding"):
 // particle i's list holds an entry (pair_scan.hpp: id << 6 | image code) for every particle whose
 // shell overlaps i's. Lists are symmetric (j in i's list with image s exactly when i is in j's
 // with -s). The order of a list never matters to the dynamics. Each particle's shell (its centre

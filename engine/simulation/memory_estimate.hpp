@@ -2,7 +2,7 @@
 // The peak resident memory of a new run (its packing, the run with its observers, and checkpoint
 // writing), estimated from the configuration before anything is drawn or allocated, so that a run
 // the machine cannot hold is refused at once: particles.n = 10^8 ended after 48 s at 4.7 GB in
-// std::bad_alloc. Measured peak RSS (docs/reliability.md, section 5): a base of the libraries and
+// std::bad_alloc. Measured peak RSS (docs/reliability.md, "Numerical range"): a base of the libraries and
 // the run file's buffers, bytes per particle, and bytes per cell of the grids of d_max over the
 // cell's bounding box (the packer's, the engine's cells or window cells, the near-contact count's).
 #include <cstdint>

@@ -104,7 +104,7 @@ bool engine_uses_shells(const Scene& scene) {
 namespace {
 
 // A state from elsewhere (init.from, a checkpoint with a valid checksum) may hold speeds no
-// configuration allows: the engine's squares of them would overflow (docs/reliability.md §5).
+// configuration allows: the engine's squares of them would overflow (docs/reliability.md, "Numerical range").
 void check_speeds(const std::vector<Particle>& particles) {
   for (std::size_t i = 0; i < particles.size(); ++i) {
     const Particle& p = particles[i];
