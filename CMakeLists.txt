@@ -130,7 +130,7 @@ if(SHEARCELL_BUILD_BENCH)
   endif()
 endif()
 
-# --- the event loop's rate on a saved state (docs/performance.md §9.1)
+# --- the event loop's rate on a saved state (docs/performance.md, "How to measure")
 add_executable(loop_rate bench/loop_rate.cpp)
 target_link_libraries(loop_rate PRIVATE shearcell_app)
 

@@ -4,7 +4,7 @@
 # printed ratio B/A is the geometric mean of the two placements' rate ratios. On a shared VM the
 # rate drifts by 10-30 % within minutes and one core can be slower than the other; a ratio
 # measured concurrently and with swapped placement is steady to a few per cent where
-# back-to-back runs are not (docs/performance.md §9). The two runs share the last-level cache, so
+# back-to-back runs are not (docs/performance.md, "How to measure"). The two runs share the last-level cache, so
 # a state whose working set is about the cache's size (N ~ 3e4 here) is measured under pressure
 # and its ratio is noisier.
 #

@@ -244,7 +244,7 @@ BENCHMARK(BM_CalendarQueue)->Arg(2000)->Arg(30000)->Arg(1000000);
 // One dependent load after another through a random cycle over `range(0)` KiB of 64-byte lines:
 // the latency of the level of the memory hierarchy that holds that much (L2, L3, main memory).
 // The N = 10^6 run is bound by this: its data (380 MB) are in main memory, and each collision
-// waits for several such loads in sequence (docs/performance.md §9).
+// waits for several such loads in sequence (docs/journal/performance-rounds.md §9.3).
 void BM_MemoryLatency(benchmark::State& state) {
   const std::size_t lines = static_cast<std::size_t>(state.range(0)) * 1024 / 64;
   struct alignas(64) Line {
@@ -268,7 +268,7 @@ BENCHMARK(BM_MemoryLatency)->Arg(256)->Arg(4096)->Arg(32768)->Arg(262144)->Unit(
 // Loads in a fixed random order over 256 MiB, each one's address depending on the value the one
 // before returned (as an event's on its predecessor's), the line range(0) steps ahead requested
 // by a prefetch (0: none); range(1) = 1 visits the 64 lines of one 4-KiB page (in random order)
-// before moving to another random page. On the VM of docs/performance.md §10 a prefetch saves
+// before moving to another random page. On the VM of docs/journal/performance-rounds.md §10.2 a prefetch saves
 // the wait only while fewer than ~1000 other pages were touched in between: with random pages a
 // load costs 12 ns 16-256 loads after its prefetch, 23 ns 1024 after, 54 ns 2048 after; with
 // page-grouped lines 7-9 ns up to 2048; without a prefetch, 4-KiB locality alone takes it from

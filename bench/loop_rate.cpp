@@ -5,7 +5,7 @@
 // the chunks. No observers, no checkpoint writes: the loop alone. A resumed periodic run builds
 // its neighbour shells afresh, so it has few shell exits until its particles have had a few
 // events each and runs faster meanwhile; the second half is the steady rate when the chunks
-// hold enough events per particle (docs/performance.md §9.1, §11.1: at N = 10^6 chunks of 3e5
+// hold enough events per particle (docs/journal/performance-rounds.md §9.1, §11.1: at N = 10^6 chunks of 3e5
 // events were all in that transient). The default chunk is therefore 3e5 events or 1.5 per
 // particle, whichever is more; each chunk's line gives its events per particle. Run two builds
 // side by side on the two cores (taskset), then swapped, to compare them on a shared machine.

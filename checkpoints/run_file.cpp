@@ -95,7 +95,7 @@ struct WallField {
 
 // The contact point, impulse and diameter columns are stored without deflate: their bits are
 // nearly random, deflate saved ~10 % of them at ~1 us per logged collision, a sixth of the
-// engine's time per collision (docs/performance.md §8.3); the other columns compress several-fold.
+// engine's time per collision (docs/journal/performance-rounds.md §8.3); the other columns compress several-fold.
 const WallField wall_fields[] = {
     {"t", "s", &WallColumns::t, true},           {"wall", "enum", &WallColumns::wall, true},
     {"glued", "1", &WallColumns::glued, true},   {"pid", "id", &WallColumns::pid, true},

@@ -175,7 +175,7 @@ TEST(NeighbourShells, LargeCouetteCellSameTrajectory) {
 }
 
 // Shells by default except where a root search needs a cell's flight window (an oscillating bottom,
-// glued particles: slower there, docs/performance.md §14), where they are used only when asked;
+// glued particles: slower there, docs/journal/performance-rounds.md §14.1), where they are used only when asked;
 // the cell lists whenever asked.
 TEST(NeighbourShells, TheSchemeByScene) {
   NeighboursScope scope;

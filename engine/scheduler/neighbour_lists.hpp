@@ -5,7 +5,7 @@
 // with -s). The order of a list never matters to the dynamics. Each particle's shell (its centre
 // folded into the box, radius, grid cell and image) and list are one 128-byte record: what a
 // prediction or a shell rebuild reads of a particle's shell is on one page, which in a large box
-// is one page walk instead of four (docs/performance.md §12).
+// is one page walk instead of four (docs/journal/performance-rounds.md §12).
 #include <algorithm>
 #include <array>
 #include <cstdint>

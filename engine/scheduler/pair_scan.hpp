@@ -1,6 +1,6 @@
 #pragma once
 // The earliest pair contact among the candidates of one prediction: the inner loop of the event
-// engine (docs/performance.md §8). One particle `a` against a list of candidate partners (ids
+// engine (docs/event-loop.md, "Pair kernels"). One particle `a` against a list of candidate partners (ids
 // into the particle array, and in the periodic box the image shift to subtract from each
 // candidate's separation; PairCandidates). The result is the earliest contact under the engine's total order:
 // the smallest time, and among equal times the smallest partner id (for a fixed owner the order

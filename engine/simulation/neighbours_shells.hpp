@@ -15,7 +15,7 @@
 // (event_loop.hpp).
 //
 // A box whose particle array exceeds what the caches hold (large_box) prefetches what each event
-// reads and looks ahead through the queue (docs/performance.md §10-§12).
+// reads and looks ahead through the queue (docs/journal/performance-rounds.md §10-§12).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -39,10 +39,10 @@ namespace shearcell {
 
 // The neighbour shells' radius where the grid has room for it, and so always in the Couette cell
 // (its grid has no images): a quarter of the largest diameter (neighbour distance 1.5 d_max,
-// Smallenburg 2022's alpha = 0.5; docs/performance.md §8 measures 0.1 to 0.35, §14 0.2 to 0.35
+// Smallenburg 2022's alpha = 0.5; docs/journal/performance-rounds.md §8.2 measures 0.2 to 0.35, §14.1 0.2 to 0.35
 // in the Couette cell) in a box whose particles fit the caches, 0.3 d_max in a large one
 // (`large`), where a shell rebuild's many pages cost more than the longer lists' candidates
-// (docs/performance.md §11: N = 10^6 and 32000 1.06-1.2x, N = 2048 0.99 with 0.3).
+// (docs/journal/performance-rounds.md §11.2: N = 10^6 and 32000 1.06-1.2x, N = 2048 0.99 with 0.3).
 inline double couette_shell_width(const Scene& scene, bool large = false) { return (large ? 0.3 : 0.25) * scene.d_max; }
 // In the periodic box: that, smaller where the box is too small for three grid cells of
 // d_max + 2 w per side; 0 when it would be below 1e-3 d_max (the cell lists serve such a box;
@@ -383,7 +383,7 @@ class NeighbourShells {
     loop.predict(i);
   }
 
-  // ---- look-ahead (a large box; docs/performance.md §10-§12) -------------------------------
+  // ---- look-ahead (a large box; docs/journal/performance-rounds.md §10-§12) ----------------
   //
   // The queue keeps about kLead events in its heap; when an event enters it, its particle, shell
   // record and queue place are requested; kStage events later (they have arrived,

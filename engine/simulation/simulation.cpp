@@ -96,7 +96,7 @@ bool engine_uses_shells(const Scene& scene) {
   if (scene.geometry == Geometry::periodic) return neighbour_shell_width(scene) > 0.0;
   // Where a root search needs the flight window in a cell (an oscillating bottom, glued
   // particles) the shells keep that cell's crossings as events and rebuild on top of them; they
-  // ran at 0.83-0.99 x the cell lists there (docs/performance.md §14), so only when asked.
+  // ran at 0.83-0.99 x the cell lists there (docs/journal/performance-rounds.md §14.1), so only when asked.
   const bool window = scene.bottom_mode == BottomMode::oscillating || scene.glued > 0;
   return !window || asked == NeighbourScheme::shells;
 }

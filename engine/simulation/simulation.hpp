@@ -20,9 +20,10 @@
 
 namespace shearcell {
 
-// The engine's neighbour finding: neighbour shells (docs/performance.md §8, §14) in a periodic
-// box with room for them and in a Couette cell with a fixed or stress-controlled bottom and no
-// glued particles; the cell lists otherwise. Both give the same trajectory bit for bit
+// The engine's neighbour finding (docs/event-loop.md, "Neighbour finding"; measured:
+// docs/journal/performance-rounds.md §8.2, §14): neighbour shells in a periodic box with room
+// for them and in a Couette cell with a fixed or stress-controlled bottom and no glued
+// particles; the cell lists otherwise. Both give the same trajectory bit for bit
 // (tests/test_neighbour_shells.cpp); only the counts of non-collision events differ (the
 // periodic shells' wraps are their only cell crossings; the Couette cell's shells have none
 // unless a root search needs the flight window in a cell, an oscillating bottom or glued
