@@ -289,7 +289,7 @@ class Registry:
     def scene(self, ini: str, duration: float, start: "Scene | None" = None, **sets) -> Scene:
         """Register (or reuse) the scene INI + overrides; keys are given as top__omega=10. With
         `start`, the run starts from that scene's final state (init.from; a change of cell.nu
-        compresses it, docs/config.md). An override that leaves the configuration as the INI
+        compresses it, docs/init-from.md). An override that leaves the configuration as the INI
         alone gives it (the engine's resolution, Configs) is dropped: the scene is the INI's."""
         path = os.path.join(HERE, ini)
         base = self.configs.resolve(path)["config"]

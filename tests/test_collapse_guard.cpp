@@ -74,7 +74,7 @@ TEST(CollapseGuard, AnExplodingEventRateStopsTheRunWithOneLineNamingTheRemedy) {
   EXPECT_EQ(r.status, 3) << r.output;
   // The nearly jammed start's warning, then the guard's line; on a machine slow enough for the
   // crawl check's 2 s window before the collapse, the crawl warning (after the start line) too,
-  // and a status line after 30 s (docs/config.md, "Status, run.log and watch").
+  // and a status line after 30 s (docs/run-status.md).
   std::string lines_but_crawl;
   std::istringstream in(r.output);
   for (std::string line; std::getline(in, line);)

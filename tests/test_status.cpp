@@ -1,4 +1,4 @@
-// What a run says while it runs (docs/config.md, "Status, run.log and watch"): the start line, a
+// What a run says while it runs (docs/run-status.md): the start line, a
 // status line every output.status_wall s on stderr and in DIR/run.log (appended by a resume), the
 // end summary, `shearcell watch` on a finished and on a live run, the crawl warning, and the
 // refusal of a run of one particle.

@@ -1,6 +1,5 @@
 #pragma once
-// A new run's initial state taken from another run (docs/model.md; docs/config.md, "Starting from
-// another run"): config.init.from names a run directory (its newest usable checkpoint), a
+// A new run's initial state taken from another run (docs/model.md; docs/init-from.md): config.init.from names a run directory (its newest usable checkpoint), a
 // checkpoint file or a run file (its snapshot config.init.snapshot). The free particles keep their
 // diameters, velocities and spins and their positions at the source's time; in a Couette cell
 // whose height differs from the source's (another cell.nu or cell.height, as the paper goes from

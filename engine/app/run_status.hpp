@@ -1,5 +1,5 @@
 #pragma once
-// What a run says about itself while it runs (docs/config.md, "Status, run.log and watch"): a start
+// What a run says about itself while it runs (docs/run-status.md, "Status, run.log and watch"): a start
 // line, a status line every output.status_wall wall-clock seconds, the crawl warning and an end
 // summary, on stderr and appended to DIR/run.log. It reads the engine's totals, the particles'
 // stored states and the wall log's impulse sums only: observing never changes the trajectory.
@@ -38,7 +38,7 @@ class RunStatus {
   // The end summary (run.log; stderr when a status line was shown there).
   void finish();
 
-  // The crawl criterion (docs/config.md): collisions per particle per simulated second the scene
+  // The crawl criterion (docs/run-status.md, "The crawl warning"): collisions per particle per simulated second the scene
   // predicts (the Enskog rate 24 nu g0(nu) V / (sqrt(pi) <d>) of hard spheres at volume fraction
   // nu whose speed is the scene's fastest speed V), and the factor above it that is a crawl.
   static double predicted_collision_rate(double nu, double speed);

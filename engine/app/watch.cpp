@@ -1,5 +1,5 @@
-// `shearcell watch DIR`: a run's progress, from outside it (docs/config.md, "Status, run.log and
-// watch"). Every refresh reads the run file as `info` does (a reader of a live file opens it under
+// `shearcell watch DIR`: a run's progress, from outside it (docs/run-status.md, "shearcell watch").
+// Every refresh reads the run file as `info` does (a reader of a live file opens it under
 // the writer's commit lock and sees its last committed flush, i.e. its newest checkpoint), the
 // last line of DIR/run.log and whether a process holds DIR/run.lock; it writes nothing.
 #include <unistd.h>
