@@ -802,7 +802,7 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
   double nu = 0.0;
   for (double v : p.steady.y.nu) nu += v;
   c.summary.add("mean_y_nu", p.steady.y.nu.empty() ? std::nan("") : nu / static_cast<double>(p.steady.y.nu.size()));
-  // The bins (docs/config.md): edges and the steady profile, bin by bin (null where undefined).
+  // The bins (docs/analysis.md, "profiles RUN"): edges and the steady profile, bin by bin (null where undefined).
   c.summary.add("y_edges", std::span<const double>(p.y_edges)).add("r_edges", std::span<const double>(p.r_edges));
   JsonObject steady;
   for (const auto& [prefix, bins] : {std::pair{"y_", &p.steady.y}, std::pair{"r_", &p.steady.r}})

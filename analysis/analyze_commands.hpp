@@ -1,5 +1,5 @@
 #pragma once
-// shearcell-analyze: the subcommands of docs/config.md on top of the numeric core. The executable's
+// shearcell-analyze: the subcommands of docs/analysis.md on top of the numeric core. The executable's
 // main() only calls analyze_main; everything else lives here so it is built and tested with
 // the library. Exit status: 0 success; 2 bad input (command line, missing/foreign/truncated run
 // file, wrong format version, empty range, impossible sensors, dt <= 0); 4 the result could not

@@ -1,9 +1,9 @@
 #pragma once
-// The angle convention of every sector (docs/config.md): theta = atan2(z, x) in [0, 2 pi), and sector k
-// of M covers the half-open interval [2 pi k / M, 2 pi (k+1) / M). The edges are the doubles
-// 2 pi k / M, and the index is corrected against them, so a point whose theta equals an edge
-// belongs to the sector that starts there, and every point belongs to exactly one sector. The
-// last sector ends at 2 pi itself (the double 2 pi M / M may round below 2 pi).
+// The angle convention of every sector (docs/analysis.md, "Conventions"): theta = atan2(z, x) in
+// [0, 2 pi), and sector k of M covers the half-open interval [2 pi k / M, 2 pi (k+1) / M). The
+// edges are the doubles 2 pi k / M, and the index is corrected against them, so a point whose
+// theta equals an edge belongs to the sector that starts there, and every point belongs to exactly
+// one sector. The last sector ends at 2 pi itself (the double 2 pi M / M may round below 2 pi).
 #include <cmath>
 #include <limits>
 #include <vector>

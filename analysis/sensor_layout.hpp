@@ -1,5 +1,5 @@
 #pragma once
-// Stress sensors on one wall (docs/analysis.md, docs/config.md), written `square:D_S`, `sector:M`, `ring:K`, `wall`.
+// Stress sensors on one wall (docs/analysis.md, "Sensors"), written `square:D_S`, `sector:M`, `ring:K`, `wall`.
 //
 // Horizontal walls (top, bottom) use the contact point's (x, z) only, so sensors on a moving
 // bottom wall move with it:

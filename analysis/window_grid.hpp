@@ -1,7 +1,8 @@
 #pragma once
-// Averaging windows (docs/config.md): window w covers [t_from + w dt, t_from + (w+1) dt), windows start
-// at t_from, and only whole windows inside [t_from, t_to) count. The window starts are the doubles
-// t_from + w * dt; the index is corrected against them so each time falls in exactly one window.
+// Averaging windows (docs/analysis.md, "Conventions"): window w covers [t_from + w dt,
+// t_from + (w+1) dt), windows start at t_from, and only whole windows inside [t_from, t_to) count.
+// The window starts are the doubles t_from + w * dt; the index is corrected against them so each
+// time falls in exactly one window.
 #include <cstdint>
 
 namespace shearcell::analysis {

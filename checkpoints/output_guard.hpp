@@ -1,6 +1,6 @@
 #pragma once
 // What an output file may replace, and how it is written so that it never replaces anything
-// else (docs/analysis.md, "Outputs").
+// else (docs/analysis-results.md, "Outputs").
 //
 // check_output() runs before any work and refuses (InputError, one line naming the path):
 //  * an output that is one of the inputs (the same file by device and inode, so hard links,

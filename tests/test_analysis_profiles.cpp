@@ -287,8 +287,8 @@ std::vector<double> json_array(const std::string& json, const std::string& key) 
   return v;
 }
 
-// docs/config.md: the profiles' summary gives the bins: their edges and the steady profile bin by bin,
-// the numbers of the result file.
+// docs/analysis.md, "profiles RUN": the profiles' summary gives the bins: their edges and the steady
+// profile bin by bin, the numbers of the result file.
 TEST_F(AnalysisProfiles, TheSummaryGivesTheBins) {
   const std::string run = run_file("fixed"), out = (dir_ / "summary.h5").string();
   const auto r = shearcell::testing::run_command(std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze profiles " + run +

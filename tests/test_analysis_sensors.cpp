@@ -1,4 +1,4 @@
-// Sensor layouts (docs/analysis.md, docs/config.md): counts, areas, the point -> sensor map against the plain
+// Sensor layouts (docs/analysis.md, "Sensors"): counts, areas, the point -> sensor map against the plain
 // bounds test, and points placed exactly on borders.
 #include <gtest/gtest.h>
 

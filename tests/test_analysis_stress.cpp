@@ -1,4 +1,4 @@
-// Stress binning (docs/analysis.md, docs/config.md): the streaming binner against the naive reference, the window
+// Stress binning (docs/analysis.md, "Conventions"): the streaming binner against the naive reference, the window
 // convention, the direction of e_t, eq. (avs) and the statistics of the binned values.
 #include <gtest/gtest.h>
 

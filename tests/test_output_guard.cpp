@@ -1,4 +1,4 @@
-// No `shearcell-analyze --out` destroys an input or a run (issue 26, docs/analysis.md "Outputs").
+// No `shearcell-analyze --out` destroys an input or a run (issue 26, docs/analysis-results.md, "Outputs").
 // Every refused call ends with exit status 2 and one line on stderr naming the path, before any
 // work; the run directory's files are byte-identical afterwards and no temporary is left. Writers
 // replace nothing they did not create: a foreign FILE.tmp survives every call, and an output

@@ -1,4 +1,4 @@
-// shearcell-analyze: offline analysis of shearcell run files (docs/config.md, docs/analysis.md).
+// shearcell-analyze: offline analysis of shearcell run files (docs/analysis.md).
 #include <iostream>
 #include <string>
 #include <vector>

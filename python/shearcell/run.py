@@ -254,7 +254,7 @@ class Result(dict):
         return self.attrs[""].get("failed")
 
 
-# The analyzer's result format (docs/analysis.md, Subcommands).
+# The analyzer's result format (docs/analysis-results.md, "The result file").
 RESULT_FORMAT = "shearcell-analysis"
 RESULT_FORMAT_VERSION = 1
 
