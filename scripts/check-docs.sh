@@ -7,6 +7,7 @@
 #   number left out, or a bold label `**Section.**` opening a line, that begins so) and
 #   `docs/PAGE.md §N` or `section N` (a heading numbered N); `docs/PAGE.md, Section)` unquoted
 #   where the name is capitalised and ends the parenthesis, clause or string;
+# - a page of docs/ that the index, docs/README.md, does not link;
 # - a reference page over 200 lines (docs/journal/ and the generated docs/bad-input.md excepted).
 #
 # usage: scripts/check-docs.sh [ROOT]   (ROOT: the source tree, default the repository)
@@ -99,7 +100,8 @@ cite = re.compile(r"docs/((?:journal/)?[A-Za-z0-9_-]+\.md)"
                   r"|, ([A-Z][A-Za-z0-9' -]*?)(?=[)\";]|$))?")
 trees = ["core", "physics", "checkpoints", "engine", "analysis", "cli", "recipes", "scripts",
          "bench", "tests", "python", "fuzz", "docs"]
-sources = [os.path.join(root, "README.md"), os.path.join(root, "CMakeLists.txt")]
+sources = [p for p in (os.path.join(root, "README.md"), os.path.join(root, "CMakeLists.txt"))
+           if os.path.exists(p)]
 for t in trees:
     for d, dirs, files in os.walk(os.path.join(root, t)):
         dirs[:] = [x for x in dirs if x not in ("data", "__pycache__")]
@@ -127,7 +129,15 @@ for src in sources:
             if number and not any(re.match(re.escape(number) + r"[. ]", h) for h in hs):
                 faults.append(f"{rel(src)}:{n}: cites {m.group(0)}: no such section")
 
-# 3. Length of the reference pages.
+# 3. The index lists every page.
+index = os.path.join(docs, "README.md")
+listed = {os.path.normpath(os.path.join(docs, t.partition("#")[0]))
+          for t in link.findall(open(index, encoding="utf-8").read())}
+for page in pages:
+    if page != index and os.path.dirname(page).startswith(docs) and page not in listed:
+        faults.append(f"docs/README.md: does not list {rel(page)}")
+
+# 4. Length of the reference pages.
 for page in pages:
     r = rel(page)
     if r.startswith("docs/journal/") or r == "docs/bad-input.md" or r == "README.md":
