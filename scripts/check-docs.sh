@@ -68,7 +68,7 @@ def anchors_of(path):
     return out
 
 docs = os.path.join(root, "docs")
-pages = [os.path.join(root, "README.md")]
+pages = [p for p in [os.path.join(root, "README.md")] if os.path.exists(p)]
 for d, _, files in os.walk(docs):
     pages += [os.path.join(d, f) for f in sorted(files) if f.endswith(".md")]
 
@@ -132,7 +132,7 @@ for src in sources:
 # 3. The index lists every page.
 index = os.path.join(docs, "README.md")
 listed = {os.path.normpath(os.path.join(docs, t.partition("#")[0]))
-          for t in link.findall(open(index, encoding="utf-8").read())}
+          for t in link.findall(open(index, encoding="utf-8").read())} if os.path.exists(index) else set()
 for page in pages:
     if page != index and os.path.dirname(page).startswith(docs) and page not in listed:
         faults.append(f"docs/README.md: does not list {rel(page)}")
