@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The documentation's own rules (docs/README.md), checked on the text. Prints one line per fault
+# The documentation's rules (docs/README.md, "Journal"), checked on the text. Prints one line per fault
 # and exits 1 if there is any:
 # - a relative markdown link in README.md or docs/ whose file (or #anchor) does not exist;
 # - a citation `docs/PAGE.md` in the docs, the code, the scripts or the tests naming no page, or a
