@@ -1,11 +1,11 @@
 #pragma once
-// Neighbour shells and lists of the engine (docs/architecture.md, "neighbour shells"):
+// Neighbour shells and lists of the engine (docs/event-loop.md, "Neighbour finding"):
 // particle i's list holds an entry (pair_scan.hpp: id << 6 | image code) for every particle whose
 // shell overlaps i's. Lists are symmetric (j in i's list with image s exactly when i is in j's
 // with -s). The order of a list never matters to the dynamics. Each particle's shell (its centre
 // folded into the box, radius, grid cell and image) and list are one 128-byte record: what a
 // prediction or a shell rebuild reads of a particle's shell is on one page, which in a large box
-// is one page walk instead of four (docs/performance.md §12).
+// is one page walk instead of four (docs/journal/performance-rounds.md §12).
 #include <algorithm>
 #include <array>
 #include <cstdint>

@@ -100,7 +100,7 @@ bool engine_uses_shells(const Scene& scene) {
   if (scene.geometry == Geometry::periodic) return neighbour_shell_width(scene) > 0.0;
   // Where a root search needs the flight window in a cell (an oscillating bottom, glued
   // particles) the shells keep that cell's crossings as events and rebuild on top of them; they
-  // ran at 0.83-0.99 x the cell lists there (docs/performance.md §14), so only when asked.
+  // ran at 0.83-0.99 x the cell lists there (docs/journal/performance-rounds.md §14.1), so only when asked.
   const bool window = scene.bottom_mode == BottomMode::oscillating || scene.glued > 0;
   return !window || asked == NeighbourScheme::shells;
 }
@@ -108,7 +108,7 @@ bool engine_uses_shells(const Scene& scene) {
 namespace {
 
 // A state from elsewhere (init.from, a checkpoint with a valid checksum) may hold speeds no
-// configuration allows: the engine's squares of them would overflow (docs/reliability.md §5).
+// configuration allows: the engine's squares of them would overflow (docs/reliability.md, "Numerical range").
 void check_speeds(const std::vector<Particle>& particles) {
   for (std::size_t i = 0; i < particles.size(); ++i) {
     const Particle& p = particles[i];
