@@ -3,11 +3,14 @@
 #   1. installs slurm-wlm and munge if missing; starts munged (unless running), slurmctld and
 #      slurmd with a minimal slurm.conf (one node with 2 CPUs, no accounting, no cgroups);
 #   2. makes the smoke figure gb through recipes/profiles/slurm and checks PNG, PDF and data;
-#   3. pre-emption: submits one longer simulation, sends it `scancel --signal=TERM --full` once
+#   3. runs docs/tutorial.md (scripts/tutorial.py), whose Slurm block runs only where Slurm
+#      answers: here, so its transcript is checked too (SLURM_SMOKE_TUTORIAL=--transcript
+#      rewrites the page's transcripts instead, the Slurm block's included);
+#   4. pre-emption: submits one longer simulation, sends it `scancel --signal=TERM --full` once
 #      it has run a while, checks that it checkpointed and stopped (exit 75, job failed), reruns
 #      the workflow and checks that the run was resumed (same run file, t_start 0, the resume
 #      logged, the wall log continued past the stop time) rather than started over;
-#   4. stops the daemons it started (also on failure).
+#   5. stops the daemons it started (also on failure).
 #   scripts/slurm-smoke.sh [BINDIR]   (default: builds build/ with scripts/build.sh)
 # Work and logs in $SLURM_SMOKE_DIR (default /tmp/shearcell-slurm-smoke). Run as root.
 set -euo pipefail
@@ -115,7 +118,14 @@ head -c 8 "$work/wf/results/smoke/figures/gb.png" | grep -q PNG || fail "gb.png 
 jobs=$(grep -c "Submitted job .* with external jobid" "$work/log/gb.log" || true)
 say "gb figure made by $jobs Slurm jobs: $work/wf/results/smoke/figures/gb.png"
 
-# 3. pre-emption: a simulation long enough to be stopped (the smoke gb (b) run, extended)
+# 3. the tutorial, its Slurm block on this cluster (elsewhere the block is skipped)
+say "docs/tutorial.md on this Slurm (scripts/tutorial.py ${SLURM_SMOKE_TUTORIAL:-})"
+/usr/bin/python3 "$root/scripts/tutorial.py" --bindir "$bindir" --work "$work/tutorial" ${SLURM_SMOKE_TUTORIAL:-} \
+  >"$work/log/tutorial.log" 2>&1 || fail "the tutorial failed: $work/log/tutorial.log"
+! grep -q "skipped" "$work/log/tutorial.log" || fail "the tutorial skipped a block: $work/log/tutorial.log"
+say "$(grep -E '^tutorial: (ok|rewrote)' "$work/log/tutorial.log")"
+
+# 4. pre-emption: a simulation long enough to be stopped (the smoke gb (b) run, extended)
 scene=results/smoke/runs/gb-b
 run=$work/wf/$scene
 long=${SLURM_SMOKE_DURATION:-10}
