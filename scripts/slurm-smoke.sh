@@ -122,7 +122,7 @@ say "gb figure made by $jobs Slurm jobs: $work/wf/results/smoke/figures/gb.png"
 say "docs/tutorial.md on this Slurm (scripts/tutorial.py ${SLURM_SMOKE_TUTORIAL:-})"
 /usr/bin/python3 "$root/scripts/tutorial.py" --bindir "$bindir" --work "$work/tutorial" ${SLURM_SMOKE_TUTORIAL:-} \
   >"$work/log/tutorial.log" 2>&1 || fail "the tutorial failed: $work/log/tutorial.log"
-! grep -q "skipped" "$work/log/tutorial.log" || fail "the tutorial skipped a block: $work/log/tutorial.log"
+! grep -q ": skipped (" "$work/log/tutorial.log" || fail "the tutorial skipped a block: $work/log/tutorial.log"
 say "$(grep -E '^tutorial: (ok|rewrote)' "$work/log/tutorial.log")"
 
 # 4. pre-emption: a simulation long enough to be stopped (the smoke gb (b) run, extended)
