@@ -8,7 +8,8 @@
 #   `docs/PAGE.md §N` or `section N` (a heading numbered N); `docs/PAGE.md, Section)` unquoted
 #   where the name is capitalised and ends the parenthesis, clause or string;
 # - a page of docs/ that the index, docs/README.md, does not link;
-# - a reference page over 200 lines (docs/journal/ and the generated docs/bad-input.md excepted).
+# - a reference page over 200 lines (docs/journal/, the generated docs/bad-input.md and the tutorial,
+#   whose length is its transcripts, excepted).
 #
 # usage: scripts/check-docs.sh [ROOT]   (ROOT: the source tree, default the repository)
 set -euo pipefail
@@ -140,7 +141,7 @@ for page in pages:
 # 4. Length of the reference pages.
 for page in pages:
     r = rel(page)
-    if r.startswith("docs/journal/") or r == "docs/bad-input.md" or r == "README.md":
+    if r.startswith("docs/journal/") or r in ("docs/bad-input.md", "docs/tutorial.md", "README.md"):
         continue
     lines = sum(1 for _ in open(page, encoding="utf-8"))
     if lines > MAX_LINES:
