@@ -1,5 +1,5 @@
 #pragma once
-// Units of what an HDF5 file of the project holds (docs/run-file.md, "Units"). Every dataset
+// Units of what an HDF5 file of the project holds (docs/run-file.md, "Storage details"). Every dataset
 // carries a string attribute `units`; the attributes of a group or dataset have theirs in one
 // string attribute `attribute_units`: a JSON object from each attribute's name to its units
 // (HDF5 attributes cannot have attributes). Spelling: `s`, `<d>`, `<d>/s`, `rad`, `rad/s`,

@@ -132,5 +132,23 @@ TEST(Layers, IncludesFollowTheLayers) {
       << bad.output;
 }
 
+// The docs (docs/README.md): every link and every citation of a page or section resolves, every
+// page is in the index, a reference page has at most 200 lines. The check also catches a
+// citation of a section that does not exist, in a scratch tree.
+TEST(Docs, LinksCitationsIndexAndLengthsHold) {
+  const std::string script = testing::source_dir() + "/scripts/check-docs.sh";
+  const auto ok = testing::run_command(script + " " + testing::source_dir());
+  EXPECT_EQ(ok.status, 0) << ok.output;
+  const fs::path root = testing::scratch_path("physics_rules", "docs");
+  fs::create_directories(root / "docs");
+  fs::create_directories(root / "core");
+  std::ofstream(root / "docs" / "README.md") << "# Docs\n\n[page](page.md)\n";
+  std::ofstream(root / "docs" / "page.md") << "# Page\n\n## Present\n\nText.\n";
+  std::ofstream(root / "core" / "bad.hpp") << "// see docs/page.md, \"Absent\"\n";
+  const auto bad = testing::run_command(script + " " + root.string());
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  EXPECT_NE(bad.output.find("core/bad.hpp:1: cites docs/page.md, \"Absent\""), std::string::npos) << bad.output;
+}
+
 }  // namespace
 }  // namespace shearcell

@@ -820,14 +820,14 @@ void check_speeds(const Config& c, const Checker& chk) {
       fail_key(c, key,
                "gives " + article(s.what) + s.what + " = " + format_derived(s.value) +
                    " <d>/s, more than the 1e100 <d>/s the engine's arithmetic holds (it squares speeds; "
-                   "docs/reliability.md, section 5)",
+                   "docs/reliability.md, Numerical range)",
                chk);
     if (!(s.acceleration <= nr::max_acceleration))
       fail_key(c, key,
                "gives " + article(s.what) + s.what + " = " + format_derived(s.value) + " <d>/s with an acceleration of " +
                    format_derived(s.acceleration) +
                    " <d>/s^2, more than the 1e200 <d>/s^2 the root searches' bounds hold (docs/reliability.md, "
-                   "section 5)",
+                   "Numerical range)",
                chk);
   }
   const double end = c.run.start_time + c.run.duration;
@@ -838,7 +838,7 @@ void check_speeds(const Config& c, const Checker& chk) {
       speeds.begin(), speeds.end(), [](const Config::Speed& a, const Config::Speed& b) { return a.value < b.value; });
   const double u = nr::ulp(end);
   const std::string place = "ulp(t) V = " + format_derived(static_cast<long double>(u) * v) +
-                            " <d>, more than the 1e-9 <d> the engine keeps contacts to (docs/reliability.md, section 5)";
+                            " <d>, more than the 1e-9 <d> the engine keeps contacts to (docs/reliability.md, Numerical range)";
   const bool time_given = chk.is_set("run.start_time") || chk.is_set("run.duration");
   if (!time_given && (chk.is_set(fastest.key) || (!fastest.other_key.empty() && chk.is_set(fastest.other_key))))
     fail_key(c, speed_key(fastest, chk),

@@ -121,7 +121,7 @@ void check_scene(const Config& c, const Scene& s) {
   const auto far = [](double extent) {
     return "where positions resolve only to ulp(x) = " + number(nr::ulp(extent)) +
            " <d>, more than the 1e-9 <d> contacts are kept to: coordinates must stay below 2^23 = 8388608 <d> "
-           "(docs/reliability.md, section 5)";
+           "(docs/reliability.md, Numerical range)";
   };
   if (s.geometry == Geometry::periodic) {
     for (int a = 0; a < 3; ++a)

@@ -53,7 +53,7 @@ void check_memory(const Config& c) {
                    count(static_cast<double>(c.particles.n)) + " particles at " +
                    count(memory_estimate::per_particle) + " B and " + count(m.cells) + " grid cells at " +
                    count(memory_estimate::per_cell) + " B, measured peak RSS with packing and checkpoints; "
-                   "docs/reliability.md, section 5), more than this machine's memory (" + limit.what + ")");
+                   "docs/reliability.md, Numerical range), more than this machine's memory (" + limit.what + ")");
 }
 
 }  // namespace shearcell

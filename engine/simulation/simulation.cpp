@@ -119,7 +119,7 @@ void check_speeds(const std::vector<Particle>& particles) {
       msg.precision(3);
       msg << "state: particle " << i << " moves at " << speed
           << " <d>/s (its velocity, or its spin times its radius), more than the 1e+100 <d>/s the engine's "
-             "arithmetic holds (docs/reliability.md, section 5)";
+             "arithmetic holds (docs/reliability.md, Numerical range)";
       throw StateError(msg.str());
     }
   }

@@ -1,4 +1,4 @@
-"""Self-describing files (docs/run-file.md, "Units"; docs/analysis.md, "Result files"), run by
+"""Self-describing files (docs/run-file.md, "Storage details"; docs/analysis-results.md, "The result file"), run by
 tests/test_units.cpp under /usr/bin/python3 on the files it made:
 
   check_units.py WORK
