@@ -64,11 +64,12 @@ struct Frames {
   std::vector<double> times, diameters;
 };
 
-// %.10g; 17 digits for times (a frame's t is the run file's exactly).
+// The particles' columns: %.10g. Times and boxes are shortest_text's (a frame's t is the run file's
+// exactly).
 struct Num {
   char buf[40];
-  const char* operator()(double x, int digits = 10) {
-    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+  const char* operator()(double x) {
+    std::snprintf(buf, sizeof buf, "%.10g", x);
     return buf;
   }
 };
@@ -103,15 +104,17 @@ void write_extxyz(const Frames& fr, const Box& box, std::ostream& os) {
   const std::size_t n = fr.diameters.size();
   std::string lattice;
   for (int a = 0; a < 3; ++a)
-    for (int c = 0; c < 3; ++c) lattice += std::string(lattice.empty() ? "" : " ") + num(a == c ? box.hi[a] - box.lo[a] : 0.0, 17);
+    for (int c = 0; c < 3; ++c)
+      lattice += std::string(lattice.empty() ? "" : " ") + shortest_text(a == c ? box.hi[a] - box.lo[a] : 0.0);
   std::string origin;
-  for (int a = 0; a < 3; ++a) origin += std::string(a ? " " : "") + num(box.lo[a], 17);
+  for (int a = 0; a < 3; ++a) origin += std::string(a ? " " : "") + shortest_text(box.lo[a]);
   const char* pbc = box.periodic ? "T T T" : "F F F";
   for (std::size_t k = 0; k < fr.times.size(); ++k) {
     const Snapshot s = fr.frame(k);
     os << n << "\n"
-       << "Lattice=\"" << lattice << "\" Origin=\"" << origin << "\" Time=" << num(fr.times[k], 17) << " Frame=" << k
-       << " Properties=species:S:1:pos:R:3:id:I:1:radius:R:1:diameter:R:1:velo:R:3:omega:R:3 pbc=\"" << pbc << "\"\n";
+       << "Lattice=\"" << lattice << "\" Origin=\"" << origin << "\" Time=" << shortest_text(fr.times[k])
+       << " Frame=" << k << " Properties=species:S:1:pos:R:3:id:I:1:radius:R:1:diameter:R:1:velo:R:3:omega:R:3 pbc=\""
+       << pbc << "\"\n";
     for (std::size_t i = 0; i < n; ++i) {
       os << "X";
       for (int c = 0; c < 3; ++c) os << ' ' << num(s.r[3 * i + c]);
@@ -129,11 +132,11 @@ void write_lammps_dump(const Frames& fr, const Box& box, std::ostream& os) {
   const char* bounds = box.periodic ? "pp pp pp" : "ff ff ff";
   for (std::size_t k = 0; k < fr.times.size(); ++k) {
     const Snapshot s = fr.frame(k);
-    os << "ITEM: TIME\n" << num(fr.times[k], 17) << "\nITEM: TIMESTEP\n" << k << "\nITEM: NUMBER OF ATOMS\n" << n
+    os << "ITEM: TIME\n" << shortest_text(fr.times[k]) << "\nITEM: TIMESTEP\n" << k << "\nITEM: NUMBER OF ATOMS\n" << n
        << "\nITEM: BOX BOUNDS " << bounds << "\n";
     for (int a = 0; a < 3; ++a) {
-      os << num(box.lo[a], 17) << ' ';
-      os << num(box.hi[a], 17) << '\n';
+      os << shortest_text(box.lo[a]) << ' ';
+      os << shortest_text(box.hi[a]) << '\n';
     }
     os << "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius diameter\n";
     for (std::size_t i = 0; i < n; ++i) {
@@ -169,7 +172,6 @@ void write_xdmf(const Frames& fr, const std::string& run_file, const fs::path& o
     if (i) ids += ' ';
     ids += std::to_string(i);
   }
-  os.precision(17);
   os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
      << "  <Grid Name=\"snapshots\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   const auto rows = [&](std::size_t k, const char* ds) {
@@ -178,7 +180,7 @@ void write_xdmf(const Frames& fr, const std::string& run_file, const fs::path& o
   };
   for (std::size_t k = 0; k < fr.times.size(); ++k) {
     os << "   <Grid Name=\"t" << k << "\" GridType=\"Uniform\">\n"
-       << "    <Time Value=\"" << fr.times[k] << "\"/>\n"
+       << "    <Time Value=\"" << shortest_text(fr.times[k]) << "\"/>\n"
        << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\" NodesPerElement=\"1\">"
        << "<DataItem Dimensions=\"" << N << "\" NumberType=\"Int\" Format=\"XML\">" << ids << "</DataItem></Topology>\n"
        << "    <Geometry GeometryType=\"XYZ\">" << rows(k, "r") << "</Geometry>\n"
@@ -334,11 +336,10 @@ ParticleExportInfo export_particles(const std::string& run_file, ParticleFormat 
       }
       AtomicText index(out, replace);
       std::ostream& os = index.stream();
-      os.precision(17);
       os << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n <Collection>\n";
       for (std::size_t k = 0; k < files.size(); ++k)
-        os << "  <DataSet timestep=\"" << fr.times[k] << "\" part=\"0\" file=\"" << xml_escaped(files[k].filename().string())
-           << "\"/>\n";
+        os << "  <DataSet timestep=\"" << shortest_text(fr.times[k]) << "\" part=\"0\" file=\""
+           << xml_escaped(files[k].filename().string()) << "\"/>\n";
       os << " </Collection>\n</VTKFile>\n";
       index.commit();
       break;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -104,7 +103,6 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
   os << "\n";
   const std::uint64_t chunk = 65536;
   std::vector<std::vector<double>> buf(cols.size());
-  char num[40];
   for (std::uint64_t i0 = 0; i0 < rows; i0 += chunk) {
     const std::uint64_t i1 = std::min(rows, i0 + chunk);
     try {
@@ -116,8 +114,7 @@ ExportInfo export_csv(const std::string& file, const std::string& path, const st
       bool first_value = true;
       for (std::size_t k = 0; k < cols.size(); ++k)
         for (std::size_t j = 0; j < cols[k].width; ++j) {
-          std::snprintf(num, sizeof num, "%.17g", buf[k][i * cols[k].width + j]);
-          os << (first_value ? "" : ",") << num;
+          os << (first_value ? "" : ",") << shortest_text(buf[k][i * cols[k].width + j]);
           first_value = false;
         }
       os << "\n";

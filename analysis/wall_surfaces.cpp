@@ -54,17 +54,12 @@ WallMesh couette_wall_mesh(double r_inner, double r_outer, double y_bottom, doub
 namespace {
 
 void write_vtk(const WallMesh& m, double t, std::ostream& os) {
-  char num[40];
-  const auto f = [&](double x, int digits = 17) {
-    std::snprintf(num, sizeof num, "%.*g", digits, x);
-    return num;
-  };
-  os << "# vtk DataFile Version 3.0\nshearcell walls t = " << f(t) << " s\nASCII\nDATASET UNSTRUCTURED_GRID\n"
-     << "POINTS " << m.points.size() << " double\n";
+  os << "# vtk DataFile Version 3.0\nshearcell walls t = " << shortest_text(t)
+     << " s\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS " << m.points.size() << " double\n";
   for (const auto& p : m.points) {
-    os << f(p[0]) << ' ';
-    os << f(p[1]) << ' ';
-    os << f(p[2]) << '\n';
+    os << shortest_text(p[0]) << ' ';
+    os << shortest_text(p[1]) << ' ';
+    os << shortest_text(p[2]) << '\n';
   }
   os << "CELLS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << "\n";
   for (const auto& tr : m.triangles) os << "3 " << tr[0] << ' ' << tr[1] << ' ' << tr[2] << '\n';
@@ -143,12 +138,10 @@ WallExportInfo export_walls(const std::string& run_file, const std::string& out,
     info.files.push_back(files[k]);
   }
   commit_text(out, replace, [&](std::ostream& os) {
-    char num[40];
     os << "{\n  \"file-series-version\": \"1.0\",\n  \"files\": [\n";
     for (std::size_t k = 0; k < files.size(); ++k) {
-      std::snprintf(num, sizeof num, "%.17g", times[k]);
-      os << "    {\"name\": " << json_string(files[k].filename().string()) << ", \"time\": " << num << "}"
-         << (k + 1 < files.size() ? "," : "") << "\n";
+      os << "    {\"name\": " << json_string(files[k].filename().string()) << ", \"time\": " << shortest_text(times[k])
+         << "}" << (k + 1 < files.size() ? "," : "") << "\n";
     }
     os << "  ]\n}\n";
   });

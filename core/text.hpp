@@ -7,6 +7,9 @@
 //  * every other non-ASCII character as <U+XXXX>, e.g. a no-break space as <U+00A0>: a
 //    message never depends on the terminal's encoding, and the brackets keep "0.4<U+00A0>0"
 //    readable where the code point touches digits.
+// And numbers as text meant to be read back (shortest_text).
+#include <charconv>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <string>
@@ -103,5 +106,22 @@ inline std::string shown_quoted(std::string_view value) {
 // shown(), such as a library's message with a file name in it (long enough for a message that
 // names a run directory and its checkpoints).
 inline std::string one_line(std::string_view message) { return text_detail::escaped(message, 500); }
+
+// A double as the shortest decimal that reads back (strtod, std::from_chars) to the same bits:
+// 0.0027, not %.17g's 0.0027000000000000001. An integer below 2^53 in magnitude prints as an
+// integer (1000000, not 1e+06; -0 keeps its sign), as %.17g did; from 2^53 on always with an
+// exponent (1.2345678901234567e+20, not 123456789012345670000, which a reader of integers would
+// take for another number); nan, inf and -inf as printf writes them. Every number the programs
+// print to be read back (CSV, JSON, the export formats, messages with a time) goes through here;
+// the resolved configuration and the scene id keep their own (engine/scene/config.cpp, scene.cpp:
+// what they write is hashed and stored).
+inline std::string shortest_text(double x) {
+  char buf[32];  // the longest shortest form, -2.2250738585072014e-308, is 24 characters
+  const double a = std::abs(x);
+  const auto r = a < 0x1p53 && x == std::trunc(x) ? std::to_chars(buf, buf + sizeof buf, x, std::chars_format::fixed)
+                 : a >= 0x1p53 ? std::to_chars(buf, buf + sizeof buf, x, std::chars_format::scientific)
+                               : std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
 
 }  // namespace shearcell

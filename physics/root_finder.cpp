@@ -1,6 +1,6 @@
 #include "physics/root_finder.hpp"
 
-#include <cstdio>
+#include "core/text.hpp"
 
 namespace shearcell::root_detail {
 
@@ -25,37 +25,29 @@ double safe_step(double excess, double slope, double F1, double F2) {
   return s_switch + excess_at_switch / F1e;
 }
 
-namespace {
-std::string format_g(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
-}  // namespace
-
 void throw_no_convergence(double t, double value, double slope, double t_lo, double t_hi, double F1,
                           double F2, double tolerance) {
   throw RootSearchError("earliest_root: no convergence after " + std::to_string(max_evaluations) +
-                        " evaluations at t = " + format_g(t) + " (gap " + format_g(value) +
-                        ", slope " + format_g(slope) + ") on [" + format_g(t_lo) + ", " +
-                        format_g(t_hi) + "], |f'| <= " + format_g(F1) + ", f'' >= -" +
-                        format_g(F2) + ", tolerance " + format_g(tolerance));
+                        " evaluations at t = " + shortest_text(t) + " (gap " + shortest_text(value) +
+                        ", slope " + shortest_text(slope) + ") on [" + shortest_text(t_lo) + ", " +
+                        shortest_text(t_hi) + "], |f'| <= " + shortest_text(F1) + ", f'' >= -" +
+                        shortest_text(F2) + ", tolerance " + shortest_text(tolerance));
 }
 
 void throw_not_finite(double t, double value, double slope) {
-  throw RootSearchError("earliest_root: contact function is not finite at t = " + format_g(t) +
-                        " (gap " + format_g(value) + ", slope " + format_g(slope) + ")");
+  throw RootSearchError("earliest_root: contact function is not finite at t = " + shortest_text(t) +
+                        " (gap " + shortest_text(value) + ", slope " + shortest_text(slope) + ")");
 }
 
 void check_arguments(double t_lo, double t_hi, double F1, double F2, double tolerance) {
   auto bad = [&](const char* what, double v, const char* expected) {
-    throw std::invalid_argument(std::string("earliest_root: ") + what + " = " + format_g(v) +
+    throw std::invalid_argument(std::string("earliest_root: ") + what + " = " + shortest_text(v) +
                                 ": must be " + expected);
   };
   // Numbers out of the doubles' range (a state or scene beyond what they hold): the simulation
   // cannot go on. The slope bound may be +inf (no bound): the steps then only use the curvature.
   auto not_finite = [&](const char* what, double v) {
-    throw RootSearchError(std::string("earliest_root: ") + what + " = " + format_g(v) + " is not finite");
+    throw RootSearchError(std::string("earliest_root: ") + what + " = " + shortest_text(v) + " is not finite");
   };
   if (!std::isfinite(t_lo)) not_finite("t_lo", t_lo);
   if (!std::isfinite(t_hi)) not_finite("t_hi", t_hi);

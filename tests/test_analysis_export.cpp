@@ -20,6 +20,7 @@
 #include "checkpoints/h5.hpp"
 #include "checkpoints/run_file.hpp"
 #include "support/programs.hpp"
+#include "support/shortest.hpp"
 
 using namespace shearcell;
 namespace fs = std::filesystem;
@@ -367,9 +368,14 @@ TEST_F(AnalysisExport, CsvOfTheWallLogHasOneRowPerRecordAndOneColumnPerDataset) 
       std::size_t used = 0;
       v.push_back(std::stod(c, &used));
       EXPECT_EQ(used, c.size()) << c;
+      // the shortest text that reads back: 0.0027, not 0.0027000000000000001; integers as integers
+      EXPECT_EQ(shearcell::testing::shortest_problem(v.back(), c), "") << "row " << rows;
+      if (v.back() == std::trunc(v.back())) {
+        EXPECT_EQ(c.find_first_of(".e"), std::string::npos) << c;
+      }
     }
     ASSERT_EQ(v.size(), names.size()) << "row " << rows << ": " << line;
-    // %.17g round-trips: every value is the log's exactly.
+    // Every value is the log's exactly.
     const WallRecord w = log[rows];
     const std::map<std::string, double> expect{{"t", w.t},   {"wall", w.wall}, {"glued", w.glued}, {"pid", w.pid},
                                                {"d", w.d},   {"x", w.x},       {"y", w.y},         {"z", w.z},

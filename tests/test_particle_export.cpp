@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -234,10 +235,19 @@ TEST_F(ParticleExport, APeriodicBoxExportsWithItsLatticeAndHasNoWalls) {
   std::string count, comment;
   std::getline(f, count);
   std::getline(f, comment);
+  // The box exactly: the run's L on the diagonal, 0 elsewhere, the origin at 0.
   const double L = RunFileReader(run("periodic")).header().box[0];
-  char lattice[120];
-  std::snprintf(lattice, sizeof lattice, "Lattice=\"%.17g 0 0 0 %.17g 0 0 0 %.17g\" Origin=\"0 0 0\"", L, L, L);
-  EXPECT_NE(comment.find(lattice), std::string::npos) << comment;
+  const auto numbers = [&](const std::string& key) {
+    const auto at = comment.find(key + "=\"");
+    std::istringstream in(at == std::string::npos ? "" : comment.substr(at + key.size() + 2));
+    std::vector<double> v;
+    std::string item;
+    while (v.size() < (key == "Lattice" ? 9u : 3u) && in >> item) v.push_back(std::strtod(item.c_str(), nullptr));
+    return v;
+  };
+  EXPECT_EQ(numbers("Lattice"), (std::vector<double>{L, 0, 0, 0, L, 0, 0, 0, L})) << comment;
+  EXPECT_EQ(numbers("Origin"), (std::vector<double>{0, 0, 0})) << comment;
+  EXPECT_NE(comment.find("Origin=\"0 0 0\""), std::string::npos) << comment;
   EXPECT_NE(comment.find("pbc=\"T T T\""), std::string::npos) << comment;
   const auto walls = analyze("export " + run("periodic").string() + " --format walls --out " +
                              out("periodic/walls.vtk.series").string());
