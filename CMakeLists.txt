@@ -35,6 +35,7 @@ if(SHEARCELL_FUZZ)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(GSL REQUIRED)
@@ -44,7 +45,7 @@ find_package(GTest REQUIRED)
 
 # The layers (docs/architecture.md), each a library that links only those below it; the
 # includes follow the same order (tests: scripts/check-layers.sh).
-#   physics   core/, physics/               the rules: contact law, flight, walls, profiles (Eigen)
+#   physics   core/, physics/               the rules: contact law, flight, walls, profiles (Eigen; JSON: nlohmann)
 #   io        checkpoints/                  run file and checkpoints (HDF5)
 #   cli       cli/                          the command line both programs share (Boost)
 #   engine    engine/{scene,init,scheduler,simulation,observers}   configuration and event loop (Boost)
@@ -54,7 +55,7 @@ file(GLOB PHYSICS_SOURCES CONFIGURE_DEPENDS core/*.cpp physics/*.cpp)
 add_library(shearcell_physics STATIC ${PHYSICS_SOURCES})
 target_include_directories(shearcell_physics PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(shearcell_physics PUBLIC SHEARCELL_VERSION="${PROJECT_VERSION}")
-target_link_libraries(shearcell_physics PUBLIC Eigen3::Eigen)
+target_link_libraries(shearcell_physics PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 file(GLOB IO_SOURCES CONFIGURE_DEPENDS checkpoints/*.cpp)
 add_library(shearcell_io STATIC ${IO_SOURCES})

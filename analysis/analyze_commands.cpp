@@ -255,7 +255,7 @@ struct Context {
   const CliOptions* opts = nullptr;
   std::vector<std::filesystem::path> inputs;  // what --out must not be
   std::ostream* out = nullptr;
-  JsonObject summary;
+  Json summary = Json::object();
 
   bool json() const { return opts->get("summary", "") == "json"; }
   void check_outputs() const {
@@ -274,7 +274,7 @@ struct Context {
   }
   void finish(std::unique_ptr<ResultWriter>& w) {
     if (w) w->commit();
-    if (json()) *out << summary.str() << "\n";
+    if (json()) *out << json_text(summary) << "\n";
   }
 };
 
@@ -382,23 +382,23 @@ void write_nfit(h5::Group g, const NFit& f, const Histogram& h) {
   g.write_dataset<double>("model_density", p);
 }
 
-void add_stress_summary(JsonObject& j, const SensorLayout& layout, const StressOptions& s, const StressSeries& series,
+void add_stress_summary(Json& j, const SensorLayout& layout, const StressOptions& s, const StressSeries& series,
                         const StressStatistics& st) {
-  j.add("n_sensors", layout.size());
-  j.add("sensor_area", layout.area(0));
-  j.add("t_from", s.t_from);
-  j.add("t_to", series.t_from + series.span());
-  j.add("dt", s.dt);
-  j.add("n_windows", static_cast<long long>(series.n_windows));
-  j.add("mean_sigma_n", st.mean_sigma_n);
-  j.add("mean_sigma_t", st.mean_sigma_t);
-  j.add("mean_nz", st.mean_nz_n);
-  j.add("width", st.width_n);
-  j.add("zero_fraction", st.zero_fraction);
-  j.add("mean_contacts", st.mean_contacts);
-  j.add("mean_nz_t", st.mean_nz_t);
-  j.add("width_t", st.width_t);
-  j.add("records", static_cast<unsigned long long>(series.total_records));
+  j["n_sensors"] = layout.size();
+  j["sensor_area"] = layout.area(0);
+  j["t_from"] = s.t_from;
+  j["t_to"] = series.t_from + series.span();
+  j["dt"] = s.dt;
+  j["n_windows"] = series.n_windows;
+  j["mean_sigma_n"] = st.mean_sigma_n;
+  j["mean_sigma_t"] = st.mean_sigma_t;
+  j["mean_nz"] = st.mean_nz_n;
+  j["width"] = st.width_n;
+  j["zero_fraction"] = st.zero_fraction;
+  j["mean_contacts"] = st.mean_contacts;
+  j["mean_nz_t"] = st.mean_nz_t;
+  j["width_t"] = st.width_t;
+  j["records"] = series.total_records;
 }
 
 void write_stress_summary(h5::Group g, const StressStatistics& st) {
@@ -454,15 +454,15 @@ int cmd_stress(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs, b
       lsq = fit_n_lsq(h, sum / static_cast<double>(n), n);
     }
     const NFit& main = mle ? *mle : *lsq;
-    c.summary.add("n", main.n);
-    c.summary.add("n_error", main.n_error);
-    c.summary.add("sigma0", main.sigma0);
-    c.summary.add("c", main.c);
-    c.summary.add("predicted_width", main.predicted_width);
-    c.summary.add("fit_method", main.method);
+    c.summary["n"] = main.n;
+    c.summary["n_error"] = main.n_error;
+    c.summary["sigma0"] = main.sigma0;
+    c.summary["c"] = main.c;
+    c.summary["predicted_width"] = main.predicted_width;
+    c.summary["fit_method"] = main.method;
     if (mle && lsq) {
-      c.summary.add("n_lsq", lsq->n);
-      c.summary.add("n_lsq_error", lsq->n_error);
+      c.summary["n_lsq"] = lsq->n;
+      c.summary["n_lsq_error"] = lsq->n_error;
     }
   }
 
@@ -540,20 +540,20 @@ int cmd_widths(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
     throw InputError(shown(run.path()) + ": no collisions with the " + to_string(spec.wall.wall) + " wall in [" +
                      fmt(spec.t_from) + ", " + fmt(spec.t_to) + ") s");
   const Collapse col = t.collapse();
-  c.summary.add("n_dts", static_cast<int>(t.dts.size()));
-  c.summary.add("n_sectors", static_cast<int>(t.sectors.size()));
-  c.summary.add("rows", static_cast<int>(t.rows.size()));
-  c.summary.add("records", static_cast<unsigned long long>(t.records));
-  c.summary.add("t_from", spec.t_from);
-  c.summary.add("t_to", spec.t_to);
+  c.summary["n_dts"] = static_cast<int>(t.dts.size());
+  c.summary["n_sectors"] = static_cast<int>(t.sectors.size());
+  c.summary["rows"] = static_cast<int>(t.rows.size());
+  c.summary["records"] = t.records;
+  c.summary["t_from"] = spec.t_from;
+  c.summary["t_to"] = spec.t_to;
   double wmin = std::numeric_limits<double>::infinity(), wmax = -wmin;
   for (const auto& r : t.rows)
     if (std::isfinite(r.width_n)) {
       wmin = std::min(wmin, r.width_n);
       wmax = std::max(wmax, r.width_n);
     }
-  c.summary.add("min_width", wmin);
-  c.summary.add("max_width", wmax);
+  c.summary["min_width"] = wmin;
+  c.summary["max_width"] = wmax;
 
   auto w = c.writer();
   if (w) {
@@ -640,17 +640,17 @@ int cmd_corr(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
       decay = corr.lag[i];
       break;
     }
-  c.summary.add("n_sensors", layout.size());
-  c.summary.add("t_from", s.t_from);
-  c.summary.add("t_to", series.t_from + series.span());
-  c.summary.add("dt", s.dt);
-  c.summary.add("n_windows", static_cast<long long>(series.n_windows));
-  c.summary.add("max_lag", corr.lag.back());
-  c.summary.add("nn0", corr.nn.front());
-  c.summary.add("nt0", corr.nt.front());
-  c.summary.add("nn_end", corr.nn.back());
-  c.summary.add("nt_end", corr.nt.back());
-  c.summary.add("decay_time", decay);
+  c.summary["n_sensors"] = layout.size();
+  c.summary["t_from"] = s.t_from;
+  c.summary["t_to"] = series.t_from + series.span();
+  c.summary["dt"] = s.dt;
+  c.summary["n_windows"] = series.n_windows;
+  c.summary["max_lag"] = corr.lag.back();
+  c.summary["nn0"] = corr.nn.front();
+  c.summary["nt0"] = corr.nt.front();
+  c.summary["nn_end"] = corr.nn.back();
+  c.summary["nt_end"] = corr.nt.back();
+  c.summary["decay_time"] = decay;
   auto w = c.writer();
   if (w) {
     w->provenance({&run});
@@ -718,15 +718,15 @@ int cmd_energy(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs) {
   const EnergySeries s = energy_series(run);
   bool has = false;
   const TangentResult r = tangent_or_steady(s, spec, &has);
-  c.summary.add("steady", r.steady.mean);
-  c.summary.add("steady_error", r.steady.error);
-  c.summary.add("steady_from", r.steady.t_from);
-  c.summary.add("t_c", r.t_c);
-  c.summary.add("t_e", r.t_e);
-  c.summary.add("t_max_slope", r.t_max_slope);
-  c.summary.add("max_slope", r.slope);
-  c.summary.add("smooth", r.smooth);
-  c.summary.add("samples", static_cast<int>(s.t.size()));
+  c.summary["steady"] = r.steady.mean;
+  c.summary["steady_error"] = r.steady.error;
+  c.summary["steady_from"] = r.steady.t_from;
+  c.summary["t_c"] = r.t_c;
+  c.summary["t_e"] = r.t_e;
+  c.summary["t_max_slope"] = r.t_max_slope;
+  c.summary["max_slope"] = r.slope;
+  c.summary["smooth"] = r.smooth;
+  c.summary["samples"] = static_cast<int>(s.t.size());
   auto w = c.writer();
   if (w) {
     w->provenance({&run});
@@ -788,30 +788,32 @@ int cmd_profiles(Context& c, const std::vector<std::unique_ptr<RunInput>>& runs)
   } catch (const FileError& e) {
     throw InputError(e.what());
   }
-  c.summary.add("source", source);
-  c.summary.add("binning", binning);
-  c.summary.add("ybins", static_cast<int>(p.y_edges.size()) - 1);
-  c.summary.add("rbins", static_cast<int>(p.r_edges.size()) - 1);
-  c.summary.add("samples", static_cast<long long>(p.steady_samples));
-  c.summary.add("t_from", spec.t_from);
-  c.summary.add("t_to", spec.t_to);
+  c.summary["source"] = source;
+  c.summary["binning"] = binning;
+  c.summary["ybins"] = static_cast<int>(p.y_edges.size()) - 1;
+  c.summary["rbins"] = static_cast<int>(p.r_edges.size()) - 1;
+  c.summary["samples"] = p.steady_samples;
+  c.summary["t_from"] = spec.t_from;
+  c.summary["t_to"] = spec.t_to;
   if (spec.window > 0.0 && source == "snapshots") {
-    c.summary.add("window", spec.window);
-    c.summary.add("n_windows", static_cast<long long>(p.windows.size()));
+    c.summary["window"] = spec.window;
+    c.summary["n_windows"] = p.windows.size();
   }
   double nu = 0.0;
   for (double v : p.steady.y.nu) nu += v;
-  c.summary.add("mean_y_nu", p.steady.y.nu.empty() ? std::nan("") : nu / static_cast<double>(p.steady.y.nu.size()));
+  c.summary["mean_y_nu"] = p.steady.y.nu.empty() ? std::nan("") : nu / static_cast<double>(p.steady.y.nu.size());
   // The bins (docs/config.md): edges and the steady profile, bin by bin (null where undefined).
-  c.summary.add("y_edges", std::span<const double>(p.y_edges)).add("r_edges", std::span<const double>(p.r_edges));
-  JsonObject steady;
-  for (const auto& [prefix, bins] : {std::pair{"y_", &p.steady.y}, std::pair{"r_", &p.steady.r}})
-    steady.add(std::string(prefix) + "nu", std::span<const double>(bins->nu))
-        .add(std::string(prefix) + "vtheta", std::span<const double>(bins->vtheta))
-        .add(std::string(prefix) + "vtheta_scaled", std::span<const double>(bins->vtheta_scaled))
-        .add(std::string(prefix) + "d", std::span<const double>(bins->d))
-        .add(std::string(prefix) + "count", std::span<const double>(bins->count));
-  c.summary.add("steady", steady);
+  c.summary["y_edges"] = p.y_edges;
+  c.summary["r_edges"] = p.r_edges;
+  Json steady = Json::object();
+  for (const auto& [prefix, bins] : {std::pair{"y_", &p.steady.y}, std::pair{"r_", &p.steady.r}}) {
+    steady[std::string(prefix) + "nu"] = bins->nu;
+    steady[std::string(prefix) + "vtheta"] = bins->vtheta;
+    steady[std::string(prefix) + "vtheta_scaled"] = bins->vtheta_scaled;
+    steady[std::string(prefix) + "d"] = bins->d;
+    steady[std::string(prefix) + "count"] = bins->count;
+  }
+  c.summary["steady"] = steady;
   auto w = c.writer();
   if (w) {
     w->provenance({&run});
@@ -946,9 +948,9 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
     }
   }
   auto w = c.writer();
-  c.summary.add("kind", kind);
-  c.summary.add("runs", static_cast<int>(runs.size()));
-  if (kind == "transition" || kind == "te") c.summary.add("excluded", static_cast<int>(excluded.size()));
+  c.summary["kind"] = kind;
+  c.summary["runs"] = static_cast<int>(runs.size());
+  if (kind == "transition" || kind == "te") c.summary["excluded"] = excluded.size();
   std::optional<PowerLawFit> pl;
   std::optional<TransitionFit> tf;
   std::optional<InverseFit> inv;
@@ -966,20 +968,20 @@ int cmd_fit(Context& c, const std::vector<std::string>& positional, const std::v
   }
   if (kind == "cp" && x.size() >= 3) pl = fit_power_law(x, y);
   if (pl) {
-    c.summary.add(kind == "bagnold" ? "a" : "power_a", pl->a);
-    c.summary.add(kind == "bagnold" ? "a_error" : "power_a_error", pl->a_error);
-    c.summary.add(kind == "bagnold" ? "b" : "power_b", pl->b);
-    c.summary.add(kind == "bagnold" ? "b_error" : "power_b_error", pl->b_error);
+    c.summary[kind == "bagnold" ? "a" : "power_a"] = pl->a;
+    c.summary[kind == "bagnold" ? "a_error" : "power_a_error"] = pl->a_error;
+    c.summary[kind == "bagnold" ? "b" : "power_b"] = pl->b;
+    c.summary[kind == "bagnold" ? "b_error" : "power_b_error"] = pl->b_error;
   }
   if (tf) {
-    c.summary.add("a", tf->a);
-    c.summary.add("a_error", tf->a_error);
-    c.summary.add("mu_c", tf->mu_c);
-    c.summary.add("mu_c_error", tf->mu_c_error);
+    c.summary["a"] = tf->a;
+    c.summary["a_error"] = tf->a_error;
+    c.summary["mu_c"] = tf->mu_c;
+    c.summary["mu_c_error"] = tf->mu_c_error;
   }
   if (inv) {
-    c.summary.add("a", inv->a);
-    c.summary.add("a_error", inv->a_error);
+    c.summary["a"] = inv->a;
+    c.summary["a_error"] = inv->a_error;
   }
   if (w) {
     w->provenance([&] {
@@ -1045,21 +1047,21 @@ int cmd_export(Context& c, const std::vector<std::string>& files) {
                      (format == "walls" ? "walls" : "snapshots") + "; --dataset does not apply");
   if (format == "csv") {
     const ExportInfo info = export_csv(files.front(), o.get("dataset", "/log/walls"), out, force);
-    c.summary.add("rows", static_cast<unsigned long long>(info.rows));
-    c.summary.add("columns", static_cast<int>(info.columns));
+    c.summary["rows"] = info.rows;
+    c.summary["columns"] = static_cast<int>(info.columns);
   } else if (format == "walls") {
     const WallExportInfo info = export_walls(files.front(), out, force);
-    c.summary.add("frames", static_cast<unsigned long long>(info.frames));
-    c.summary.add("files", static_cast<unsigned long long>(info.files.size()));
+    c.summary["frames"] = info.frames;
+    c.summary["files"] = info.files.size();
   } else {
     const ParticleExportInfo info = export_particles(files.front(), parse_particle_format(format), out, force);
-    c.summary.add("frames", static_cast<unsigned long long>(info.frames));
-    c.summary.add("particles", static_cast<unsigned long long>(info.particles));
-    c.summary.add("files", static_cast<unsigned long long>(info.files.size()));
+    c.summary["frames"] = info.frames;
+    c.summary["particles"] = info.particles;
+    c.summary["files"] = info.files.size();
   }
-  c.summary.add("format", format);
-  c.summary.add("out", out);
-  if (c.json()) *c.out << c.summary.str() << "\n";
+  c.summary["format"] = format;
+  c.summary["out"] = out;
+  if (c.json()) *c.out << json_text(c.summary) << "\n";
   return 0;
 }
 

@@ -2,7 +2,6 @@
 
 #include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <numbers>
@@ -12,6 +11,7 @@
 #include "checkpoints/output_guard.hpp"
 #include "checkpoints/run_file.hpp"
 #include "core/error.hpp"
+#include "core/json.hpp"
 #include "core/text.hpp"
 #include "physics/bottom_motion.hpp"
 
@@ -81,21 +81,6 @@ void commit_text(const fs::path& out, bool replace, const auto& write) {
   file.commit();
 }
 
-std::string json_string(const std::string& s) {
-  std::string o = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      o += b;
-    } else {
-      o += c;
-    }
-  }
-  return o + "\"";
-}
-
 }  // namespace
 
 WallExportInfo export_walls(const std::string& run_file, const std::string& out, bool replace, int segments) {
@@ -139,10 +124,9 @@ WallExportInfo export_walls(const std::string& run_file, const std::string& out,
   }
   commit_text(out, replace, [&](std::ostream& os) {
     os << "{\n  \"file-series-version\": \"1.0\",\n  \"files\": [\n";
-    for (std::size_t k = 0; k < files.size(); ++k) {
-      os << "    {\"name\": " << json_string(files[k].filename().string()) << ", \"time\": " << shortest_text(times[k])
-         << "}" << (k + 1 < files.size() ? "," : "") << "\n";
-    }
+    for (std::size_t k = 0; k < files.size(); ++k)
+      os << "    " << json_text({{"name", files[k].filename().string()}, {"time", times[k]}})
+         << (k + 1 < files.size() ? "," : "") << "\n";
     os << "  ]\n}\n";
   });
   info.files.emplace_back(out);

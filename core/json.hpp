@@ -1,65 +1,60 @@
 #pragma once
-// A JSON object writer for the one-line summaries the programs print (--json).
+// The JSON the programs print (--json, --summary json) and write (the walls' .vtk.series index):
+// built as a Json (nlohmann::ordered_json: keys in the order added) and written by json_text on
+// one line, `{"key": value, "key": [1, 2]}`. nlohmann writes the strings (escapes; bytes that are
+// not UTF-8, as in a file name, become U+FFFD); every floating-point number is shortest_text's
+// (core/text.hpp), a non-finite one null, -0 as -0.0. nlohmann's own dump() writes its numbers by
+// Grisu2, which reads back but is not always the shortest (5,405 of 10^7 random doubles got more
+// digits than needed) and writes 1e6 as 1000000.0.
 #include <cmath>
-#include <cstdio>
-#include <span>
-#include <sstream>
+#include <nlohmann/json.hpp>
 #include <string>
+
+#include "core/text.hpp"
 
 namespace shearcell {
 
-class JsonObject {
- public:
-  JsonObject& add(const std::string& key, double v) { return raw(key, number(v)); }
-  JsonObject& add(const std::string& key, long long v) { return raw(key, std::to_string(v)); }
-  JsonObject& add(const std::string& key, unsigned long long v) { return raw(key, std::to_string(v)); }
-  JsonObject& add(const std::string& key, int v) { return raw(key, std::to_string(v)); }
-  JsonObject& add(const std::string& key, const std::string& v) { return raw(key, quote(v)); }
-  JsonObject& add(const std::string& key, const char* v) { return raw(key, quote(v)); }
-  JsonObject& add(const std::string& key, const JsonObject& v) { return raw(key, v.str()); }
-  // An array of numbers (non-finite values as null).
-  JsonObject& add(const std::string& key, std::span<const double> v) {
-    std::string a = "[";
-    for (std::size_t i = 0; i < v.size(); ++i) a += (i ? ", " : "") + number(v[i]);
-    return raw(key, a + "]");
-  }
-  // An array of strings, or of objects (`shearcell keys --json`, `shearcell config --json`).
-  JsonObject& add(const std::string& key, std::span<const std::string> v) {
-    std::string a = "[";
-    for (std::size_t i = 0; i < v.size(); ++i) a += (i ? ", " : "") + quote(v[i]);
-    return raw(key, a + "]");
-  }
-  JsonObject& add(const std::string& key, std::span<const JsonObject> v) {
-    std::string a = "[";
-    for (std::size_t i = 0; i < v.size(); ++i) a += (i ? ", " : "") + v[i].str();
-    return raw(key, a + "]");
-  }
-  std::string str() const { return "{" + body_ + "}"; }
+using Json = nlohmann::ordered_json;
 
-  static std::string number(double v) {
-    char buf[40];
-    if (std::isfinite(v)) std::snprintf(buf, sizeof buf, "%.17g", v);
-    else std::snprintf(buf, sizeof buf, "null");
-    return buf;
-  }
-  static std::string quote(const std::string& s) {
-    std::string out = "\"";
-    for (char c : s) {
-      if (c == '"' || c == '\\') { out += '\\'; out += c; }
-      else if (c == '\n') out += "\\n";
-      else if (static_cast<unsigned char>(c) < 0x20) { char b[8]; std::snprintf(b, sizeof b, "\\u%04x", c); out += b; }
-      else out += c;
+namespace json_detail {
+
+inline void append(std::string& out, const Json& j) {
+  const auto separated = [&](char open, char close, const auto& item) {
+    out += open;
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if (it != j.begin()) out += ", ";
+      item(it);
     }
-    return out + "\"";
+    out += close;
+  };
+  switch (j.type()) {
+    case Json::value_t::object:
+      separated('{', '}', [&](auto it) {
+        out += Json(it.key()).dump(-1, ' ', false, Json::error_handler_t::replace);
+        out += ": ";
+        append(out, it.value());
+      });
+      return;
+    case Json::value_t::array:
+      separated('[', ']', [&](auto it) { append(out, *it); });
+      return;
+    case Json::value_t::number_float: {
+      const double x = j.get<double>();
+      // -0.0, not -0: readers take -0 for the integer 0 and lose the sign
+      out += !std::isfinite(x) ? "null" : x == 0.0 && std::signbit(x) ? "-0.0" : shortest_text(x);
+      return;
+    }
+    default:
+      out += j.dump(-1, ' ', false, Json::error_handler_t::replace);
   }
+}
 
- private:
-  JsonObject& raw(const std::string& key, const std::string& value) {
-    if (!body_.empty()) body_ += ", ";
-    body_ += quote(key) + ": " + value;
-    return *this;
-  }
-  std::string body_;
-};
+}  // namespace json_detail
+
+inline std::string json_text(const Json& j) {
+  std::string out;
+  json_detail::append(out, j);
+  return out;
+}
 
 }  // namespace shearcell

@@ -7,7 +7,7 @@
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
-  libhdf5-dev hdf5-tools libeigen3-dev libgsl-dev libfftw3-dev libboost-program-options-dev
+  libhdf5-dev hdf5-tools libeigen3-dev nlohmann-json3-dev libgsl-dev libfftw3-dev libboost-program-options-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-h5py python3-matplotlib python3-numpy snakemake
   python3-ase python3-meshio libxdmf-dev libxml2-dev

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "analysis/run_input.hpp"
@@ -94,10 +95,10 @@ class AnalyzeCli : public ::testing::Test {
     s << f.rdbuf();
     return s.str();
   }
+  // The number `key` of a --summary json object (NaN if the text is no such object).
   static double json_number(const std::string& json, const std::string& key) {
-    const auto p = json.find("\"" + key + "\": ");
-    if (p == std::string::npos) return std::nan("");
-    return std::stod(json.substr(p + key.size() + 4));
+    const auto j = nlohmann::json::parse(json, nullptr, false);
+    return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
   }
   static void expect_bad_input(const std::string& args, const std::string& needle, int status = 2) {
     const Result r = run(args);

@@ -11,7 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -19,6 +19,7 @@
 #include "checkpoints/run_file.hpp"
 #include "core/units.hpp"
 #include "support/programs.hpp"
+#include "support/shortest.hpp"
 
 using namespace shearcell;
 namespace fs = std::filesystem;
@@ -276,14 +277,12 @@ TEST_F(AnalysisProfiles, JointProfilesAverageToTheYAndRadialProfiles) {
   }
 }
 
-// The numbers of the JSON array `key` in a one-line summary (null as NaN).
+// The numbers of the JSON array `key` in a summary object, or in its "steady" object (null as NaN).
 std::vector<double> json_array(const std::string& json, const std::string& key) {
+  const auto j = nlohmann::json::parse(json);
+  const auto& a = j.contains(key) ? j[key] : j["steady"][key];
   std::vector<double> v;
-  const auto at = json.find("\"" + key + "\": [");
-  if (at == std::string::npos) return v;
-  std::istringstream in(json.substr(at + key.size() + 5, json.find(']', at) - at - key.size() - 5));
-  for (std::string item; std::getline(in, item, ',');)
-    v.push_back(item.find("null") != std::string::npos ? std::nan("") : std::stod(item));
+  for (const auto& x : a) v.push_back(x.is_null() ? std::nan("") : x.get<double>());
   return v;
 }
 
@@ -300,7 +299,9 @@ TEST_F(AnalysisProfiles, TheSummaryGivesTheBins) {
   for (const std::string name : {"y_nu", "y_vtheta_scaled", "y_count", "r_nu", "r_vtheta", "r_d"}) {
     const std::vector<double> a = json_array(r.output, name), b = f.dataset("profiles/steady/" + name).read<double>();
     ASSERT_EQ(a.size(), b.size()) << name;
-    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << name << " " << i;  // %.17g round trip
+    for (std::size_t i = 0; i < a.size(); ++i)  // the same bits (or both undefined: NaN, null in JSON)
+      EXPECT_TRUE(std::isnan(b[i]) ? std::isnan(a[i]) : shearcell::testing::same_bits(a[i], b[i]))
+          << name << " " << i << ": " << a[i] << " " << b[i];
   }
 }
 

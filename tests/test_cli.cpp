@@ -6,9 +6,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
+#include <numbers>
 #include <utility>
 
+#include "checkpoints/run_file.hpp"
+#include "engine/scene/config.hpp"
 #include "tests/support/programs.hpp"
+#include "tests/support/shortest.hpp"
 
 namespace fs = std::filesystem;
 
@@ -198,6 +203,12 @@ TEST(Cli, HelpAndKeysDescribeTheInterface) {
   EXPECT_EQ(r.status, 0);
   EXPECT_EQ(r.output.rfind("{\"program_version\": \"" SHEARCELL_VERSION "\", \"keys\": [{\"name\": \"run.seed\"", 0), 0u)
       << r.output;
+  const auto keys = nlohmann::json::parse(r.output);
+  ASSERT_EQ(keys["keys"].size(), config_keys().size());
+  for (std::size_t i = 0; i < config_keys().size(); ++i) {
+    EXPECT_EQ(keys["keys"][i]["name"], config_keys()[i].name);
+    EXPECT_EQ(keys["keys"][i]["description"], config_keys()[i].description);
+  }
   // config: the resolved configuration (derived intervals filled in) and T_w = 2 pi / 2300 s
   const std::string empty = write_file("empty-config.ini", "");
   r = run_command(shearcell_bin() + " config " + empty + " --set bottom.angular_frequency=2300");
@@ -207,9 +218,17 @@ TEST(Cli, HelpAndKeysDescribeTheInterface) {
     EXPECT_NE(r.output.find(line), std::string::npos) << line << " in\n" << r.output;
   r = run_command(shearcell_bin() + " config " + empty + " --json --set top.omega=3");
   EXPECT_EQ(r.status, 0) << r.output;
-  for (const char* part : {"\"top.omega\": \"3\"", "\"wall_period\": {\"value\": 0.027318196987737332, \"unit\": \"s\"",
-                           "\"files\": [\""})
-    EXPECT_NE(r.output.find(part), std::string::npos) << part << " in\n" << r.output;
+  const auto config = nlohmann::json::parse(r.output);
+  EXPECT_EQ(config["config"]["top.omega"], "3");
+  EXPECT_EQ(config["files"], nlohmann::json::array({empty}));
+  // T_w = 2 pi / 230 s (the default angular frequency), to the bit and as the shortest text
+  const double tw = 2.0 * std::numbers::pi / 230.0;
+  const auto& wall_period = config["derived"]["wall_period"];
+  EXPECT_TRUE(testing::same_bits(wall_period["value"].get<double>(), tw)) << wall_period;
+  EXPECT_EQ(wall_period["unit"], "s");
+  const std::string value = "\"value\": ";
+  const std::size_t at = r.output.find(value) + value.size();
+  EXPECT_EQ(testing::shortest_problem(tw, r.output.substr(at, r.output.find(',', at) - at)), "") << r.output;
 }
 
 TEST(Cli, InfoReportsTimeEventsAndPressure) {
@@ -223,6 +242,17 @@ TEST(Cli, InfoReportsTimeEventsAndPressure) {
   ASSERT_EQ(r.status, 0) << r.output;
   for (const char* key : {"\"time\": 0.5", "\"events\"", "\"collisions\"", "\"pressure\"", "\"compressibility\""})
     EXPECT_NE(r.output.find(key), std::string::npos) << key << " in " << r.output;
+  // The numbers are the run file's, bit for bit.
+  const auto info = nlohmann::json::parse(r.output);
+  const RunFileReader reader(dir / "run.h5");
+  const RunLengths n = reader.lengths();
+  EXPECT_TRUE(testing::same_bits(info["t_start"].get<double>(), reader.header().t_start)) << info["t_start"];
+  EXPECT_TRUE(testing::same_bits(info["time"].get<double>(), reader.header().t_end)) << info["time"];
+  EXPECT_EQ(info["particles"], reader.header().n_particles);
+  EXPECT_EQ(info["wall_log_length"], n.walls);
+  EXPECT_EQ(info["series_length"], n.series);
+  EXPECT_EQ(info["snapshots"], n.snapshots);
+  EXPECT_GT(info["pressure"].get<double>(), 0.0);
 }
 
 }  // namespace

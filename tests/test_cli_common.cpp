@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -32,9 +33,10 @@ std::string g17(double x) {
   return b;
 }
 
+// The number `key` of a --summary json object (NaN if the text is no such object).
 double json_number(const std::string& json, const std::string& key) {
-  const auto p = json.find("\"" + key + "\": ");
-  return p == std::string::npos ? std::nan("") : std::stod(json.substr(p + key.size() + 4));
+  const auto j = nlohmann::json::parse(json, nullptr, false);
+  return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
 }
 
 class CommonCli : public ::testing::Test {

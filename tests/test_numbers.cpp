@@ -1,5 +1,6 @@
-// Numbers as text (core/text.hpp shortest_text): every double reads back to the same bits, no
-// shorter %.{p}g text does, integers print as integers.
+// Numbers as text (core/text.hpp shortest_text) and the JSON the programs print (core/json.hpp):
+// every double reads back to the same bits, no shorter %.{p}g text does, integers print as
+// integers, a non-finite number is null in JSON; JSON text parses (nlohmann) to what was built.
 #include <gtest/gtest.h>
 
 #include <charconv>
@@ -11,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/json.hpp"
 #include "core/text.hpp"
 #include "tests/support/shortest.hpp"
 
@@ -103,6 +105,65 @@ TEST(ShortestText, IntegersPrintAsIntegersAndTheKnownCasesAsExpected) {
   EXPECT_EQ(shortest_text(std::numeric_limits<double>::denorm_min()), "5e-324");
   EXPECT_EQ(shortest_text(std::nan("")), "nan");
   EXPECT_EQ(shortest_text(-std::numeric_limits<double>::infinity()), "-inf");
+}
+
+TEST(JsonText, NumbersReadBackToTheirBitsAndNonFiniteOnesAreNull) {
+  const std::vector<double> xs = sample_doubles();
+  const Json doc = {{"values", xs},
+                    {"nan", std::nan("")},
+                    {"inf", std::numeric_limits<double>::infinity()},
+                    {"minus_inf", -std::numeric_limits<double>::infinity()},
+                    {"in_array", {1.5, std::nan(""), 2.0}}};
+  const std::string text = json_text(doc);
+  const auto count = [&](const std::string& word) {
+    int n = 0;
+    for (auto at = text.find(word); at != std::string::npos; at = text.find(word, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("nan"), 1);  // the keys only
+  EXPECT_EQ(count("inf"), 2);
+  EXPECT_EQ(count("null"), 4);
+  const nlohmann::json back = nlohmann::json::parse(text);
+  ASSERT_EQ(back["values"].size(), xs.size());
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    const nlohmann::json& v = back["values"][i];
+    ASSERT_TRUE(v.is_number()) << v;
+    ASSERT_TRUE(same_bits(v.get<double>(), xs[i])) << v << " " << std::hexfloat << xs[i];
+    ASSERT_EQ(shortest_problem(xs[i], json_text(xs[i])), "");  // nlohmann's own dump() fails this
+  }
+  EXPECT_TRUE(back["nan"].is_null());
+  EXPECT_TRUE(back["inf"].is_null());
+  EXPECT_TRUE(back["minus_inf"].is_null());
+  EXPECT_EQ(back["in_array"], nlohmann::json::parse("[1.5, null, 2]"));
+}
+
+TEST(JsonText, StringsKeysAndOrderComeBackAsBuilt) {
+  std::string every_ascii;
+  for (int c = 1; c < 128; ++c) every_ascii += static_cast<char>(c);
+  const std::string utf8 =
+      "\xCE\xBC = 0.5 \xE2\x9F\xA8"
+      "d\xE2\x9F\xA9";  // "μ = 0.5 ⟨d⟩"
+  Json doc = {{"zeta", every_ascii},
+              {"alpha", utf8},
+              {"quote\"key", "x"},
+              {"empty", Json::object()},
+              {"list", Json::array()},
+              {"big", std::numeric_limits<std::uint64_t>::max()},
+              {"small", std::numeric_limits<std::int64_t>::min()},
+              {"yes", true},
+              {"none", nullptr}};
+  const std::string text = json_text(doc);
+  EXPECT_EQ(text.find('\n'), std::string::npos);  // one line
+  EXPECT_EQ(text.rfind("{\"zeta\": ", 0), 0u) << text;
+  const Json back = Json::parse(text);
+  EXPECT_EQ(back, doc);
+  std::vector<std::string> keys;
+  for (auto it = back.begin(); it != back.end(); ++it) keys.push_back(it.key());
+  EXPECT_EQ(keys,
+            (std::vector<std::string>{"zeta", "alpha", "quote\"key", "empty", "list", "big", "small", "yes", "none"}));
+  // Bytes that are not UTF-8 (a file name may hold them) become U+FFFD: still a JSON document.
+  const Json bad = Json::parse(json_text({{"file", std::string("run\xFF.h5")}}));
+  EXPECT_EQ(bad["file"], "run\xEF\xBF\xBD.h5");
 }
 
 }  // namespace

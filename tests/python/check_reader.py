@@ -10,6 +10,7 @@ recorded as failed, as recipes/analyze.py --allow-failure writes it) and empty.i
 line per check group and "ok" at the end; an assertion names what disagreed.
 """
 import json
+import math
 import os
 import subprocess
 import sys
@@ -159,8 +160,13 @@ with h5py.File(os.path.join(WORK, "stress.h5"), "r") as f:
         same(res[n], f[n][()], n)
 n_windows = res.attrs["parameters"]["n_windows"]
 assert res["stress/sigma_n"].shape == (summary["n_sensors"], summary["n_windows"]) == (124, n_windows)
-for k in ("mean_sigma_n", "width", "zero_fraction", "mean_contacts"):
-    assert res.attrs["summary"][k] == summary[k], (k, res.attrs["summary"][k], summary[k])
+# every number of the summary that the result file holds too, to the bit (the JSON's numbers are
+# shortest round-trip decimals; a float's sign too, for 0)
+held = {**{k: res.attrs["parameters"][k] for k in ("t_from", "dt", "n_windows")}, **res.attrs["summary"]}
+common = [k for k in summary if k in held and isinstance(summary[k], (int, float))]
+assert {"mean_sigma_n", "width", "zero_fraction", "mean_contacts", "t_from", "dt"} <= set(common), common
+for k in common:
+    assert summary[k] == held[k] and math.copysign(1, summary[k]) == math.copysign(1, held[k]), (k, held[k], summary[k])
 assert res.units["stress"].startswith("rho_s <d>^2/s^2")
 energy = load_result(os.path.join(WORK, "energy.h5"))
 assert energy.attrs[""]["subcommand"] == "energy" and energy["energy/t"].shape == energy["energy/scaled_energy"].shape
