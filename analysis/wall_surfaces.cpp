@@ -2,7 +2,6 @@
 
 #include <cerrno>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <numbers>
@@ -12,6 +11,7 @@
 #include "checkpoints/output_guard.hpp"
 #include "checkpoints/run_file.hpp"
 #include "core/error.hpp"
+#include "core/json.hpp"
 #include "core/text.hpp"
 #include "physics/bottom_motion.hpp"
 
@@ -54,17 +54,12 @@ WallMesh couette_wall_mesh(double r_inner, double r_outer, double y_bottom, doub
 namespace {
 
 void write_vtk(const WallMesh& m, double t, std::ostream& os) {
-  char num[40];
-  const auto f = [&](double x, int digits = 17) {
-    std::snprintf(num, sizeof num, "%.*g", digits, x);
-    return num;
-  };
-  os << "# vtk DataFile Version 3.0\nshearcell walls t = " << f(t) << " s\nASCII\nDATASET UNSTRUCTURED_GRID\n"
-     << "POINTS " << m.points.size() << " double\n";
+  os << "# vtk DataFile Version 3.0\nshearcell walls t = " << shortest_text(t)
+     << " s\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS " << m.points.size() << " double\n";
   for (const auto& p : m.points) {
-    os << f(p[0]) << ' ';
-    os << f(p[1]) << ' ';
-    os << f(p[2]) << '\n';
+    os << shortest_text(p[0]) << ' ';
+    os << shortest_text(p[1]) << ' ';
+    os << shortest_text(p[2]) << '\n';
   }
   os << "CELLS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << "\n";
   for (const auto& tr : m.triangles) os << "3 " << tr[0] << ' ' << tr[1] << ' ' << tr[2] << '\n';
@@ -84,21 +79,6 @@ void commit_text(const fs::path& out, bool replace, const auto& write) {
     if (!os) throw FileError(shown(file.temporary().string()) + ": cannot write the result: write failed");
   }
   file.commit();
-}
-
-std::string json_string(const std::string& s) {
-  std::string o = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      o += b;
-    } else {
-      o += c;
-    }
-  }
-  return o + "\"";
 }
 
 }  // namespace
@@ -143,13 +123,10 @@ WallExportInfo export_walls(const std::string& run_file, const std::string& out,
     info.files.push_back(files[k]);
   }
   commit_text(out, replace, [&](std::ostream& os) {
-    char num[40];
     os << "{\n  \"file-series-version\": \"1.0\",\n  \"files\": [\n";
-    for (std::size_t k = 0; k < files.size(); ++k) {
-      std::snprintf(num, sizeof num, "%.17g", times[k]);
-      os << "    {\"name\": " << json_string(files[k].filename().string()) << ", \"time\": " << num << "}"
+    for (std::size_t k = 0; k < files.size(); ++k)
+      os << "    " << json_text({{"name", files[k].filename().string()}, {"time", times[k]}})
          << (k + 1 < files.size() ? "," : "") << "\n";
-    }
     os << "  ]\n}\n";
   });
   info.files.emplace_back(out);

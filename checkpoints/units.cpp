@@ -11,16 +11,16 @@ bool is_reserved_attribute(const std::string& name) {
 }
 
 void describe_attributes(h5::Object& obj, const Lookup& lookup) {
-  JsonObject units;
+  Json units = Json::object();
   bool any = false;
   for (const std::string& name : obj.attr_names()) {
     if (is_reserved_attribute(name)) continue;
     const std::optional<std::string> u = lookup(obj.path(), name, true);
     if (!u) throw StateError(obj.where() + ": attribute " + name + " has no units (its writer must give them)");
-    units.add(name, *u);
+    units[name] = *u;
     any = true;
   }
-  if (any) obj.set_attr("attribute_units", units.str());
+  if (any) obj.set_attr("attribute_units", json_text(units));
 }
 
 namespace {
