@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Install the Debian packages shearcell needs (idempotent). Run as root (or with sudo).
 # Extra package names on the command line are installed too (scripts/fuzz.sh: clang and its runtime).
-# python3-ase, python3-meshio and libxdmf-dev (+ libxml2-dev, its headers need it) are the readers
-# tests/test_particle_export.cpp checks the exports with (~100-150 MB with their dependencies; not
-# paraview, 440 MB, nor python3-vtk9, 150 MB: the Xdmf3 library and meshio cover them).
+# python3-ase, python3-meshio, libxdmf-dev (+ libxml2-dev, its headers need it) and ParaView
+# (paraview + python3-paraview: pvbatch, its Xdmf3 reader) are the readers
+# tests/test_particle_export.cpp checks the exports with. ParaView is ~440 MB: it is installed
+# without its recommended packages (about 1.5 min on a fresh machine).
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
@@ -13,15 +14,17 @@ packages=(
   python3-ase python3-meshio libxdmf-dev libxml2-dev
   "$@"
 )
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
+lean=(paraview python3-paraview)
+installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q "install ok installed"; }
+missing=() missing_lean=()
+for p in "${packages[@]}"; do installed "$p" || missing+=("$p"); done
+for p in "${lean[@]}"; do installed "$p" || missing_lean+=("$p"); done
+if ((${#missing[@]} + ${#missing_lean[@]})); then
   SUDO=""
   [[ $(id -u) -eq 0 ]] || SUDO="sudo"
   export DEBIAN_FRONTEND=noninteractive
   $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq "${missing[@]}"
+  if ((${#missing[@]})); then $SUDO apt-get install -y -qq "${missing[@]}"; fi
+  if ((${#missing_lean[@]})); then $SUDO apt-get install -y -qq --no-install-recommends "${missing_lean[@]}"; fi
 fi
 echo "setup: all packages present"

@@ -110,6 +110,20 @@ TEST_F(ParticleExport, VtuSeriesReadsBackInMeshio) {
   SKIP_OR_PASS(c);
 }
 
+// ParaView itself (Debian paraview + python3-paraview, installed by scripts/setup.sh): its Xdmf3
+// reader loads every frame at its time with the run file's positions, diameters, velocities and
+// spins (tests/python/check_paraview.py under pvbatch).
+TEST_F(ParticleExport, XdmfLoadsEveryFrameInParaView) {
+  if (run_command("command -v pvbatch").status != 0) GTEST_SKIP() << "pvbatch not installed (Debian paraview)";
+  const fs::path xdmf = out("paraview/run.xdmf");
+  const auto r = analyze("export " + run("stress").string() + " --format xdmf --out " + xdmf.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto c = run_command("pvbatch " + shearcell::testing::source_dir() + "/tests/python/check_paraview.py " +
+                             xdmf.string() + " " + run("stress").string());
+  EXPECT_EQ(c.status, 0) << c.output;
+  EXPECT_NE(c.output.find("; ok"), std::string::npos) << c.output;
+}
+
 TEST_F(ParticleExport, XdmfLoadsEveryFrameInTheXdmf3Library) {
   const std::string checker = std::string(SHEARCELL_BIN_DIR) + "/xdmf3_check";
   if (!fs::exists(checker)) GTEST_SKIP() << "xdmf3_check not built: libxdmf-dev is not installed";
