@@ -25,7 +25,7 @@ namespace {
 using testing::run_command;
 using testing::shearcell_bin;
 
-std::string analyze_bin() { return std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze"; }
+using shearcell::testing::analyze_bin;
 
 std::string g17(double x) {
   char b[40];

@@ -138,7 +138,7 @@ fs::path* Faults::straight_ = nullptr;
 
 // ------------------------------------------------------------------------------ mount helpers
 
-std::string analyze_bin() { return std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze"; }
+using shearcell::testing::analyze_bin;
 
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 

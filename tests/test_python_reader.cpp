@@ -21,7 +21,7 @@ using testing::run_command;
 using testing::shearcell_bin;
 using testing::source_dir;
 
-std::string analyze_bin() { return std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze"; }
+using shearcell::testing::analyze_bin;
 
 void spit(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 

@@ -34,7 +34,7 @@ using testing::run_command;
 using testing::shearcell_bin;
 
 std::string bin() { return shearcell_bin(); }
-std::string analyze_bin() { return std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze"; }
+using shearcell::testing::analyze_bin;
 
 std::string bytes_of(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

@@ -22,7 +22,7 @@ using testing::run_command;
 using testing::shearcell_bin;
 using testing::source_dir;
 
-std::string analyze_bin() { return std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze"; }
+using shearcell::testing::analyze_bin;
 
 TEST(Units, EveryDatasetAndAttributeOfRunsAndResults) {
   const fs::path work = testing::scratch_path("units", "work");

@@ -49,6 +49,7 @@ inline std::string empty_config_file(const std::string& suite) {
 }
 
 inline std::string shearcell_bin() { return std::string(SHEARCELL_BIN_DIR) + "/shearcell"; }
+inline std::string analyze_bin() { return std::string(SHEARCELL_BIN_DIR) + "/shearcell-analyze"; }
 inline std::string source_dir() { return SHEARCELL_SOURCE_DIR; }
 
 }  // namespace shearcell::testing
