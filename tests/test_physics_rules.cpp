@@ -144,10 +144,12 @@ TEST(Docs, LinksCitationsIndexAndLengthsHold) {
   fs::create_directories(root / "core");
   std::ofstream(root / "docs" / "README.md") << "# Docs\n\n[page](page.md)\n";
   std::ofstream(root / "docs" / "page.md") << "# Page\n\n## Present\n\nText.\n";
-  std::ofstream(root / "core" / "bad.hpp") << "// see docs/page.md, \"Absent\"\n";
+  // (the citation spelled in pieces: this file is checked too)
+  const std::string citation = std::string("docs") + "/page.md, \"Absent\"";
+  std::ofstream(root / "core" / "bad.hpp") << "// see " << citation << "\n";
   const auto bad = testing::run_command(script + " " + root.string());
   EXPECT_EQ(bad.status, 1) << bad.output;
-  EXPECT_NE(bad.output.find("core/bad.hpp:1: cites docs/page.md, \"Absent\""), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("core/bad.hpp:1: cites " + citation), std::string::npos) << bad.output;
 }
 
 }  // namespace
