@@ -360,6 +360,20 @@ class Registry:
         w = self.conf["profile_window"]
         return w if w > 0 else scene.duration / self.conf["profile_windows"]
 
+    def walls_read(self, scene: Scene) -> str:
+        """output.log_walls of a scene's run: the walls its analyses and fits read (--wall of
+        stress, nfit, widths, corr and fit bagnold), in the engine's order, or none. Observation
+        only: the trajectory, and so the scene, are the same whichever walls are logged."""
+        walls = set()
+        for a in self.analyses.values():
+            if a.scene == scene.id and "--wall" in a.args:
+                walls.add(a.args[a.args.index("--wall") + 1])
+        for f in self.fits.values():
+            if scene.id in f.scenes and f.kind == "bagnold":
+                walls.add(f.args[f.args.index("--wall") + 1] if "--wall" in f.args else "bottom")
+        order = ("top", "bottom", "inner", "outer")
+        return ",".join(w for w in order if w in walls) or "none"
+
     def sim_sets(self, scene: Scene) -> list[tuple[str, str]]:
         """All --set overrides of a simulation: the scene's plus the scale's output settings."""
         window = self.profile_window(scene)
@@ -371,6 +385,7 @@ class Registry:
             ("output.profile_window", fmt(window)),
             ("output.profile_dt", fmt(dt)),
             ("run.checkpoint_wall", fmt(self.conf["checkpoint_wall"])),
+            ("output.log_walls", self.walls_read(scene)),
         ]
 
 
