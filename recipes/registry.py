@@ -366,8 +366,8 @@ class Registry:
         only: the trajectory, and so the scene, are the same whichever walls are logged."""
         walls = set()
         for a in self.analyses.values():
-            if a.scene == scene.id and "--wall" in a.args:
-                walls.add(a.args[a.args.index("--wall") + 1])
+            if a.scene == scene.id and a.args and a.args[0] in ("stress", "nfit", "widths", "corr"):
+                walls.add(a.args[a.args.index("--wall") + 1] if "--wall" in a.args else "bottom")
         for f in self.fits.values():
             if scene.id in f.scenes and f.kind == "bagnold":
                 walls.add(f.args[f.args.index("--wall") + 1] if "--wall" in f.args else "bottom")
