@@ -6,6 +6,7 @@
 #include <optional>
 #include <span>
 #include <sstream>
+#include <utility>
 
 #include "analysis/format.hpp"
 #include "analysis/particle_export.hpp"
@@ -21,6 +22,30 @@ namespace shearcell::analysis {
 namespace {
 
 constexpr int twelfths = 12;
+
+// A window's means as a result gives them: the run file's 0 for a mean over nothing
+// (docs/run-file.md: v_theta in a bin without particle volume, d in a bin without a centre) is
+// undefined, NaN, so that an average of windows skips it and a plot leaves a gap; the count
+// (0) and nu (0, or NaN when the bin was never inside the cell) stay. A bin had particle volume
+// in the window exactly when nu > 0 (a sphere's volume lies inside the cell), a centre exactly
+// when count > 0.
+ProfileBins undefined_as_nan(ProfileBins b) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t i = 0; i < b.nu.size(); ++i)
+    if (!(b.nu[i] > 0.0)) {
+      if (i < b.vtheta.size()) b.vtheta[i] = nan;
+      if (i < b.vtheta_scaled.size()) b.vtheta_scaled[i] = nan;
+    }
+  for (std::size_t i = 0; i < b.count.size() && i < b.d.size(); ++i)
+    if (!(b.count[i] > 0.0)) b.d[i] = nan;
+  return b;
+}
+
+ProfileWindow undefined_as_nan(ProfileWindow w) {
+  w.y = undefined_as_nan(std::move(w.y));
+  w.r = undefined_as_nan(std::move(w.r));
+  return w;
+}
 
 // Weighted bin-by-bin mean of profile bins, skipping non-finite values.
 struct BinsMean {
@@ -155,7 +180,7 @@ struct Pool {
     t_to = std::max(t_to, t);
   }
   ProfileWindow result() const {
-    ProfileWindow w = profile_window(acc.means());
+    ProfileWindow w = undefined_as_nan(profile_window(acc.means()));
     w.t_from = acc.samples() ? t_from : std::nan("");
     w.t_to = acc.samples() ? t_to : std::nan("");
     return w;
@@ -164,12 +189,14 @@ struct Pool {
 
 // The steady and transient averages of whole windows (online, or snapshots grouped in windows):
 // steady = the windows inside [spec.t_from, spec.t_to); twelfth k = the windows whose centre lies
-// in it; weighted by n_samples, bin by bin, skipping undefined values.
+// in it; weighted by n_samples, bin by bin, skipping undefined values (a mean over nothing
+// included: undefined_as_nan).
 void average_windows(const std::vector<ProfileWindow>& windows, const ProfileSpec& spec, double t0, double t1,
                      const std::string& what, ProfileResult& r) {
   const double eps = 1e-9 * std::max(1.0, std::abs(t1));
   WindowMean steady, tr[twelfths];
-  for (const ProfileWindow& w : windows) {
+  for (const ProfileWindow& file_window : windows) {
+    const ProfileWindow w = undefined_as_nan(file_window);
     const double weight = static_cast<double>(std::max<std::int64_t>(w.n_samples, 1));
     if (w.t_from >= spec.t_from - eps && w.t_to <= spec.t_to + eps) {
       steady.y.add(w.y, weight);
@@ -360,7 +387,11 @@ void write_profiles(h5::Group g, const ProfileResult& p) {
       }
   };
   write_table(g.require_group("transient"), p.transient);
-  if (!p.windows.empty()) write_table(g.require_group("windows"), p.windows);
+  if (!p.windows.empty()) {
+    std::vector<ProfileWindow> windows;
+    for (const ProfileWindow& w : p.windows) windows.push_back(undefined_as_nan(w));
+    write_table(g.require_group("windows"), windows);
+  }
 }
 
 }  // namespace shearcell::analysis

@@ -26,6 +26,10 @@
 //      yr_vtheta, yr_vtheta_scaled  weighted means [ybins, rbins];
 //      yr_weight  the weights' sum per snapshot (<d>^3; summed over ir: the y bins' solid volume);
 //      yr_count   mean number of centres per snapshot in the bin.
+// A mean over nothing is NaN in the result, where the run file has 0 (docs/run-file.md): v_theta
+// and v_theta/(Omega_top rho) in a bin without particle volume, d in a bin without a centre (its
+// count, 0, says so); in the steady and transient profiles, the written windows and the joint
+// profiles alike. ProfileResult::windows keeps the run file's convention (bit for bit /profiles').
 #include <cstdint>
 #include <vector>
 
@@ -48,7 +52,7 @@ struct ProfileResult {
   ProfileWindow steady;                  // t_from/t_to/n_samples describe what was averaged
   std::vector<ProfileWindow> transient;  // 12, one per twelfth of the run (n_samples 0: none)
   std::int64_t steady_samples = 0;
-  std::vector<ProfileWindow> windows;    // snapshots with a window: every whole window (as /profiles)
+  std::vector<ProfileWindow> windows;    // snapshots with a window: every whole window (as /profiles, 0 for a mean over nothing)
   // Snapshots only: the steady range's joint (y bin, shell) profiles, row-major [ybins][rbins].
   struct Joint {
     std::vector<double> vtheta, vtheta_scaled, weight, count;

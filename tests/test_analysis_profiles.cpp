@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -236,6 +237,54 @@ TEST_F(AnalysisProfiles, OtherBinCountsConserveTheParticleVolumeAndCoverEveryTwe
     }
     EXPECT_EQ(total, static_cast<std::int64_t>(times.size()));
   }
+}
+
+// A mean over nothing is undefined, NaN in the result, never the run file's 0: over an
+// oscillating bottom (amplitude 1 <d>) the lowest of 20 y bins is without a centre or without
+// particle volume in some windows. In every window, the steady profile and each transient, of the
+// online profiles and the re-binned ones: d is NaN exactly where count is not > 0, and where it is
+// defined it lies within the particles' diameters (a zero averaged in as a value would pull it
+// below); v_theta and v_theta/(Omega_top rho) are NaN exactly where nu is not > 0.
+TEST_F(AnalysisProfiles, AMeanOverNothingIsNaNNotZero) {
+  const std::string run = run_file("oscillating");
+  const std::vector<double> diam = RunFileReader(run).snapshot_diameters();
+  ASSERT_FALSE(diam.empty());
+  const auto [d_min, d_max] = std::minmax_element(diam.begin(), diam.end());
+  const std::string online = analyze("profiles " + run + " --source online", "nothing_online.h5");
+  const std::string snap = analyze("profiles " + run + " --source snapshots --ybins 20 --window " + std::to_string(window),
+                                   "nothing_snap.h5");
+  int without_centre = 0, without_volume = 0, defined = 0;
+  for (const std::string& out : {online, snap}) {
+    SCOPED_TRACE(out);
+    const h5::File f = h5::File::open_read(out);
+    std::vector<std::string> groups = {"steady", "transient"};
+    if (out == snap) groups.push_back("windows");
+    for (const std::string& group : groups)
+      for (const char* family : {"y_", "r_"}) {
+        const std::string p = "profiles/" + group + "/" + family;
+        const auto get = [&](const char* name) { return f.dataset(p + name).read<double>(); };
+        const std::vector<double> d = get("d"), count = get("count"), nu = get("nu"), vt = get("vtheta"),
+                                  vs = get("vtheta_scaled");
+        ASSERT_EQ(d.size(), count.size()) << p;
+        ASSERT_EQ(vt.size(), nu.size()) << p;
+        for (std::size_t i = 0; i < d.size(); ++i) {
+          EXPECT_EQ(std::isnan(d[i]), !(count[i] > 0.0)) << p << "d [" << i << "] = " << d[i] << ", count " << count[i];
+          if (std::isfinite(d[i])) {
+            EXPECT_GE(d[i], *d_min * (1 - 1e-12)) << p << "d [" << i << "]";
+            EXPECT_LE(d[i], *d_max * (1 + 1e-12)) << p << "d [" << i << "]";
+            ++defined;
+          }
+          EXPECT_EQ(std::isnan(vt[i]), !(nu[i] > 0.0)) << p << "vtheta [" << i << "] = " << vt[i] << ", nu " << nu[i];
+          EXPECT_EQ(std::isnan(vs[i]), !(nu[i] > 0.0)) << p << "vtheta_scaled [" << i << "] = " << vs[i];
+          if (group == "windows" && count[i] == 0.0) ++without_centre;
+          if (group == "windows" && nu[i] == 0.0) ++without_volume;
+        }
+      }
+  }
+  EXPECT_GT(without_centre, 0) << "no window had a bin without a centre: the check saw none";
+  EXPECT_GT(defined, 0);
+  std::cout << "windows' bins without a centre: " << without_centre << ", without particle volume: " << without_volume
+            << "\n";
 }
 
 // The joint (y bin, shell) velocity profiles: their weights summed over the shells are the y bins'
