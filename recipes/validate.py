@@ -119,6 +119,18 @@ def slope(x, y):
     return float(np.polyfit(np.log(x[m]), np.log(y[m]), 1)[0])
 
 
+def bins(v, what, only=None):
+    """A profile's bins (or bin `only`, 0 the lowest) for a criterion that reads them: Missing
+    when one is undefined (NaN in the analysis result: the bin held no particle in the steady
+    window, so it has no velocity or mean diameter), not a comparison that is silently false."""
+    v = np.asarray(v, float)
+    pick = v if only is None else v[only:only + 1]
+    empty = [int(k) + 1 + (only or 0) for k in np.flatnonzero(~np.isfinite(pick))]
+    if empty:
+        raise Missing(f"{what}: bin {', '.join(map(str, empty))} held no particle (no mean)")
+    return pick if only is None else float(pick[0])
+
+
 def fmt(x, digits=3):
     return f"{x:.{digits}g}"
 
@@ -141,8 +153,8 @@ def build(C: Checks):
     def _():
         with C.figure("gb") as f:
             nus = {k: f[f"{k}/profiles/y_nu"][()] for k in "abcd"}
-        ok = all(0.54 <= nu.max() <= 0.62 and 0 < int(nu.argmax()) < len(nu) - 1 for nu in nus.values())
-        return ", ".join(f"{100 * nu.max():.0f} % (bin {int(nu.argmax()) + 1})" for nu in nus.values()), ok
+        ok = all(0.54 <= np.nanmax(nu) <= 0.62 and 0 < int(np.nanargmax(nu)) < len(nu) - 1 for nu in nus.values())
+        return ", ".join(f"{100 * np.nanmax(nu):.0f} % (bin {int(np.nanargmax(nu)) + 1})" for nu in nus.values()), ok
 
     @C.check("gb-segregation", "gb", "size segregation over an oscillating bottom: small particles in the first two bins",
              "bins 1–2 of (c), (d) mostly small particles", "Sec. III A, Fig. gb third row",
@@ -197,7 +209,7 @@ def build(C: Checks):
              "(c) against (a) and (d) against (b): scaled v_θ of bin 1 larger, the densest bin higher or equal, t_e shorter")
     def _():
         with C.figure("gb") as f:
-            v1 = {k: float(f[f"{k}/profiles/y_vtheta_scaled"][0]) for k in "abcd"}
+            v1 = {k: bins(f[f"{k}/profiles/y_vtheta_scaled"][()], f"gb ({k}) velocity", 0) for k in "abcd"}
             top = {k: int(np.nanargmax(f[f"{k}/profiles/y_nu"][()])) + 1 for k in "abcd"}
         te = {k: C.value(C.summary("gb", k, "energy"), "t_e") for k in "abcd"}
         ok = all(v1[o] > v1[n] and top[o] >= top[n] and te[o] < te[n] for o, n in (("c", "a"), ("d", "b")))
@@ -277,7 +289,8 @@ def build(C: Checks):
         key = "V=10" if "V=10" in keys else keys[len(keys) // 2]
         with C.figure("bnosh1") as f:
             v = f[f"{key}/profiles/y_vtheta_scaled"][()]
-        ok = bool(np.all(np.diff(v) > -0.05)) and v[-1] >= 0.8 and v[0] >= 0.2
+        d = bins(v, f"bnosh1 {key} velocity")
+        ok = bool(np.all(np.diff(d) > -0.05)) and d[-1] >= 0.8 and d[0] >= 0.2
         return f"{key}: " + " ".join(f"{x:.2f}" for x in v), ok
 
     @C.check("bnosh1-profiles", "bnosh1", "scaled velocity profiles with elastic, smooth side walls at different V",
@@ -405,7 +418,7 @@ def build(C: Checks):
     def _():
         keys, p = bsh_profiles("A")
         lo, hi = p[keys[0]], p[keys[-1]]
-        slip = (float(lo[0][0]), float(hi[0][0]))
+        slip = (bins(lo[0], f"bsh {keys[0]} velocity", 0), bins(hi[0], f"bsh {keys[-1]} velocity", 0))
         peak = (int(np.nanargmax(lo[1])) + 1, int(np.nanargmax(hi[1])) + 1)
         return (f"bin-1 v {slip[0]:.2f} → {slip[1]:.2f}, densest bin {peak[0]} → {peak[1]} "
                 f"({keys[0]} → {keys[-1]})"), slip[1] > slip[0] and peak[1] > peak[0]
