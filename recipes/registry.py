@@ -459,7 +459,7 @@ def _bnosh4(R, fig):
     fig.groups["runs"] = []
     scenes = []
     for mu, s in _mu_sweep(R, p):
-        fig.groups["runs"].append(Entry(f"mu={fmt(mu)}", s.id, f"μ_w = {fmt(mu)}"))
+        fig.groups["runs"].append(Entry(f"mu={fmt(mu)}", s.id, f"$\\mu_w$ = {fmt(mu)}"))
         scenes.append(s)
         R.energy(fig, s)
         R.profiles(fig, s)
@@ -474,7 +474,7 @@ def _bnosh5(R, fig):
     fig.groups["runs"] = []
     for mu in fig.params["mu"]:
         s = R.scene("bnosh1/elastic.ini", p4["duration"], top__mu=mu, bottom__mu=mu)
-        fig.groups["runs"].append(Entry(f"mu={fmt(mu)}", s.id, f"μ_w = {fmt(mu)}"))
+        fig.groups["runs"].append(Entry(f"mu={fmt(mu)}", s.id, f"$\\mu_w$ = {fmt(mu)}"))
         R.energy(fig, s)
 
 
@@ -488,15 +488,15 @@ def _mu045(R, fig):
         R.energy(fig, s)
     for mb in p["mu_bottom"]:
         s = R.scene("bnosh1/elastic.ini", p["duration"], top__mu=0.45, bottom__mu=mb)
-        fig.groups["mu_bottom"].append(Entry(f"mub={fmt(mb)}", s.id, f"μ_w(bottom) = {fmt(mb)}"))
+        fig.groups["mu_bottom"].append(Entry(f"mub={fmt(mb)}", s.id, f"$\\mu_w$(bottom) = {fmt(mb)}"))
         R.energy(fig, s)
 
 
 @recipe("nosh")
 def _nosh(R, fig):
     p = fig.params
-    for group, key, sym in (("epsilon", "epsilon", "ε_w"), ("beta0", "beta0", "β_0w"),
-                            ("mu", "mu", "μ_w")):
+    for group, key, sym in (("epsilon", "epsilon", r"$\epsilon_w$"), ("beta0", "beta0", r"$\beta_{0w}$"),
+                            ("mu", "mu", r"$\mu_w$")):
         fig.groups[group] = []
         for v in p[key]:
             s = R.scene("bnosh1/elastic.ini", p["duration"], **{f"top__{key}": v, f"bottom__{key}": v})
@@ -525,10 +525,10 @@ def _bsh(R, fig):
 def _bsw(R, fig):
     d = fig.params["duration"]
     fig.groups["runs"] = []
-    for k, ini, text in (("a", "gb/d.ini", "typical: ε_s = 0.9, μ_s = 0.1"),
-                         ("b", "bsw/b.ini", "elastic, smooth: ε_s = 1, μ_s = 0"),
-                         ("c", "bsw/c.ini", "very frictional: ε_s = 0.6, μ_s = 0.5"),
-                         ("d", "bsw/d.ini", "reduced elasticity: ε_s = 0.6, μ_s = 0.1")):
+    for k, ini, text in (("a", "gb/d.ini", r"typical: $\epsilon_s$ = 0.9, $\mu_s$ = 0.1"),
+                         ("b", "bsw/b.ini", r"elastic, smooth: $\epsilon_s$ = 1, $\mu_s$ = 0"),
+                         ("c", "bsw/c.ini", r"very frictional: $\epsilon_s$ = 0.6, $\mu_s$ = 0.5"),
+                         ("d", "bsw/d.ini", r"reduced elasticity: $\epsilon_s$ = 0.6, $\mu_s$ = 0.1")):
         s = R.scene(ini, d)
         fig.groups["runs"].append(Entry(k, s.id, text))
         R.profiles(fig, s)

@@ -7,10 +7,10 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from plotlib import Plot, fit_text, note  # noqa: E402
+from plotlib import Plot, fit_failed, note, sweep_ticks  # noqa: E402
 
 P = Plot("bnosh3")
-fig, ax = P.figure(1, 2, w=2.8, h=2.4, title=f"bnosh3: equilibrating time vs V ({P.R.scale} scale)")
+fig, ax = P.figure(1, 2, h=2.8, title=f"bnosh3: equilibrating time vs V ({P.R.scale} scale)")
 V, te = [], []
 for e in P.entries():
     a = P.result(e.scene, "energy")["energy"].attrs
@@ -32,13 +32,15 @@ if f is not None:
         pl = f["fit/power_law"].attrs
         note(a0, f"power law: b = {pl['b']:.2f}±{pl['b_error']:.2f}", loc=(0.03, 0.08))
 else:
-    note(a0, fit_text(P, "bnosh3-te", None))
+    fit_failed(P, a0, "bnosh3-te")
+sweep_ticks(a0.xaxis, V)
 a0.set_xlabel("V [rad/s]")
 a0.set_ylabel(r"$t_e$ [s]")
-a0.legend(loc="upper right")
+a0.legend(loc="upper right" if f is not None else "lower right")
 a0.set_title("(a) equilibrating time", loc="left")
 a1 = ax[0, 1]
 a1.semilogx(V, V * te, "o", mfc="white", color="k")
+sweep_ticks(a1.xaxis, V)
 P.data.put("strain", V * te, "rad")
 a1.set_xlabel("V [rad/s]")
 a1.set_ylabel(r"strain $V t_e$ [rad]")

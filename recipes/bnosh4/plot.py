@@ -1,42 +1,44 @@
 #!/usr/bin/python3
 """bnosh4: delayed dynamics (elastic side walls, V = 10 rad/s, mu_w of both horizontal walls
 varied). (a), (b) velocity and volume fraction profiles at the lowest mu_w in the metastable
-window (open symbols) and in the steady state (filled); (c) scaled energy for up to four mu_w;
-(d) transition time t_c vs mu_w with the fit t_c = a/(mu - mu_c)^2."""
+window (open symbols) and in the steady state (filled) against y in <d> (the bin number on the
+right); (c) scaled energy for up to four mu_w (light: raw, dark: smoothed); (d) transition time
+t_c vs mu_w with the fit t_c = a/(mu - mu_c)^2."""
 import os
 import sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from plotlib import COLORS, Plot, energy_panel, note  # noqa: E402
+from plotlib import COLORS, Plot, energy_panel, fit_failed, position_axis  # noqa: E402
 
 P = Plot("bnosh4")
 runs = P.entries()
-fig, ax = P.figure(1, 4, w=2.3, h=2.3, title=f"bnosh4: delayed dynamics ({P.R.scale} scale)")
+fig, ax = P.figure(2, 2, h=2.7, title=f"bnosh4: delayed dynamics ({P.R.scale} scale)")
 e0 = runs[0]
 t0, t1 = P.params["meta_window"]
 for j, (field, sym) in enumerate((("vtheta_scaled", r"$v_\theta/(\Omega_{top}\rho)$"), ("nu", r"$\nu$"))):
     a = ax[0, j]
-    for name, filled, text in (("profiles-meta", False, f"metastable, t in [{t0}, {t1}] s"),
+    for name, filled, text in (("profiles-meta", False, f"metastable,\n$t$ in [{t0}, {t1}] s"),
                                ("profiles", True, "steady state")):
         r = P.result(e0.scene, name)
+        edges = r["profiles/y_edges"][()]
+        y = 0.5 * (edges[1:] + edges[:-1])
         v = r[f"profiles/steady/y_{field}"][()]
-        n = np.arange(1, len(v) + 1)
-        a.plot(v, n, "^-" if field != "nu" else "o-", color="k", ms=3.5, mfc="k" if filled else "white",
-               label=text)
+        a.plot(v, y, "^-" if field != "nu" else "o-", color="k", mfc="k" if filled else "white", label=text)
         P.data.put(f"{'ab'[j]}/{name}/y_{field}", v, "1", t_from=float(r["profiles/steady"].attrs["t_from"]),
                    t_to=float(r["profiles/steady"].attrs["t_to"]))
+        P.data.put(f"{'ab'[j]}/{name}/y_centre", y, "<d>")
     a.set_xlabel(sym)
-    a.set_ylabel("y bin number")
-    a.set_xlim(left=0)
+    a.set_xlim(left=min(0.0, a.dataLim.x0 * 1.05))
+    position_axis(a, edges, "y")
     a.set_title(f"({'ab'[j]}) {e0.legend}", loc="left")
-    a.legend(loc="best")
+    a.legend(loc="upper left" if field == "nu" else "lower right")
 for i, e in enumerate(runs[:4]):
-    energy_panel(P, ax[0, 2], e, label=e.legend, color=COLORS[i], steady=False)
-ax[0, 2].legend(loc="lower right")
-ax[0, 2].set_title("(c) scaled energy", loc="left")
-a = ax[0, 3]
+    energy_panel(P, ax[1, 0], e, label=e.legend, color=COLORS[i], steady=False)
+ax[1, 0].legend(loc="lower right")
+ax[1, 0].set_title("(c) scaled energy", loc="left")
+a = ax[1, 1]
 f = P.fit("bnosh4-transition")
 mu, tc = [], []
 for e in runs:
@@ -51,14 +53,16 @@ if f is not None:
     tr = f["fit/transition"].attrs
     xs = np.linspace(max(tr["mu_c"] + 0.02, mu.min() - 0.02), mu.max() + 0.02, 100)
     ys = tr["a"] / (xs - tr["mu_c"]) ** 2
-    a.plot(xs, ys, "k-", lw=1, label=f"a/(μ-μ_c)²: a = {tr['a']:.3g}, μ_c = {tr['mu_c']:.3f}±{tr['mu_c_error']:.2g}")
+    a.plot(xs, ys, "k-", lw=1, label=f"$a/(\\mu_w-\\mu_c)^2$: a = {tr['a']:.3g} s,\n"
+                                     f"$\\mu_c$ = {tr['mu_c']:.3f}±{tr['mu_c_error']:.2g}")
     P.data.put("d/fit_mu", xs, "1")
     P.data.put("d/fit_t_c", ys, "s", a=float(tr["a"]), mu_c=float(tr["mu_c"]))
 else:
-    note(a, "fit failed: " + P.fit_error("bnosh4-transition")[:70], loc=(0.03, 0.15))
+    fit_failed(P, a, "bnosh4-transition")
+a.set_xlim(mu.min() - 0.05, mu.max() + 0.05)
 a.set_xlabel(r"$\mu_w$")
 a.set_ylabel(r"$t_c$ [s]")
 a.set_ylim(bottom=0)
-a.legend(loc="upper right", fontsize=5.5)
+a.legend(loc="upper right" if f is not None else "lower right")
 a.set_title("(d) transition time", loc="left")
 P.save(fig)

@@ -1,19 +1,20 @@
 #!/usr/bin/python3
 """bsw: effect of the side-wall properties on the oscillating system without glued particles.
-Top: profiles with transients; bottom: scaled energy."""
+Top: profiles with transients against y in <d> (the bin number on the right); bottom: scaled
+energy."""
 import os
 import sys
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from plotlib import Plot, energy_panel, letter, profile_panel  # noqa: E402
+from plotlib import Plot, energy_panel, letter, profile_legend, profile_panel, share_rows  # noqa: E402
 
 P = Plot("bsw")
-fig, ax = P.figure(2, 4, title=f"bsw: side walls ({P.R.scale} scale)")
-for i, e in enumerate(P.entries()):
-    profile_panel(P, ax[0, i], e)
-    letter(ax[0, i], i, e.legend)
+runs = P.entries()
+fig, ax = P.figure(2, 4, h=2.1, title=f"bsw: side walls ({P.R.scale} scale)")
+share_rows(ax, (0,))
+for i, e in enumerate(runs):
+    profile_panel(P, ax[0, i], e, left=i == 0, right=i == len(runs) - 1)
+    letter(ax[0, i], i, e.legend.replace(": ", "\n"))
     energy_panel(P, ax[1, i], e)
-ax[0, 0].legend(loc="lower right")
+P.legend(fig, profile_legend(P, fig))
 P.save(fig)

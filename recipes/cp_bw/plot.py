@@ -8,10 +8,11 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from plotlib import COLORS, Plot, note  # noqa: E402
+from plotlib import COLORS, COLUMN_WIDTH, Plot, note  # noqa: E402
 
 P = Plot("cp_bw")
-fig, ax = P.figure(1, 1, w=4.0, h=2.8, title=f"cp_bw: bottom-wall position under constant pressure ({P.R.scale} scale)")
+fig, ax = P.figure(1, 1, h=3.2, width=COLUMN_WIDTH,
+                   title=f"cp_bw: bottom-wall position\nunder constant pressure ({P.R.scale} scale)")
 a = ax[0, 0]
 empty = []
 for i, e in enumerate(P.entries()):
@@ -24,8 +25,9 @@ for i, e in enumerate(P.entries()):
     P.data.put(f"{e.key}/t", t, "s", source=src)
     P.data.put(f"{e.key}/yb", yb, "<d>", source=src)
 if empty:
-    note(a, "no controller log (wall did not move) for: " + ", ".join(empty), loc=(0.03, 0.1))
+    note(a, "no controller log (the wall did\nnot move) for " + ", ".join(empty), loc=(0.03, 0.03), va="bottom")
 a.set_xlabel("t [s]")
 a.set_ylabel(r"h = $y_b$ [$\langle d\rangle$]")
-a.legend(loc="best")
+# below the panel: the runs' lines fill it
+a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=2, frameon=False)
 P.save(fig)

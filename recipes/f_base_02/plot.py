@@ -15,7 +15,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from plotlib import Plot, note, pdf_panel  # noqa: E402
 
 P = Plot("f_base_02")
-fig, ax = P.figure(1, 3, w=3.0, h=2.4, title=f"f_base_02: constant pressure vs constant volume ({P.R.scale} scale)")
+fig, ax = P.figure(2, 2, h=2.6, title=f"f_base_02: constant pressure vs constant volume ({P.R.scale} scale)")
 (cp, cv) = P.entries()
 widths = {}
 for e, marker in ((cp, "o"), (cv, "^")):
@@ -30,7 +30,7 @@ ax[0, 0].set_ylabel(r"$P(\tilde\sigma)$")
 ax[0, 0].legend(loc="upper right")
 note(ax[0, 0], f"width CP = {widths['cp']:.3g}\nwidth CV = {widths['cv']:.3g}\n"
      f"(CP-CV)/CV = {(widths['cp'] - widths['cv']) / widths['cv']:.2f}")
-ax[0, 0].set_title("(a) whole bottom wall, dt = T_w/25", loc="left")
+ax[0, 0].set_title(r"(a) whole bottom wall, $\Delta t = T_w/25$", loc="left")
 ctl = P.run(cp.scene).controller(["t", "vb", "sigma"])
 t, vb = ctl["t"], ctl["vb"]
 a = ax[0, 1]
@@ -47,7 +47,7 @@ a.set_ylabel(r"$v_b$ [$\langle d\rangle$/s]")
 a.set_title(f"(b) bottom-wall velocity, last {n} Δτ", loc="left")
 
 # (c) The stresses by the phase of the wall's motion (steady part: the last steady_fraction).
-a = ax[0, 2]
+a = ax[1, 0]
 t, vb, sigma = ctl["t"], ctl["vb"], ctl["sigma"]
 if len(t) > 2:
     steady = t[:-1] >= t[-1] - float(P.R.conf["steady_fraction"]) * (t[-1] - t[0])
@@ -61,14 +61,18 @@ if len(t) > 2:
             dens = dens / (len(s_of) * np.diff(edges))  # each set's share of all the intervals
             mid = 0.5 * (edges[1:] + edges[:-1])
             a.plot(mid, dens, marker + "-", ms=3, lw=0.8,
-                   label=f"{name}: {len(x)} Δτ, ⟨σ⟩/⟨σ⟩_all = {x.mean():.2f}")
+                   label=f"{name}: {len(x)} Δτ, {x.mean():.2f}")
             P.data.put(f"c/{name}/x", mid, "1")
             P.data.put(f"c/{name}/density", dens, "1")
             P.data.put(f"c/{name}/mean", float(x.mean()), "1", intervals=int(len(x)))
-    a.legend(loc="upper right", fontsize=5.5)
+    # the legend in the fourth slot: inside (c) it would cover the histograms
+    ax[1, 1].legend(*a.get_legend_handles_labels(), loc="center left", frameon=False,
+                    title="(c) the wall's phase: its intervals,\n"
+                          r"$\langle\sigma_n\rangle_\mathrm{phase}/\langle\sigma_n\rangle$")
 else:
     note(a, "fewer than three /controller rows")
 a.set_xlabel(r"$\sigma_n/\langle\sigma_n\rangle$ (one Δτ)")
 a.set_ylabel("share of intervals per unit")
 a.set_title("(c) CP stresses by wall phase", loc="left")
+ax[1, 1].axis("off")
 P.save(fig)

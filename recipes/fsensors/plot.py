@@ -14,7 +14,7 @@ P = Plot("fsensors")
 e = P.entries()[0]
 run = P.run(e.scene)
 ri, ro = run.header["r_inner"], run.header["r_outer"]
-fig, ax = P.figure(1, 2, w=3.0, h=3.0, title=f"fsensors: sensor layouts ({P.R.scale} scale)")
+fig, ax = P.figure(1, 2, h=3.4, title=f"fsensors: sensor layouts ({P.R.scale} scale)")
 for i, name in enumerate(("sensors-square", "sensors-sector")):
     s = P.result(e.scene, name)["sensors"]
     layout = str(s.attrs["layout"])

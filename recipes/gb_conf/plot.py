@@ -11,7 +11,7 @@ from matplotlib.patches import Circle  # noqa: E402
 from plotlib import Plot, letter  # noqa: E402
 
 P = Plot("gb_conf")
-fig, ax = P.figure(1, 2, w=3.0, h=3.0, title=f"gb_conf: glued particles on the top wall ({P.R.scale} scale)")
+fig, ax = P.figure(1, 2, h=3.4, title=f"gb_conf: glued particles on the top wall ({P.R.scale} scale)")
 for i, e in enumerate(P.entries()):
     run = P.run(e.scene)
     ri, ro = run.header["r_inner"], run.header["r_outer"]
