@@ -3,7 +3,11 @@
 // (2) the smoke scale of every figure label runs end to end (simulations, analyses, plots) and
 //     leaves each PNG, PDF and the HDF5 file of plotted arrays, none of them empty; a second run
 //     has nothing to do, and a run whose job output is removed is resumed from its checkpoint,
-//     not started again.
+//     not started again;
+// (3) the figure rules (docs/recipes.md, "Figures"): every plot refuses to save a figure that is
+//     unreadable at its printed size (recipes/plotlib.py check_print, so (2) fails on one), the
+//     check itself refuses each kind of fault, and the smoke figures' profiles have a gap (NaN)
+//     exactly where a bin holds no particle (tests/python/check_figures.py).
 // Each test works in its own directory under the build tree (snakemake --directory), so the
 // source tree is never written to.
 #include <gtest/gtest.h>
@@ -121,6 +125,17 @@ TEST(Recipes, DryRunPlansEveryLabelAtEveryScale) {
   }
 }
 
+// The rules every figure is saved under (plotlib.check_print): it refuses text under 9 pt at
+// the printed size (also through a figure wider than the page), an axis's offset text, an axis
+// with tick labels but no label (an inset's too), a panel's text running out of it and
+// overlapping texts, and passes a readable figure.
+TEST(Recipes, PrintedSizeRulesRefuseUnreadableFigures) {
+  const auto r = run_command("MPLBACKEND=Agg /usr/bin/python3 " + quote(source_dir() + "/tests/python/check_figures.py") +
+                             " rules " + quote(source_dir() + "/recipes"));
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("ok:"), std::string::npos) << r.output;
+}
+
 TEST(Recipes, UnknownScaleIsAnError) {
   const fs::path dir = work_dir("bad-scale");
   const auto r = run_command(snakemake(dir, "huge", "-n"));
@@ -174,6 +189,14 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   EXPECT_TRUE(hdf5_has(figures / "f_03.h5", "a/fit_lsq/density"));
   EXPECT_TRUE(hdf5_has(figures / "bagnold01.h5", "a/nu"));
   EXPECT_TRUE(hdf5_has(figures / "gb_conf.h5", "a/area_fraction"));
+
+  // The plotted profiles: a mean over no particle is a gap, never a 0 drawn as a value.
+  {
+    const auto check = run_command("MPLBACKEND=Agg /usr/bin/python3 " + quote(source_dir() + "/tests/python/check_figures.py") +
+                                   " data " + quote(figures.string()));
+    EXPECT_EQ(check.status, 0) << check.output;
+    EXPECT_NE(check.output.find("ok:"), std::string::npos) << check.output;
+  }
 
   // The validation table (recipes/validate.py): one row per claim of the paper, each with a
   // verdict. Smoke runs are too short for the verdicts to mean anything, but every value the smoke
