@@ -281,7 +281,7 @@ def _centres(edges):
     return 0.5 * (edges[1:] + edges[:-1])
 
 
-def _from_zero(ax, axis, values=None):
+def _from_zero(ax, axis):
     """Start the x or y range at 0 (below it when something drawn is negative: a small backward
     velocity is data, not to be cut off) and end it just above everything drawn on the panel so
     far (its data limits: every curve, the transients and other runs' too)."""
@@ -348,7 +348,7 @@ def profile_panel(P: Plot, ax, entry, analysis="profiles", field="y", transients
     st = res["profiles/steady"]
     style = style or {}
     c = style.get("color", "k")
-    qty, drawn = [], []
+    qty = []
     if velocity:
         qty.append(("vtheta_scaled", "^", "-", r"$v_\theta/(\Omega_{top}\rho)$"))
     if density:
@@ -361,7 +361,6 @@ def profile_panel(P: Plot, ax, entry, analysis="profiles", field="y", transients
                     ax.plot(row, y, ls=":", lw=0.6, color="0.6")
             P.data.put(f"{key}/transient_{field}_{name}", tr, "1")
         v = st[f"{field}_{name}"][()]
-        drawn.append(v)
         ax.plot(v, y, marker=marker, ls=ls, color=c, lw=1,
                 mfc=c if name != "nu" else "white", label=style.get("label", lab))
         P.data.put(f"{key}/{field}_{name}", v, "1")
@@ -373,7 +372,7 @@ def profile_panel(P: Plot, ax, entry, analysis="profiles", field="y", transients
                            "particle volume, its velocity are undefined, NaN)")
     ax.set_xlabel(r"$v_\theta/(\Omega_{top}\rho)$, $\nu$" if velocity and density else
                   (r"$v_\theta/(\Omega_{top}\rho)$" if velocity else r"$\nu$"))
-    _from_zero(ax, "x", np.concatenate(drawn) if drawn else [])
+    _from_zero(ax, "x")
     position_axis(ax, edges, field, left, right)
     return st
 
@@ -445,7 +444,7 @@ def energy_panel(P: Plot, ax, entry, key=None, tangent=False, label=None, color=
         P.data.put(f"{key}/t_e", te, "s")
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"scaled energy $\tilde E$")
-    _from_zero(ax, "y", e)
+    _from_zero(ax, "y")
     if inset:
         # the last 5 oscillation periods of the same quantity from /series (every sample): the
         # modulation by the oscillating bottom wall
