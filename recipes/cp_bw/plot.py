@@ -29,5 +29,5 @@ if empty:
 a.set_xlabel("t [s]")
 a.set_ylabel(r"h = $y_b$ [$\langle d\rangle$]")
 # below the panel: the runs' lines fill it
-a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=2, frameon=False)
+P.legend(fig, a.get_legend_handles_labels()[0], ncol=2)
 P.save(fig)
