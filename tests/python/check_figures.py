@@ -8,7 +8,8 @@ usage: check_figures.py data FIGURES_DIR
     In every figure's arrays (<label>.h5): a mean diameter is NaN (a gap in the line) exactly
     where its bin holds no centre (count 0) and lies within the particles' diameters
     [d_min, d_max] where it is defined; a velocity profile is NaN exactly where the bin has no
-    particle volume (nu not > 0). Properties of the data, not values of a run.
+    particle volume (nu not > 0; drawn without nu: never in a bin with centres). Properties of
+    the data, not values of a run.
 
 Exit 0 and "ok ..." when everything holds; 1 with every fault.
 """
@@ -130,12 +131,19 @@ def data(figures):
                 elif leaf.endswith("vtheta_scaled") and leaf in ("y_vtheta_scaled", "transient_y_vtheta_scaled",
                                                                  "r_vtheta_scaled", "transient_r_vtheta_scaled"):
                     nu = sets.get(f"{base}/{leaf.replace('vtheta_scaled', 'nu')}")
-                    if nu is None:
-                        continue  # a velocity profile drawn without its volume fraction
-                    v, nu = np.asarray(d, float), np.asarray(nu, float)
-                    bad = np.isnan(v) != ~(nu > 0)
-                    if bad.any():
-                        faults.append(f"{where}: NaN not exactly where nu is not > 0 at {np.argwhere(bad).tolist()[:5]}")
+                    v = np.asarray(d, float)
+                    if nu is not None:
+                        bad = np.isnan(v) != ~(np.asarray(nu, float) > 0)
+                        if bad.any():
+                            faults.append(f"{where}: NaN not exactly where nu is not > 0 at {np.argwhere(bad).tolist()[:5]}")
+                    else:
+                        # drawn without its volume fraction: a bin with centres has particle volume
+                        count = sets.get(f"{base}/{leaf[:2]}count") if not leaf.startswith("transient") else None
+                        if count is None:
+                            continue
+                        bad = np.isnan(v) & (np.asarray(count, float) > 0)
+                        if bad.any():
+                            faults.append(f"{where}: NaN in a bin with centres at {np.argwhere(bad).tolist()[:5]}")
                     checked += v.size
                     gaps += int(np.isnan(v).sum())
     if not checked:
