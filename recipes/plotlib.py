@@ -450,7 +450,10 @@ def energy_panel(P: Plot, ax, entry, key=None, tangent=False, label=None, color=
         # modulation by the oscillating bottom wall
         run = P.run(entry.scene)
         Tw = run.wall_period
-        ins = ax.inset_axes([0.5, 0.5, 0.47, 0.46])
+        # upper right, its ticks and label on top: clear of the curve's steady level below
+        ins = ax.inset_axes([0.5, 0.42, 0.47, 0.3])
+        ins.xaxis.tick_top()
+        ins.xaxis.set_label_position("top")
         series = run.series(["t", "scaled_energy"])
         rt, se = series["t"], series["scaled_energy"]
         mm = rt >= rt[-1] - 5 * Tw
@@ -459,7 +462,7 @@ def energy_panel(P: Plot, ax, entry, key=None, tangent=False, label=None, color=
         ins.set_xlim(-5, 0)
         ins.set_xticks([-4, 0])
         ins.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(2))
-        ins.set_xlabel(r"$(t-t_{end})/T_w$", labelpad=1)
+        ins.set_xlabel(r"$(t-t_{end})/T_w$", labelpad=3)
         ins.set_ylabel(r"$\tilde E$", labelpad=1)
         ins.tick_params(pad=1, length=2)
         P.data.put(f"{key}/inset_t", rt[mm], "s", t_end=float(rt[-1]), wall_period=float(Tw))
@@ -584,7 +587,7 @@ def fit_failed(P: Plot, ax, name, loc=(0.03, 0.97), va="top"):
 def sweep_panels(P: Plot, axes, entries, stress_analysis="stress-bottom-wall-dt0.04Tw"):
     """Panels (b)-(d) of the shear-rate sweeps (cv, bagnold01) on the three axes given: velocity
     profiles, bottom-wall stress PDFs and scaled energies, one colour per run; returns the
-    handles of a legend naming each run's colour."""
+    handles of a legend naming each run's colour and the energies' two lines."""
     from matplotlib.lines import Line2D
     b, c, d = axes
     handles = []
@@ -600,4 +603,5 @@ def sweep_panels(P: Plot, axes, entries, stress_analysis="stress-bottom-wall-dt0
     c.set_xlabel(r"$\tilde\sigma_n = \sigma_n/\langle\sigma_n\rangle$")
     c.set_title("(c) bottom-wall stress PDF", loc="left")
     d.set_title("(d) scaled energy", loc="left")
-    return handles
+    return handles + [Line2D([], [], lw=0.6, color="0.6", label="(d) raw: light"),
+                      Line2D([], [], lw=1.0, color="0.2", label="(d) smoothed: dark")]

@@ -6,7 +6,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from plotlib import Plot, energy_panel, letter, profile_legend, profile_panel, share_rows  # noqa: E402
+from plotlib import Plot, energy_legend, energy_panel, letter, profile_legend, profile_panel, share_rows  # noqa: E402
 
 P = Plot("bnosh1")
 runs = P.entries()
@@ -16,5 +16,5 @@ for i, e in enumerate(runs):
     profile_panel(P, ax[0, i], e, left=i == 0, right=i == len(runs) - 1)
     letter(ax[0, i], i, e.legend)
     energy_panel(P, ax[1, i], e)
-P.legend(fig, profile_legend(P, fig))
+P.legend(fig, profile_legend(P, fig) + energy_legend(), ncol=3)
 P.save(fig)

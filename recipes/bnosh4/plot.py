@@ -2,12 +2,13 @@
 """bnosh4: delayed dynamics (elastic side walls, V = 10 rad/s, mu_w of both horizontal walls
 varied). (a), (b) velocity and volume fraction profiles at the lowest mu_w in the metastable
 window (open symbols) and in the steady state (filled) against y in <d> (the bin number on the
-right); (c) scaled energy for up to four mu_w (light: raw, dark: smoothed); (d) transition time
-t_c vs mu_w with the fit t_c = a/(mu - mu_c)^2."""
+right); (c) scaled energy for up to four mu_w (light: raw, dark: smoothed; the colours named in
+the legend below); (d) transition time t_c vs mu_w with the fit t_c = a/(mu - mu_c)^2."""
 import os
 import sys
 
 import numpy as np
+from matplotlib.lines import Line2D
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from plotlib import COLORS, Plot, energy_panel, fit_failed, position_axis  # noqa: E402
@@ -33,11 +34,14 @@ for j, (field, sym) in enumerate((("vtheta_scaled", r"$v_\theta/(\Omega_{top}\rh
     a.set_xlim(left=min(0.0, a.dataLim.x0 * 1.05))
     position_axis(a, edges, "y")
     a.set_title(f"({'ab'[j]}) {e0.legend}", loc="left")
-    a.legend(loc="upper left" if field == "nu" else "lower right")
+    a.legend(loc="best")
 for i, e in enumerate(runs[:4]):
     energy_panel(P, ax[1, 0], e, label=e.legend, color=COLORS[i], steady=False)
-ax[1, 0].legend(loc="lower right")
 ax[1, 0].set_title("(c) scaled energy", loc="left")
+# the runs' colours below the panels: inside (c) the legend covers a rise wherever it goes
+h = ax[1, 0].get_legend_handles_labels()[0]
+P.legend(fig, h + [Line2D([], [], lw=0.6, color="0.6", label="(c) raw: light"),
+                   Line2D([], [], lw=1.0, color="0.2", label="(c) smoothed: dark")], ncol=3)
 a = ax[1, 1]
 f = P.fit("bnosh4-transition")
 mu, tc = [], []

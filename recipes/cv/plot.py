@@ -45,10 +45,12 @@ a.set_yscale("log")
 if Vs:
     sweep_ticks(a.xaxis, Vs)
     h, lab = a.get_legend_handles_labels()
+    lo, hi = a.get_ylim()
+    a.set_ylim(lo, hi * (hi / lo) ** 0.4)  # room above the data for the legend
     a.legend(h + a.plot([], [], "k-", lw=0.8), lab + [r"fit $\langle\sigma_n\rangle = a V^b$"], loc="upper left")
 a.set_xlabel("V [rad/s]")
 a.set_ylabel(r"$\langle\sigma_n\rangle$ [" + STRESS_UNIT + "]")
 a.set_title("(a) Bagnold scaling", loc="left")
 handles = sweep_panels(P, (ax[0, 1], ax[1, 0], ax[1, 1]), P.entries(nus[0]))
-P.legend(fig, handles, ncol=min(len(handles), 5))
+P.legend(fig, handles, ncol=4)
 P.save(fig)

@@ -7,7 +7,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from plotlib import Plot, diameter_panel, energy_panel, letter, profile_legend, profile_panel, share_rows  # noqa: E402
+from plotlib import (Plot, diameter_panel, energy_legend, energy_panel,  # noqa: E402
+                     letter, profile_legend, profile_panel, share_rows)
 
 P = Plot("gb")
 fig, ax = P.figure(3, 4, h=2.0, title=f"gb: typical configurations ({P.R.scale} scale)")
@@ -19,5 +20,5 @@ for i, e in enumerate(runs):
     letter(ax[0, i], i, e.legend.replace(", ", ",\n"))
     energy_panel(P, ax[1, i], e, inset=e.key in "cd")
     diameter_panel(P, ax[2, i], e, **edge)
-P.legend(fig, profile_legend(P, fig))
+P.legend(fig, profile_legend(P, fig) + energy_legend(), ncol=3)
 P.save(fig)

@@ -13,7 +13,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from plotlib import (COLORS, Plot, energy_panel, letter, position_axis, profile_legend,  # noqa: E402
+from plotlib import (COLORS, Plot, energy_legend, energy_panel, letter, position_axis, profile_legend,  # noqa: E402
                      profile_panel, share_rows)
 
 SHELL_MARKERS = "^v<>"
@@ -29,7 +29,7 @@ def shells_panel(P, a, e, left, right):
         a.plot(joint[:, k], y, marker=SHELL_MARKERS[k - 1], ms=3, ls="--", lw=0.8, color=COLORS[k - 1])
         P.data.put(f"{e.key}/shells/shell{k + 1}_vtheta_scaled", joint[:, k], "1")
     whole = st["y_vtheta_scaled"][()]
-    a.plot(whole, y, "k-", lw=1.2)
+    a.plot(whole, y, "k-", lw=2.0)
     P.data.put(f"{e.key}/shells/whole_vtheta_scaled", whole, "1")
     P.data.put(f"{e.key}/shells/y_bin", np.arange(1, len(y) + 1), "count")
     P.data.put(f"{e.key}/shells/y_centre", y, "<d>")
@@ -54,6 +54,6 @@ for i, e in enumerate(runs):
 handles = profile_legend(P, fig)
 handles += [Line2D([], [], marker=SHELL_MARKERS[k - 1], ls="--", lw=0.8, color=COLORS[k - 1], label=f"shell {k + 1}")
             for k in range(1, shells)]
-handles.append(Line2D([], [], color="k", lw=1.2, label="whole volume"))
-P.legend(fig, handles, ncol=4)
+handles.append(Line2D([], [], color="k", lw=2.0, label="whole volume"))
+P.legend(fig, handles + energy_legend(), ncol=4)
 P.save(fig)
