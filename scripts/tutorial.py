@@ -7,7 +7,7 @@ of the repository (`recipes`, `python`, `scripts`, ...) to the source tree, so t
 run as a user types them at the root of a clone. A command that exits non-zero stops the run,
 named with its line in the page. The ```text block right under a ```sh block is that block's
 output (stdout and stderr together); the check compares the two after masking what differs from
-run to run (`normalise`): dates, wall and CPU times, rates, process ids, snakemake's log names,
+run to run (`normalise`): dates, wall and CPU times, rates, peak memory, process ids, snakemake's log names,
 and the lines `shearcell watch` prints while the run is still going (their number and content
 depend on the machine's speed; the final line is compared). Everything else, the engine's event
 counts, the analyses' numbers, the files written, must be what the page shows: the engine is
@@ -44,6 +44,7 @@ MASKS = [
     (re.compile(r"\bpid \d+"), "pid <pid>"),
     (re.compile(r"\b(wall|CPU) [0-9.e+-]+ s\b"), r"\1 <s> s"),
     (re.compile(r"[0-9.e+-]+ events/s"), "<rate> events/s"),
+    (re.compile(r"\bpeak memory [0-9.e+-]+ MB"), "peak memory <MB> MB"),
     (re.compile(r"\bETA [^,]*"), "ETA <s>"),
     (re.compile(r"\.snakemake/log/\S+\.snakemake\.log"), ".snakemake/log/<date>.snakemake.log"),
     (re.compile(r"^\[\w{3} \w{3} [ \d]\d \d\d:\d\d:\d\d \d{4}\]$", re.M), "[<date>]"),

@@ -65,6 +65,13 @@ TEST(Status, LinesGoToStderrAndRunLogAndAResumeAppends) {
   EXPECT_NE(r.output.find(" collisions, wall "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(" s, CPU "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(" MB written (run.h5 "), std::string::npos) << r.output;
+  {  // the peak resident memory: more than the particles' 400 B each, less than 2 GB for 500 of them
+    const auto at = r.output.find("), peak memory ");
+    ASSERT_NE(at, std::string::npos) << r.output;
+    const double mb = std::stod(r.output.substr(at + 15));
+    EXPECT_GT(mb, 500 * 400e-6) << r.output;
+    EXPECT_LT(mb, 2000.0) << r.output;
+  }
   EXPECT_EQ(r.output.find("crawls"), std::string::npos) << "a normal run does not crawl: " << r.output;
   const std::string log1 = read_text(out / "run.log");
   EXPECT_EQ(occurrences(log1, "shearcell: start (run)"), 1) << log1;

@@ -8,6 +8,8 @@
 #include <numeric>
 #include <sstream>
 
+#include <sys/resource.h>
+
 #include "core/fnv.hpp"
 #include "core/units.hpp"
 #include "engine/simulation/simulation.hpp"
@@ -49,6 +51,14 @@ std::string utc_now() {
 double seconds(RunStatus::Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 double cpu_seconds(std::clock_t since) { return static_cast<double>(std::clock() - since) / CLOCKS_PER_SEC; }
+
+// The process's peak resident memory so far (bytes; 0 if the system does not say): what a batch
+// job running this run must be given (the recipes' cost table, docs/cost.md).
+double peak_memory_bytes() {
+  rusage ru{};
+  if (getrusage(RUSAGE_SELF, &ru) != 0) return 0;
+  return static_cast<double>(ru.ru_maxrss) * 1024.0;  // Linux: kilobytes
+}
 
 }  // namespace
 
@@ -282,7 +292,8 @@ void RunStatus::finish() {
     << tot.collisions() - collisions0_ << " collisions, wall " << printf_string("%.3g", wall) << " s, CPU "
     << printf_string("%.3g", cpu_seconds(cpu0_)) << " s, " << printf_string("%.3g", events / std::max(wall, 1e-9))
     << " events/s, " << printf_string("%.3g", (static_cast<double>(bytes) - static_cast<double>(bytes0_)) / 1e6)
-    << " MB written (run.h5 " << printf_string("%.3g", static_cast<double>(bytes) / 1e6) << " MB)";
+    << " MB written (run.h5 " << printf_string("%.3g", static_cast<double>(bytes) / 1e6) << " MB), peak memory "
+    << printf_string("%.3g", peak_memory_bytes() / 1e6) << " MB";
   emit(m.str(), shown_);
 }
 
