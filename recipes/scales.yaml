@@ -11,7 +11,9 @@
 #   profile_window    output.profile_window (s); 0 = duration / profile_windows
 #   profile_windows   profile windows per run when profile_window = 0 (>= 12: one per transient)
 #   checkpoint_wall   run.checkpoint_wall (s of wall clock between checkpoints)
-#   runtime           Slurm time limit of one simulation job (min); analyses and plots get less
+#   runtime           the longest Slurm time limit a simulation job may ask for (min): each job
+#                     asks for its predicted time (recipes/cost.py, docs/cost.md), and one that
+#                     would take longer runs as resumed segments; analyses and plots get less
 #   recipes           the per-figure parameters (see docs/recipes.md for what each one varies)
 
 smoke:   # seconds per recipe; used by tests/test_recipes.cpp. Physics is not meaningful here.
@@ -19,7 +21,7 @@ smoke:   # seconds per recipe; used by tests/test_recipes.cpp. Physics is not me
   profile_window: 0
   profile_windows: 24
   checkpoint_wall: 600
-  runtime: 10
+  runtime: 30
   recipes:
     gb:        {duration: 0.2}
     wide_01:   {duration: 0.05}
@@ -68,12 +70,12 @@ quick:   # minutes per recipe on a laptop core: qualitatively right, noisy
     gb_conf:   {duration: 0.01}
     fsensors:  {duration: 0.02, sectors: 16}
 
-paper:   # the paper's durations and sweep points (cluster scale: days of CPU in total)
+paper:   # the paper's durations and sweep points (cluster scale: hours of CPU, ~0.3 TB of run files; recipes/cost.py)
   steady_fraction: 0.25
   profile_window: 0.5          # t_p of the paper
   profile_windows: 48
   checkpoint_wall: 600
-  runtime: 2880
+  runtime: 1440
   recipes:
     gb:        {duration: 40}
     wide_01:   {duration: 80}

@@ -1,22 +1,28 @@
 #!/usr/bin/env bash
 # One simulation of the workflow, restartable:
-#   simulate.sh BINDIR DIR CONFIG.ini DURATION REQUEST [section.key=value]...
+#   simulate.sh [--done FILE] BINDIR DIR CONFIG.ini DURATION REQUEST [section.key=value]...
 # - DIR/run.h5 exists and DIR/request matches REQUEST (same physics) -> `shearcell resume DIR
 #   --until DURATION` (continues from the newest checkpoint; a longer DURATION extends the run);
 # - DIR/run.h5 exists but belongs to another request (the INI or an override changed) -> the old
 #   directory is moved aside to DIR.stale-<time> and a new run starts;
 # - otherwise `shearcell run CONFIG --set ... --out DIR --until DURATION`.
-# On success writes DIR/info.json (`shearcell info --json`), the job's declared output.
+# On success writes DIR/info.json (`shearcell info --json`), the job's declared output, or FILE
+# with --done (a segment of a long simulation: DURATION is then the segment's end; docs/cost.md).
 # Exit 75 (SIGTERM/SIGINT: checkpoint written, run stopped) is passed on, so the job counts as
 # failed and Slurm or snakemake requeue it; the rerun resumes. A TERM sent to this script is
 # forwarded to shearcell, which checkpoints at the next event boundary. The history of every
-# attempt (start, resumes, pre-emptions) is kept in DIR/simulate.log.
+# attempt (start, resumes, pre-emptions) is kept in DIR/simulate.log. $SIMULATE_STATUS_WALL, if
+# set, is a new run's output.status_wall (its status lines' interval in run.log, s).
 set -uo pipefail
+done_file=""
+if [[ ${1:-} == --done ]]; then done_file=$2; shift 2; fi
 bindir=$1 dir=$2 config=$3 duration=$4 request=$5
 shift 5
+done_file=${done_file:-$dir/info.json}
 note() { echo "simulate: $*" >&2; [[ -d $dir ]] && echo "$(date '+%F %T') $*" >> "$dir/simulate.log"; return 0; }
 sets=()
 for kv in "$@"; do sets+=(--set "$kv"); done
+[[ -n ${SIMULATE_STATUS_WALL:-} ]] && sets+=(--set "output.status_wall=$SIMULATE_STATUS_WALL")
 
 mkdir -p "$(dirname "$dir")"
 if [[ -f $dir/run.h5 && $(cat "$dir/request" 2>/dev/null) != "$request" ]]; then
@@ -39,7 +45,7 @@ else
   note "new run $dir ($config, until t = $duration s)"
   cmd=("$bindir/shearcell" run "$config" "${sets[@]}" --set "run.duration=$duration" --out "$dir")
 fi
-rm -f "$dir/info.json"
+rm -f "$dir/info.json" "$done_file"  # info.json: the run reached its scene's duration
 "${cmd[@]}" &
 child=$!
 trap 'kill -TERM $child 2>/dev/null' TERM INT
@@ -58,5 +64,6 @@ if ((status == 75)); then
   exit 75
 fi
 ((status == 0)) || { note "$dir: shearcell failed with exit status $status"; exit $status; }
-"$bindir/shearcell" info "$dir" --json > "$dir/info.json.tmp" && mv "$dir/info.json.tmp" "$dir/info.json" \
-  && note "$dir done at t = $duration s"
+what="done at t = $duration s"
+[[ $done_file == "$dir/info.json" ]] || what="at t = $duration s: segment $(basename "$done_file") done"
+"$bindir/shearcell" info "$dir" --json > "$done_file.tmp" && mv "$done_file.tmp" "$done_file" && note "$dir $what"
