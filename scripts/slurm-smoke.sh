@@ -6,11 +6,14 @@
 #   3. runs docs/tutorial.md (scripts/tutorial.py), whose Slurm block runs only where Slurm
 #      answers: here, so its transcript is checked too (SLURM_SMOKE_TUTORIAL=--transcript
 #      rewrites the page's transcripts instead, the Slurm block's included);
-#   4. pre-emption: submits one longer simulation, sends it `scancel --signal=TERM --full` once
-#      it has run a while, checks that it checkpointed and stopped (exit 75, job failed), reruns
-#      the workflow and checks that the run was resumed (same run file, t_start 0, the resume
-#      logged, the wall log continued past the stop time) rather than started over;
-#   5. stops the daemons it started (also on failure).
+#   4. pre-emption: submits one longer simulation (gb-b to t = $SLURM_SMOKE_DURATION s, default
+#      200, as a new run writing a status line to its run.log every second), sends it
+#      `scancel --signal=TERM --full` once those lines show a quarter of it done, checks that it
+#      checkpointed and stopped (exit 75, job failed), reruns the workflow and checks that the run
+#      was resumed (same run file, t_start 0, the resume logged, the wall log continued past the
+#      stop time) rather than started over;
+#   5. stops what it started, also on failure: the background snakemake (its Slurm jobs
+#      cancelled), then the daemons.
 #   scripts/slurm-smoke.sh [BINDIR]   (default: builds build/ with scripts/build.sh)
 # Work and logs in $SLURM_SMOKE_DIR (default /tmp/shearcell-slurm-smoke). Run as root.
 set -euo pipefail
@@ -24,6 +27,7 @@ fi
 bindir=$(cd "$bindir" && pwd)
 say() { echo "slurm-smoke: $*"; }
 fail() { echo "slurm-smoke: FAILED: $*" >&2; exit 1; }
+smk_pid=""
 
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null
@@ -64,7 +68,31 @@ PartitionName=debug Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
 
 started=()
+tree() {  # pid $1 and its descendants, deepest first
+  local c
+  for c in $(pgrep -P "$1" 2>/dev/null); do tree "$c"; done
+  echo "$1"
+}
+alive() {  # whether any of the pids runs
+  local p
+  for p in "$@"; do kill -0 "$p" 2>/dev/null && return 0; done
+  return 1
+}
 cleanup() {
+  # a background snakemake still polling (a failed step), which would poll a stopped controller
+  # for ever: stop it and its subshells (TERM: it cancels its jobs), then any job left on this
+  # private cluster, before the daemons go
+  if [[ -n $smk_pid ]] && kill -0 "$smk_pid" 2>/dev/null; then
+    local pids p
+    pids=$(tree "$smk_pid")
+    for p in $pids; do kill -TERM "$p" 2>/dev/null || true; done
+    for _ in $(seq 60); do alive $pids || break; sleep 0.5; done
+    for p in $pids; do kill -KILL "$p" 2>/dev/null || true; done
+    say "stopped the background snakemake (pids $(echo $pids))"
+  fi
+  if command -v squeue >/dev/null && ((${#started[@]})); then
+    for j in $(squeue -h -o %i 2>/dev/null); do scancel "$j" 2>/dev/null || true; done
+  fi
   for ((i = ${#started[@]} - 1; i >= 0; i--)); do
     kill "${started[i]}" 2>/dev/null || true
   done
@@ -103,9 +131,10 @@ done
 [[ $state == idle* ]] || fail "the node did not come up (state '$state'); see $work/log"
 say "slurm up: $(sinfo -h -o '%P %D %c %T')"
 
-smk() {  # snakemake through the Slurm profile, working in $work/wf; $until: runs to extend
+smk() {  # snakemake through the Slurm profile, working in $work/wf; $until: runs to extend;
+         # $status_wall: a new run's status interval (output.status_wall)
   (cd "$work/wf" && snakemake -s "$root/recipes/Snakefile" "$@" --profile "$root/recipes/profiles/slurm" \
-    --config scale=smoke bindir="$bindir" ${until:+until=$until})
+    --config scale=smoke bindir="$bindir" ${until:+until=$until} ${status_wall:+status_wall=$status_wall})
 }
 
 # 2. a smoke figure through the profile
@@ -125,45 +154,60 @@ say "docs/tutorial.md on this Slurm (scripts/tutorial.py ${SLURM_SMOKE_TUTORIAL:
 ! grep -q ": skipped (" "$work/log/tutorial.log" || fail "the tutorial skipped a block: $work/log/tutorial.log"
 say "$(grep -E '^tutorial: (ok|rewrote)' "$work/log/tutorial.log")"
 
-# 4. pre-emption: a simulation long enough to be stopped (the smoke gb (b) run, extended)
+# 4. pre-emption: a simulation long enough to be stopped (the smoke gb (b) run, extended), run
+#    afresh so that its run.log gets a status line every second (output.status_wall = 1; a resume
+#    would keep the stored interval, 30 s off a terminal). Its progress is read from those lines:
+#    the run file's t_end moves only at checkpoints (every 600 s of wall clock at this scale).
 scene=results/smoke/runs/gb-b
 run=$work/wf/$scene
-long=${SLURM_SMOKE_DURATION:-10}
-rm -f "$run/info.json"
-say "pre-emption: extending $scene to t = $long s as a Slurm job"
-until=gb-b:$long smk "$scene/info.json" --restart-times 0 >"$work/log/preempt-1.log" 2>&1 &
+long=${SLURM_SMOKE_DURATION:-200}
+rm -rf "$run"
+say "pre-emption: gb-b to t = $long s as a new Slurm job, a status line every second"
+status_wall=1 until=gb-b:$long smk "$scene/info.json" --restart-times 0 >"$work/log/preempt-1.log" 2>&1 &
 smk_pid=$!
 jobid=""
 for _ in $(seq 120); do
   jobid=$(squeue -h -o '%i %j %T' | awk '$2 ~ /simulate/ && $3 == "RUNNING" {print $1; exit}')
   [[ -n $jobid ]] && break
+  kill -0 "$smk_pid" 2>/dev/null || fail "the workflow ended before its job started; see $work/log/preempt-1.log"
   sleep 1
 done
 [[ -n $jobid ]] || fail "the simulation job did not start; see $work/log/preempt-1.log"
-t_end_of() {  # the run file's t_end, read under its commit lock (also while the job writes it)
-  PYTHONPATH="$root/python" /usr/bin/python3 -c "
-import sys, shearcell
-with shearcell.open_run_file(sys.argv[1]) as f: print(f.attrs['t_end'])" "$run/run.h5" 2>/dev/null || echo 0
+status_t() {  # simulated time of the run's newest status line, 0 before the first
+  local t
+  t=$(grep -o 'shearcell: t = [0-9.e+-]*' "$run/run.log" 2>/dev/null | tail -1 | awk '{print $4}') || true
+  echo "${t:-0}"
 }
-t_before=$(t_end_of)
-# Stopped once the job has made progress (a quarter of what it has left), not after a fixed sleep:
-# a fast machine may finish the whole job within any fixed wait.
-target=$(/usr/bin/python3 -c "print($t_before + 0.25 * ($long - $t_before))")
+ended() {  # why the job cannot be stopped any more, empty while it runs
+  local end
+  end=$(grep -o 'shearcell: end at t = [0-9.e+-]* s' "$run/run.log" 2>/dev/null | tail -1) || true
+  if [[ -n $end ]]; then echo "its run finished (${end#shearcell: })"
+  elif ! squeue -h -j "$jobid" -o %T 2>/dev/null | grep -q RUNNING; then echo "it is no longer running"
+  fi
+}
+# Stopped once a quarter of the run is done, by its own status lines.
+target=$(/usr/bin/python3 -c "print(0.25 * $long)")
+reached=""
 for _ in $(seq 600); do
-  squeue -h -j "$jobid" -o '%T' 2>/dev/null | grep -q RUNNING \
-    || fail "job $jobid ended before it could be pre-empted (at t = $(t_end_of) s); raise SLURM_SMOKE_DURATION (now $long s)"
-  /usr/bin/python3 -c "import sys; sys.exit(not ($(t_end_of) >= $target))" && break
+  why=$(ended)
+  [[ -z $why ]] || fail "job $jobid ended before it could be pre-empted: $why; raise SLURM_SMOKE_DURATION (now $long s)"
+  if /usr/bin/python3 -c "import sys; sys.exit(not ($(status_t) >= $target))"; then reached=1; break; fi
   sleep 0.5
 done
-say "scancel --signal=TERM --full $jobid (run file at t = $t_before s before the job, $(t_end_of) s now)"
-scancel --signal=TERM --full "$jobid"
+[[ -n $reached ]] || fail "job $jobid did not reach t = $target s in 300 s (its run.log says t = $(status_t) s)"
+t_before=$(status_t)
+say "scancel --signal=TERM --full $jobid (its run.log's status line: t = $t_before s)"
+if ! out=$(scancel --signal=TERM --full "$jobid" 2>&1) || [[ $out == *"Invalid job id"* ]]; then
+  fail "job $jobid ended before it could be pre-empted ($(ended)); scancel said: $out"
+fi
 wait "$smk_pid" && fail "the first workflow should fail (job pre-empted)" || true
+smk_pid=""
 grep -q "pre-empted (checkpoint written, exit 75)" "$run/simulate.log" \
-  || fail "no pre-emption in $run/simulate.log"
+  || fail "no pre-emption in $run/simulate.log ($(ended))"
 t_stop=$(/usr/bin/python3 -c "import h5py; print(h5py.File('$run/run.h5','r').attrs['t_end'])")
 ckpt=$(ls "$run/checkpoints" | tail -1)
 say "job $jobid stopped at t = $t_stop s (< $long), newest checkpoint $ckpt"
-/usr/bin/python3 -c "import sys; sys.exit(not ($t_before < $t_stop < $long))" \
+/usr/bin/python3 -c "import sys; sys.exit(not ($t_before <= $t_stop < $long))" \
   || fail "stop time $t_stop not between $t_before and $long"
 [[ ! -f $run/info.json ]] || fail "info.json of a stopped run"
 
