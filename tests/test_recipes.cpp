@@ -4,6 +4,10 @@
 //     leaves each PNG, PDF and the HDF5 file of plotted arrays, none of them empty; a second run
 //     has nothing to do, and a run whose job output is removed is resumed from its checkpoint,
 //     not started again.
+// (3) the cost of the simulations (recipes/cost.py, docs/cost.md): its bad inputs, a recipe's
+//     prediction as the sum over its simulations, a refresh from run.log lines, the Snakefile's
+//     cost=1, a long simulation as resumed segments (tests/python/check_cost.py), and a table
+//     refreshed from the smoke runs predicting those runs again.
 // Each test works in its own directory under the build tree (snakemake --directory), so the
 // source tree is never written to.
 #include <gtest/gtest.h>
@@ -37,6 +41,11 @@ fs::path work_dir(const std::string& name) {
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
+}
+
+std::string check_cost(const fs::path& work, const std::string& args = "") {
+  return "/usr/bin/python3 " + quote(source_dir() + "/tests/python/check_cost.py") + " --bindir " +
+         quote(SHEARCELL_BIN_DIR) + " --work " + quote(work.string()) + " " + args;
 }
 
 std::string snakemake(const fs::path& dir, const std::string& scale, const std::string& args) {
@@ -128,6 +137,13 @@ TEST(Recipes, UnknownScaleIsAnError) {
   EXPECT_NE(r.output.find("scale=huge"), std::string::npos) << r.output;
 }
 
+TEST(Recipes, CostTableSumsRefreshAndSegments) {
+  const fs::path dir = work_dir("cost");
+  const auto r = run_command(check_cost(dir));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("check_cost: ok"), std::string::npos) << r.output;
+}
+
 TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
   const fs::path dir = work_dir("smoke");
   std::string targets;
@@ -202,6 +218,13 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
     EXPECT_GE(rows, 25) << table;
     EXPECT_LE(na, rows / 2) << table;
     EXPECT_TRUE(fs::exists(dir / "results/smoke/validation.md.json"));
+  }
+
+  // The cost table refreshed from these runs predicts them again, recipe by recipe.
+  {
+    const auto c = run_command(check_cost(dir / "cost", "--self " + quote((dir / "results/smoke").string())));
+    EXPECT_EQ(c.status, 0) << c.output;
+    EXPECT_NE(c.output.find("check_cost: ok"), std::string::npos) << c.output;
   }
 
   // Up to date: nothing to do.
