@@ -255,6 +255,7 @@ class Job:
     row: str             # the table row it comes from
     factor: float        # duration / the row's measured time (at equal strain for an estimate)
     steady: bool         # the row's rate was steady at the end of its measurement
+    stale: bool = False  # the row was measured for another configuration of its scene
     segments: list = field(default_factory=list)
 
     runtime: int = 0     # Slurm time limit of the whole job in one (at most max_runtime), minutes
@@ -266,7 +267,7 @@ class Job:
     @property
     def note(self) -> str:
         if self.basis == "estimated":
-            s = f"~{self.row}"
+            s = f"~{self.row}" + (" (stale)" if self.stale else "")
         elif self.basis == "extrapolated":
             s = f"x{self.factor:.3g}"
         else:
@@ -316,15 +317,17 @@ class Predictor:
 
     def nearest(self, scene: registry.Scene) -> Row | None:
         """The measured scene nearest to `scene`: same INI and start first, then the fewest
-        differing keys, then the smallest ratios."""
-        if not self.valid:
+        differing keys, then the smallest ratios. Rows measured for another configuration of
+        their scene only when there is no other (an edited INI leaves the table usable)."""
+        rows = self.valid or [r for r in self.rates.rows.values()]
+        if not rows:
             return None
         mine = self._resolved(scene.ini, scene.sets)
 
         def key(r):
             return (r.ini != scene.ini, r.start != scene.start,
                     *_distance(mine, self._resolved(r.ini, r.sets)), r.scene)
-        return min(self.valid, key=key)
+        return min(rows, key=key)
 
     def job(self, scene: registry.Scene) -> Job:
         T = scene.duration
@@ -345,7 +348,8 @@ class Predictor:
         cpu = self.rates.c0 + C * row.cpu_us * 1e-6 + self.rates.beta * N * T
         size = C * row.bytes_coll + row.bytes_s * T + row.bytes_run
         mem = self.memory(row, N, size)
-        j = Job(scene.id, T, C, cpu, size, mem, basis, row.scene, Tr / row.t, row.steady)
+        j = Job(scene.id, T, C, cpu, size, mem, basis, row.scene, Tr / row.t, row.steady,
+                row.scene in self.stale)
         j.segments = self.segments(scene, row, Tr / T if T > 0 else 1.0, N, j)
         j.runtime = self.runtime(cpu)
         return j
@@ -438,8 +442,8 @@ def report(R: registry.Registry, rates: Rates, jobs=False, as_json=False, **kw) 
     lines = [f"cost of the {R.scale} scale: {len(J)} simulations, from {os.path.relpath(rates.path)} "
              f"({len(rates.rows)} measured scenes); a Slurm job at most {sig(P.max_runtime)} min"]
     if P.stale:
-        lines.append(f"  ignored: {len(P.stale)} rows measured for another configuration of their "
-                     f"scene ({', '.join(P.stale)}): refresh them")
+        lines.append(f"  stale: {len(P.stale)} rows measured for another configuration of their "
+                     f"scene ({', '.join(P.stale)}), used only when nothing else is: refresh them")
     fmt_row = "{:<11} {:>4} {:>11} {:>9} {:>9}  {}"
     lines.append(fmt_row.format("recipe", "sims", "collisions", "CPU-h", "disk GB", "basis"))
     for label, r in recipes.items():

@@ -147,14 +147,18 @@ def check_refresh(work, bindir):
     assert e["basis"] == "estimated" and e["row"] == "gb-a" and e["note"].startswith("~gb-a"), e
     close(e["collisions"], 2000 / 0.2 * v5.duration * v5.V / 10, 1e-3, "estimate at equal strain")
     check_sums(work, bindir, "smoke", rates=table)
-    # A row measured for another configuration of its scene is ignored (and said so).
+    # A row measured for another configuration of its scene is not its measurement any more,
+    # only the estimate of last resort (said so), so that an edited INI breaks nothing.
     with open(table) as f:
         text = f.read()
     stale = os.path.join(work, "stale.tsv")
     with open(stale, "w") as f:
         f.write(text.replace(s.request_hash(), "0000000000000000"))
-    p = run(["--scale", "smoke", "--rates", stale, "--bindir", bindir], work, ok=False)
-    assert p.returncode == 2 and "no measured scene" in p.stderr, p.stderr
+    d = json.loads(run(["--scale", "smoke", "--json", "--rates", stale, "--bindir", bindir], work).stdout)
+    assert d["stale_rows"] == ["gb-a"], d["stale_rows"]
+    j = d["jobs"]["gb-a"]
+    assert j["basis"] == "estimated" and j["note"] == "~gb-a (stale)", j
+    assert "stale: 1 rows" in run(["--scale", "smoke", "--rates", stale, "--bindir", bindir], work).stdout
     # An extrapolation far past the measured time is marked with its factor.
     d = json.loads(run(["--scale", "paper", "--json", "--rates", table, "--bindir", bindir], work).stdout)
     j = d["jobs"]["gb-a"]
