@@ -317,16 +317,16 @@ class Predictor:
 
     def nearest(self, scene: registry.Scene) -> Row | None:
         """The measured scene nearest to `scene`: same INI and start first, then the fewest
-        differing keys, then the smallest ratios. Rows measured for another configuration of
-        their scene only when there is no other (an edited INI leaves the table usable)."""
-        rows = self.valid or [r for r in self.rates.rows.values()]
+        differing keys, then the smallest ratios; a row measured for another configuration of
+        its scene loses a tie (so an edited INI leaves its scenes their own old rows)."""
+        rows = list(self.rates.rows.values())
         if not rows:
             return None
         mine = self._resolved(scene.ini, scene.sets)
 
         def key(r):
             return (r.ini != scene.ini, r.start != scene.start,
-                    *_distance(mine, self._resolved(r.ini, r.sets)), r.scene)
+                    *_distance(mine, self._resolved(r.ini, r.sets)), r.scene in self.stale, r.scene)
         return min(rows, key=key)
 
     def job(self, scene: registry.Scene) -> Job:
