@@ -423,6 +423,13 @@ def four_profiles(R, fig, prefix):
 @recipe("gb")
 def _gb(R, fig):
     four_profiles(R, fig, "gb")
+    # nu with each sphere counted in its centre's bin (the paper's "all particles are binned"),
+    # beside the online profiles' exact volumes: re-binned from snapshots of the steady range.
+    for e in fig.groups["runs"]:
+        s = R.scenes[e.scene]
+        s.snapshots = max(s.snapshots, 100)
+        R.analysis(fig, s, "profiles-centre", "profiles", "--source", "snapshots", "--binning", "centre",
+                   *R.steady())
 
 
 @recipe("wide_01")

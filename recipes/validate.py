@@ -148,13 +148,16 @@ def build(C: Checks):
         return ", ".join(fmt(t[k], 2) for k in "abcd") + " s", ok
 
     @C.check("gb-numax", "gb", "largest local volume fraction, at intermediate heights",
-             "≈ 58 % for each of the four cells", "Sec. III A",
-             "each 0.54–0.62 and not in the first or last y bin")
+             "≈ 58 % for each of the four cells (\"all particles are binned\")", "Sec. III A",
+             "each 0.54–0.62 and not in the first or last y bin, counting each sphere in its centre's "
+             "bin as the paper does; exact volumes reported beside")
     def _():
         with C.figure("gb") as f:
-            nus = {k: f[f"{k}/profiles/y_nu"][()] for k in "abcd"}
-        ok = all(0.54 <= np.nanmax(nu) <= 0.62 and 0 < int(np.nanargmax(nu)) < len(nu) - 1 for nu in nus.values())
-        return ", ".join(f"{100 * np.nanmax(nu):.0f} % (bin {int(np.nanargmax(nu)) + 1})" for nu in nus.values()), ok
+            centre = {k: f[f"{k}/profiles_centre/y_nu"][()] for k in "abcd"}
+            exact = {k: f[f"{k}/profiles/y_nu"][()] for k in "abcd"}
+        ok = all(0.54 <= np.nanmax(nu) <= 0.62 and 0 < int(np.nanargmax(nu)) < len(nu) - 1 for nu in centre.values())
+        show = lambda nus: ", ".join(f"{100 * np.nanmax(nu):.0f} % (bin {int(np.nanargmax(nu)) + 1})" for nu in nus.values())
+        return f"centres: {show(centre)}; exact volumes: {show(exact)}", ok
 
     @C.check("gb-segregation", "gb", "size segregation over an oscillating bottom: small particles in the first two bins",
              "bins 1–2 of (c), (d) mostly small particles", "Sec. III A, Fig. gb third row",

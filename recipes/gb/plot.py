@@ -20,5 +20,8 @@ for i, e in enumerate(runs):
     letter(ax[0, i], i, e.legend.replace(", ", ",\n"))
     energy_panel(P, ax[1, i], e, inset=e.key in "cd")
     diameter_panel(P, ax[2, i], e, **edge)
+    # nu counting centres (not drawn: the data for validate.py's gb-numax under both conventions)
+    centre = P.result(e.scene, "profiles-centre")["profiles/steady/y_nu"][()]
+    P.data.put(f"{e.key}/profiles_centre/y_nu", centre, "1", binning="centre")
 P.legend(fig, profile_legend(P, fig) + energy_legend(), ncol=3)
 P.save(fig)
