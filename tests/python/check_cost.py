@@ -226,8 +226,11 @@ def check_self(work, bindir, results):
                         "--bindir", bindir], work).stdout)
     for label, r in d["recipes"].items():
         assert r["finished"] == r["jobs"], f"{label}: {r['finished']} of {r['jobs']} runs finished"
-        for k in ("collisions", "cpu_h", "bytes"):
+        for k in ("collisions", "bytes"):
             close(r["predicted"][k], r["measured"][k], 2e-3, f"{label} {k}")
+        # CPU comes from a least-squares model over all the runs (c0 + a_ini C + beta N t, fit_cpu),
+        # so a run's own CPU returns only to the fit's residual (1 % seen for mu0.45's 0.13-s runs).
+        close(r["predicted"]["cpu_h"], r["measured"]["cpu_h"], 0.05, f"{label} cpu_h")
 
 
 def main():
