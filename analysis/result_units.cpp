@@ -41,7 +41,7 @@ constexpr Entry dataset_table[] = {
     // /widths, /collapse
     {"dt", "s"}, {"m", "count"}, {"n_windows", "count"}, {"aggregated", "1"}, {"width", "1"}, {"mean_nz", "1"},
     {"width_t", "1"}, {"mean_nz_t", "1"}, {"zero_fraction", "1"}, {"mean_contacts", "count"}, {"slope", "1"},
-    {"dt_area", "s <d>^2"}, {"mean_sigma_n", kStress}, {"mean_sigma_t", kStress}, {"x", "s <d>^2"},
+    {"dt_area", "s <d>^2"}, {"mean_sigma_n", kStress}, {"mean_sigma_t", kStress},
     {"bin_x", "s <d>^2"}, {"bin_width", "1"}, {"bin_slope", "1"},
     // /profiles: y_edges, r_edges and the bins' quantities (prefix y_, r_ or yr_ stripped)
     {"y_edges", "<d>"}, {"r_edges", "<d>"}, {"t_from", "s"}, {"t_to", "s"}, {"n_samples", "count"},
@@ -56,7 +56,9 @@ std::optional<std::string> find(std::span<const Entry> table, std::string_view n
 
 }  // namespace
 
-std::optional<std::string> result_units(const std::string&, const std::string& name, bool attribute) {
+std::optional<std::string> result_units(const std::string& path, const std::string& name, bool attribute) {
+  // `x` means dt A_s only in widths' /collapse; elsewhere (a fit's) its writer gives its units.
+  if (!attribute && name == "x") return path == "/collapse" ? std::optional<std::string>("s <d>^2") : std::nullopt;
   if (attribute) {
     // /parameters holds every option as given ("--dt" = "0.1Tw"): text.
     if (name.starts_with("--")) return "text";

@@ -43,18 +43,26 @@ def close(a, b, what, tol=TOL):
         fail(f"{what}: differs by {err:g} (relative)")
 
 
-def check_extxyz(out, snaps):
+def ase_frames(out, fmt, snaps):
+    """The frames ASE reads of `out`, one per snapshot, each with the run's N particles."""
     try:
         import ase.io
     except ImportError as e:
         skip("python3-ase", e)
-    t, d, r, v, w, _ = snaps
-    frames = ase.io.read(out, index=":", format="extxyz")
+    t, d = snaps[0], snaps[1]
+    frames = ase.io.read(out, index=":", format=fmt)
     if len(frames) != len(t):
         fail(f"{len(frames)} frames, the run has {len(t)} snapshots")
     for k, a in enumerate(frames):
         if len(a) != len(d):
             fail(f"frame {k}: {len(a)} particles, expected {len(d)}")
+    return frames
+
+
+def check_extxyz(out, snaps):
+    t, d, r, v, w, _ = snaps
+    frames = ase_frames(out, "extxyz", snaps)
+    for k, a in enumerate(frames):
         close(a.positions, r[k], f"frame {k} positions")
         close(a.arrays["radius"], 0.5 * d, f"frame {k} radius")
         close(a.arrays["diameter"], d, f"frame {k} diameter")
@@ -68,17 +76,9 @@ def check_extxyz(out, snaps):
 
 
 def check_lammps_ase(out, snaps):
-    try:
-        import ase.io
-    except ImportError as e:
-        skip("python3-ase", e)
     t, d, r, v, w, _ = snaps
-    frames = ase.io.read(out, index=":", format="lammps-dump-text")
-    if len(frames) != len(t):
-        fail(f"{len(frames)} frames, the run has {len(t)} snapshots")
+    frames = ase_frames(out, "lammps-dump-text", snaps)
     for k, a in enumerate(frames):
-        if len(a) != len(d):
-            fail(f"frame {k}: {len(a)} particles, expected {len(d)}")
         close(a.positions, r[k], f"frame {k} positions")
     return f"{len(frames)} frames of {len(d)} particles"
 
