@@ -72,13 +72,19 @@ def eq(x, y, name=""):
     x, y = np.asarray(x), np.asarray(y)
     if x.shape != y.shape or x.dtype != y.dtype: return False
     return np.array_equal(x, y, equal_nan=x.dtype.kind == "f")
+def named(f, k, v):  # a dimension scale's references (file addresses) as the names they point to
+    if k == "DIMENSION_LIST": return [[f[r].name for r in dim] for dim in v]
+    if k == "REFERENCE_LIST": return [(f[rec[0]].name, int(rec[1])) for rec in v]
+    return v
 def visit(name, obj):
     other = b.get(name)
     if other is None: bad.append(name); return
     if isinstance(obj, h5py.Dataset) and not eq(obj[()], other[()]): bad.append(name)
     for k, v in obj.attrs.items():
         if k in ("program_version",): continue
-        if k not in other.attrs or not eq(v, other.attrs[k], k): bad.append(name + "@" + k)
+        if k in ("DIMENSION_LIST", "REFERENCE_LIST"):
+            if k not in other.attrs or named(a, k, v) != named(b, k, other.attrs[k]): bad.append(name + "@" + k)
+        elif k not in other.attrs or not eq(v, other.attrs[k], k): bad.append(name + "@" + k)
 visit("/", a); a.visititems(visit)
 for k, v in a.attrs.items():
     if k != "program_version" and (k not in b.attrs or not eq(v, b.attrs[k], k)): bad.append("/@" + k)

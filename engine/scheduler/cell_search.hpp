@@ -25,7 +25,7 @@ inline bool large_box(std::size_t particles) { return particles * sizeof(Particl
 [[noreturn]] void outside_grid(std::size_t i, std::int64_t cell, std::size_t cells);
 
 // best becomes candidate if candidate is earlier under the total order.
-inline void consider(Event& best, const Event& candidate) {
+[[gnu::always_inline]] inline void consider(Event& best, const Event& candidate) {
   if (earlier(candidate, best)) best = candidate;
 }
 

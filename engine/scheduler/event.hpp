@@ -28,7 +28,7 @@ struct Event {
 };
 
 // Strict total order of events.
-inline bool earlier(const Event& a, const Event& b) {
+[[gnu::always_inline]] inline bool earlier(const Event& a, const Event& b) {
   if (a.t != b.t) return a.t < b.t;
   if (a.kind != b.kind) return a.kind < b.kind;
   if (a.lo() != b.lo()) return a.lo() < b.lo();
