@@ -339,22 +339,46 @@ class Registry:
         f = self.conf["steady_fraction"]
         return ["--from", f"=T-{f}*(T-T0)", "--to", "=T"]
 
+    # Batch means: the steady window cut into BLOCKS consecutive blocks of equal time, each
+    # analysed on its own (analysis `<name>-block<k>`, k = 1 .. BLOCKS), so that any number a
+    # figure or validate.py derives from a result (a maximum over bins, a difference, a width)
+    # has a standard error, std over the blocks / sqrt(BLOCKS) (docs/validation.md).
+    BLOCKS = 5
+
+    def steady_block(self, b: int) -> list[str]:
+        """--from/--to of block b (0-based) of the steady window's BLOCKS blocks."""
+        f, n = self.conf["steady_fraction"], self.BLOCKS
+        lo = f"=T-{f}*(T-T0)*{(n - b) / n}"
+        hi = "=T" if b == n - 1 else f"=T-{f}*(T-T0)*{(n - b - 1) / n}"
+        return ["--from", lo, "--to", hi]
+
+    def blocked(self, fig, s, name, *args):
+        """Analysis `name` (args without a time range) over the steady window, and over each block."""
+        a = self.analysis(fig, s, name, *args, *self.steady())
+        for b in range(self.BLOCKS):
+            self.analysis(fig, s, f"{name}-block{b + 1}", *args, *self.steady_block(b))
+        return a
+
     # Analyses used by several figures (one name <-> one set of arguments).
-    def profiles(self, fig, s):
+    def profiles(self, fig, s, blocks=False):
+        if blocks:
+            return self.blocked(fig, s, "profiles", "profiles")
         return self.analysis(fig, s, "profiles", "profiles", *self.steady())
 
     def energy(self, fig, s):
         return self.analysis(fig, s, "energy", "energy", "--steady-fraction",
                              self.conf["steady_fraction"])
 
-    def stress(self, fig, s, wall, sensors="square:1.09", dt_tw=0.1, glued="include"):
+    def stress(self, fig, s, wall, sensors="square:1.09", dt_tw=0.1, glued="include", blocks=False):
         """Stresses, PDFs and both n-fits on one wall; dt in units of T_w."""
         name = f"stress-{wall}-{sensors.replace(':', '')}-dt{fmt(dt_tw)}Tw"
         if glued != "include":
             name += "-noglued"
-        return self.analysis(fig, s, name, "stress", "--wall", wall, "--sensors", sensors,
-                             "--dt", f"={dt_tw}*Tw", "--glued", glued, "--fit", "both",
-                             *self.steady())
+        args = ("stress", "--wall", wall, "--sensors", sensors, "--dt", f"={dt_tw}*Tw", "--glued", glued,
+                "--fit", "both")
+        if blocks:
+            return self.blocked(fig, s, name, *args)
+        return self.analysis(fig, s, name, *args, *self.steady())
 
     def profile_window(self, scene: Scene) -> float:
         w = self.conf["profile_window"]
@@ -412,24 +436,23 @@ def typical_four(R: Registry, prefix="gb"):
     return [(k, R.scene(f"{prefix}/{k}.ini", p["duration"]), t) for k, t in FOUR]
 
 
-def four_profiles(R, fig, prefix):
+def four_profiles(R, fig, prefix, blocks=False):
     fig.groups["runs"] = []
     for k, s, t in typical_four(R, prefix):
         fig.groups["runs"].append(Entry(k, s.id, t))
-        R.profiles(fig, s)
+        R.profiles(fig, s, blocks)
         R.energy(fig, s)
 
 
 @recipe("gb")
 def _gb(R, fig):
-    four_profiles(R, fig, "gb")
+    four_profiles(R, fig, "gb", blocks=True)
     # nu with each sphere counted in its centre's bin (the paper's "all particles are binned"),
     # beside the online profiles' exact volumes: re-binned from snapshots of the steady range.
     for e in fig.groups["runs"]:
         s = R.scenes[e.scene]
         s.snapshots = max(s.snapshots, 100)
-        R.analysis(fig, s, "profiles-centre", "profiles", "--source", "snapshots", "--binning", "centre",
-                   *R.steady())
+        R.blocked(fig, s, "profiles-centre", "profiles", "--source", "snapshots", "--binning", "centre")
 
 
 @recipe("wide_01")
@@ -440,8 +463,7 @@ def _wide(R, fig):
     for e in fig.groups["runs"]:
         s = R.scenes[e.scene]
         s.snapshots = max(s.snapshots, 200)
-        R.analysis(fig, s, "profiles-shells", "profiles", "--source", "snapshots", "--ybins", "10",
-                   "--rbins", "5", *R.steady())
+        R.blocked(fig, s, "profiles-shells", "profiles", "--source", "snapshots", "--ybins", "10", "--rbins", "5")
 
 
 def _v_sweep(R, fig, ini, p, group="runs", **extra):
@@ -612,7 +634,7 @@ def _f_base_02(R, fig):
     cv = R.scene("gb/a.ini", d)
     fig.groups["runs"] = [Entry("cp", cp.id, "CP"), Entry("cv", cv.id, "CV")]
     for s in (cp, cv):
-        R.stress(fig, s, "bottom", sensors="wall", dt_tw=0.04)
+        R.stress(fig, s, "bottom", sensors="wall", dt_tw=0.04, blocks=True)
 
 
 @recipe("f_03")

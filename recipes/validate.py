@@ -64,6 +64,18 @@ class Checks:
             raise Missing(f"fit {name} failed: {failed}")
         return self._json(path + ".json")
 
+    def blocks(self, label, key, name, group="runs"):
+        """The results of analysis `name` over each block of the steady window (registry.blocked),
+        for batch means: Missing unless all are there."""
+        scene = self.entry(label, key, group).scene
+        out = []
+        for b in range(1, registry.Registry.BLOCKS + 1):
+            path = self.R.analysis_file(scene, f"{name}-block{b}")
+            if not os.path.exists(path):
+                raise Missing(f"{path} is missing")
+            out.append(load_result(path))
+        return out
+
     @staticmethod
     def _json(path):
         if not os.path.exists(path):
@@ -135,6 +147,21 @@ def fmt(x, digits=3):
     return f"{x:.{digits}g}"
 
 
+def sem(values):
+    """Standard error of the mean of one number computed in each block (batch means): the
+    sample standard deviation over the blocks / sqrt(blocks); NaN with fewer than two finite."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    return float(np.std(v, ddof=1) / math.sqrt(len(v))) if len(v) >= 2 else math.nan
+
+
+def pm(x, err, digits=2, scale=1.0):
+    """x ± err (err as batch means give it; no error shown when it is NaN)."""
+    if not math.isfinite(err):
+        return f"{scale * x:.{digits}f}"
+    return f"{scale * x:.{digits}f} ± {scale * err:.{digits}f}"
+
+
 def build(C: Checks):
     # ---------------------------------------------------------------- gb: the typical cell
     t_paper = {"a": 15.0, "b": 15.0, "c": 2.0, "d": 6.0}
@@ -156,8 +183,15 @@ def build(C: Checks):
             centre = {k: f[f"{k}/profiles_centre/y_nu"][()] for k in "abcd"}
             exact = {k: f[f"{k}/profiles/y_nu"][()] for k in "abcd"}
         ok = all(0.54 <= np.nanmax(nu) <= 0.62 and 0 < int(np.nanargmax(nu)) < len(nu) - 1 for nu in centre.values())
-        show = lambda nus: ", ".join(f"{100 * np.nanmax(nu):.0f} % (bin {int(np.nanargmax(nu)) + 1})" for nu in nus.values())
-        return f"centres: {show(centre)}; exact volumes: {show(exact)}", ok
+
+        def show(nus, name):  # each maximum ± the batch-means error of its bin's nu
+            out = []
+            for k, nu in nus.items():
+                i = int(np.nanargmax(nu))
+                err = sem([b["profiles/steady/y_nu"][i] for b in C.blocks("gb", k, name)])
+                out.append(f"{pm(np.nanmax(nu), err, 1, 100)} % (bin {i + 1})")
+            return ", ".join(out)
+        return f"centres: {show(centre, 'profiles-centre')}; exact volumes: {show(exact, 'profiles')}", ok
 
     @C.check("gb-segregation", "gb", "size segregation over an oscillating bottom: small particles in the first two bins",
              "bins 1–2 of (c), (d) mostly small particles", "Sec. III A, Fig. gb third row",
@@ -165,9 +199,11 @@ def build(C: Checks):
     def _():
         with C.figure("gb") as f:
             dd = {k: f[f"{k}/y_d"][()] for k in "abcd"}
-        gap = {k: float(np.nanmean(d[2:]) - np.nanmean(d[:2])) for k, d in dd.items()}
+        gap_of = lambda d: float(np.nanmean(d[2:]) - np.nanmean(d[:2]))
+        gap = {k: gap_of(d) for k, d in dd.items()}
         ok = gap["c"] > 0 and gap["d"] > 0 and min(gap["c"], gap["d"]) > max(gap["a"], gap["b"])
-        return "⟨d⟩(3–10) − ⟨d⟩(1–2): " + ", ".join(f"{k} {gap[k]:+.3f}" for k in "abcd") + " ⟨d⟩", ok
+        err = {k: sem([gap_of(b["profiles/steady/y_d"]) for b in C.blocks("gb", k, "profiles")]) for k in "abcd"}
+        return "⟨d⟩(3–10) − ⟨d⟩(1–2): " + ", ".join(f"{k} {pm(gap[k], err[k], 3)}" for k in "abcd") + " ⟨d⟩", ok
 
     # ---------------------------------------------------------------- forces_1: stresses on the walls
     def top_bottom(label, k, key):
@@ -216,7 +252,8 @@ def build(C: Checks):
             top = {k: int(np.nanargmax(f[f"{k}/profiles/y_nu"][()])) + 1 for k in "abcd"}
         te = {k: C.value(C.summary("gb", k, "energy"), "t_e") for k in "abcd"}
         ok = all(v1[o] > v1[n] and top[o] >= top[n] and te[o] < te[n] for o, n in (("c", "a"), ("d", "b")))
-        return ("bin-1 v " + "/".join(f"{v1[k]:.2f}" for k in "abcd") + "; densest bin " +
+        e1 = {k: sem([b["profiles/steady/y_vtheta_scaled"][0] for b in C.blocks("gb", k, "profiles")]) for k in "abcd"}
+        return ("bin-1 v " + "/".join(pm(v1[k], e1[k]) for k in "abcd") + "; densest bin " +
                 "/".join(str(top[k]) for k in "abcd") + "; t_e " + "/".join(fmt(te[k], 2) for k in "abcd") +
                 " s (a/b/c/d)"), ok
 
@@ -477,7 +514,12 @@ def build(C: Checks):
             d = {k: max(float(np.nanmax(np.abs(w[f"{k}/shells/shell{i}_vtheta_scaled"][()] -
                                                w[f"{k}/shells/whole_vtheta_scaled"][()]))) for i in range(2, 6))
                  for k in "abcd"}
-        return ", ".join(f"{k} {fmt(d[k], 2)}" for k in "abcd"), all(v <= 0.1 for v in d.values())
+
+        def gap(res):  # the same number from one result: shells 2-5 are columns 1-4 of the joint profile
+            joint, whole = res["profiles/steady/yr_vtheta_scaled"], res["profiles/steady/y_vtheta_scaled"]
+            return float(np.nanmax(np.abs(joint[:, 1:5] - whole[:, None])))
+        err = {k: sem([gap(b) for b in C.blocks("wide_01", k, "profiles-shells")]) for k in "abcd"}
+        return ", ".join(f"{k} {pm(d[k], err[k])}" for k in "abcd"), all(v <= 0.1 for v in d.values())
 
     @C.check("wide-teq", "wide_01", "equilibrating times of the wide cell against the typical cell",
              "similar for all four boundary conditions except (b), whose is hugely longer", "Sec. III B",
@@ -529,7 +571,11 @@ def build(C: Checks):
         with C.figure("f_base_02") as f:
             wcp, wcv = float(f["a/cp/width"][()]), float(f["a/cv/width"][()])
         r = (wcp - wcv) / wcv
-        return f"{r:.2f} ({fmt(wcp)} vs {fmt(wcv)})", 0.05 <= r <= 0.3
+        name = "stress-bottom-wall-dt0.04Tw"
+        width = {k: [float(b.attrs["summary"]["width"]) for b in C.blocks("f_base_02", k, name)] for k in ("cp", "cv")}
+        err = sem([(p - v) / v for p, v in zip(width["cp"], width["cv"])])
+        return (f"{pm(r, err)} ({pm(wcp, sem(width['cp']), 3)} vs {pm(wcv, sem(width['cv']), 3)})",
+                0.05 <= r <= 0.3)
 
     @C.check("cp-phase", "f_base_02", "CP stresses by the wall's phase",
              "highest while the wall moves up (into the cell), lowest while it moves down", "Sec. V, Fig. f_base_02 (c)",
