@@ -257,6 +257,8 @@ class Job:
     steady: bool         # the row's rate was steady at the end of its measurement
     stale: bool = False  # the row was measured for another configuration of its scene
     segments: list = field(default_factory=list)
+    log_walls: str = "all"    # the run's output.log_walls (registry.walls_read)
+    bytes_all_walls: float = 0.0  # the disk had it logged every wall (the rows' own runs did)
 
     runtime: int = 0     # Slurm time limit of the whole job in one (at most max_runtime), minutes
 
@@ -346,10 +348,15 @@ class Predictor:
         C = row.collisions_at(Tr)
         N = int(scene.value("particles.n"))
         cpu = self.rates.c0 + C * row.cpu_us * 1e-6 + self.rates.beta * N * T
-        size = C * row.bytes_coll + row.bytes_s * T + row.bytes_run
+        # The rows' runs logged every wall, so bytes_coll is the wall log's: a run that logs none
+        # has none of it; one that logs some walls is counted with all of them (an upper bound:
+        # the table does not split the log by wall).
+        walls = self.R.walls_read(scene)
+        every = C * row.bytes_coll + row.bytes_s * T + row.bytes_run
+        size = every - (C * row.bytes_coll if walls == "none" else 0.0)
         mem = self.memory(row, N, size)
         j = Job(scene.id, T, C, cpu, size, mem, basis, row.scene, Tr / row.t, row.steady,
-                row.scene in self.stale)
+                row.scene in self.stale, log_walls=walls, bytes_all_walls=every)
         j.segments = self.segments(scene, row, Tr / T if T > 0 else 1.0, N, j)
         j.runtime = self.runtime(cpu)
         return j
@@ -434,7 +441,8 @@ def report(R: registry.Registry, rates: Rates, jobs=False, as_json=False, **kw) 
             "scale": R.scale, "rates": rates.path, "stale_rows": P.stale,
             "max_runtime_min": P.max_runtime, "recipes": recipes, "total": total,
             "jobs": {sid: {"duration": j.duration, "collisions": j.collisions, "cpu_h": j.cpu_s / 3600,
-                           "bytes": j.bytes, "mem_mb": j.mem_mb, "basis": j.basis, "row": j.row,
+                           "bytes": j.bytes, "bytes_all_walls": j.bytes_all_walls, "log_walls": j.log_walls,
+                           "mem_mb": j.mem_mb, "basis": j.basis, "row": j.row,
                            "factor": j.factor, "steady": j.steady, "note": j.note,
                            "segments": [{"until": g.until, "cpu_h": g.cpu_s / 3600, "runtime_min": g.runtime}
                                         for g in j.segments]}
@@ -451,6 +459,10 @@ def report(R: registry.Registry, rates: Rates, jobs=False, as_json=False, **kw) 
                                     sig(r["bytes"] / 1e9, 3), _basis([J[s] for s in r["jobs"]])))
     lines.append(fmt_row.format("all", len(J), sig(total["collisions"], 3), sig(total["cpu_h"], 3),
                                 sig(total["bytes"] / 1e9, 3), _basis(J.values())))
+    some = [j for j in J.values() if j.log_walls not in ("none", "all")]
+    lines.append(f"  disk: {sum(j.log_walls == 'none' for j in J.values())} simulations log no wall (no wall log "
+                 f"counted), {len(some)} some walls (counted with every wall: an upper bound); every wall "
+                 f"logged: {sig(sum(j.bytes_all_walls for j in J.values()) / 1e9, 3)} GB")
     lines.append("  each simulation once in `all` (recipes share runs); basis: = within a measured run, "
                  "xF extrapolated F times its measured time, ~ estimated from the nearest measured "
                  "scene at equal strain, unsteady: its rate still changed by > "

@@ -88,6 +88,12 @@ def check_sums(work, bindir, scale, rates=cost.RATES_FILE, max_runtime=None):
         assert all(a["until"] < b["until"] for a, b in zip(segs, segs[1:])), f"{sid}: segment order"
         assert all(0 < g["runtime_min"] <= d["max_runtime_min"] for g in segs), f"{sid}: runtime"
         assert j["collisions"] >= 0 and j["cpu_h"] >= 0 and j["bytes"] >= 0 and j["mem_mb"] > 0
+        # The disk counts the wall log only for a run that logs some wall (the rows' runs logged all).
+        assert j["log_walls"] == R.walls_read(R.scenes[sid]), f"{sid}: log_walls"
+        if j["log_walls"] == "none":
+            assert j["bytes"] <= j["bytes_all_walls"], f"{sid}: a run logging no wall has less disk"
+        else:
+            close(j["bytes"], j["bytes_all_walls"], what=f"{sid}: disk with its walls (an upper bound)")
     return d, n_segments
 
 
