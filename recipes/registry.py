@@ -457,7 +457,7 @@ def _gb(R, fig):
 
 @recipe("wide_01")
 def _wide(R, fig):
-    four_profiles(R, fig, "wide_01")
+    four_profiles(R, fig, "wide_01", blocks=True)
     # Second row: y profiles inside each of the five cylindrical shells, re-binned from snapshots
     # (the steady range's joint (y bin, shell) profiles, docs/analysis.md).
     for e in fig.groups["runs"]:
@@ -583,8 +583,8 @@ def _four_stresses(R, fig):
     fig.groups["runs"] = []
     for k, s, t in typical_four(R):
         fig.groups["runs"].append(Entry(k, s.id, t))
-        R.stress(fig, s, "top")
-        R.stress(fig, s, "bottom")
+        R.stress(fig, s, "top", blocks=True)
+        R.stress(fig, s, "bottom", blocks=True)
 
 
 @recipe("forces_1")

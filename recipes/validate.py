@@ -76,6 +76,12 @@ class Checks:
             out.append(load_result(path))
         return out
 
+    def block_summaries(self, label, key, name, group="runs"):
+        """The JSON summaries of analysis `name` over each block of the steady window."""
+        scene = self.entry(label, key, group).scene
+        return [self._json(self.R.analysis_file(scene, f"{name}-block{b}") + ".json")
+                for b in range(1, registry.Registry.BLOCKS + 1)]
+
     @staticmethod
     def _json(path):
         if not os.path.exists(path):
@@ -210,16 +216,23 @@ def build(C: Checks):
         """One summary value of the top and of the bottom wall's stresses (sensors of 1.09², Δt = T_w/10)."""
         return tuple(C.value(C.summary(label, k, f"stress-{wall}-square1.09-dt0.1Tw"), key) for wall in ("top", "bottom"))
 
+    def block_err(label, k, key, of):
+        """Batch-means error of of(top, bottom) over the blocks of the steady window."""
+        tops, bots = ([C.value(b, key) for b in C.block_summaries(label, k, f"stress-{wall}-square1.09-dt0.1Tw")]
+                      for wall in ("top", "bottom"))
+        return sem([of(t, b) for t, b in zip(tops, bots)])
+
     @C.check("forces1-balance", "forces_1", "mean normal stress on the top and the bottom wall",
              "equal within the statistical error", "Sec. IV A, after eq. (fnz)",
              "|⟨σ⟩_top − ⟨σ⟩_bottom| ≤ 10 % of their mean in each of (a)–(d) (no errors are given)")
     def _():
         out, ok = [], True
+        rel_of = lambda top, bot: abs(top - bot) / (0.5 * (top + bot))
         for k in "abcd":
             top, bot = top_bottom("forces_1", k, "mean_sigma_n")
-            rel = abs(top - bot) / (0.5 * (top + bot))
+            rel = rel_of(top, bot)
             ok &= rel <= 0.10
-            out.append(f"{k} {fmt(top)}/{fmt(bot)}")
+            out.append(f"{k} {fmt(top)}/{fmt(bot)} (differ by {pm(rel, block_err('forces_1', k, 'mean_sigma_n', rel_of), 1, 100)} %)")
         return "top/bottom " + ", ".join(out) + " ρ_s⟨d⟩²/s²", ok
 
     @C.check("forces1-widths", "forces_1", "which wall's stress distribution is wider",
@@ -230,7 +243,7 @@ def build(C: Checks):
         for k in "abcd":
             wt, wb = top_bottom("forces_1", k, "width")
             ok &= (wt > wb) if k in "ab" else (wb > wt)
-            out.append(f"{k} {fmt(wt)}/{fmt(wb)}")
+            out.append(f"{k} {fmt(wt)}/{fmt(wb)} (top − bottom {pm(wt - wb, block_err('forces_1', k, 'width', lambda t, b: t - b), 3)})")
         return "top/bottom " + ", ".join(out), ok
 
     @C.check("gb-glued", "gb", "glued particles on the top wall and the shear through the cell (fixed bottom)",
@@ -240,7 +253,9 @@ def build(C: Checks):
     def _():
         with C.figure("gb") as f:
             va, vb = (float(np.nanmean(f[f"{k}/profiles/y_vtheta_scaled"][()][:9])) for k in "ab")
-        return f"(a) {va:.2f}, (b) {vb:.2f}", va >= 2 * vb and vb <= 0.15
+        ea, eb = (sem([np.nanmean(b["profiles/steady/y_vtheta_scaled"][:9]) for b in C.blocks("gb", k, "profiles")])
+                  for k in "ab")
+        return f"(a) {pm(va, ea)}, (b) {pm(vb, eb)}", va >= 2 * vb and vb <= 0.15
 
     @C.check("gb-oscillation", "gb", "the three effects of the bottom's oscillation",
              "1) more slip at the bottom, 2) the dense cluster further from the bottom, 3) shorter equilibrating "
@@ -264,7 +279,9 @@ def build(C: Checks):
     def _():
         t = {k: top_bottom("forces_2", k, "mean_sigma_t") for k in "abcd"}
         ok = all(a > 0 > b for a, b in t.values())
-        return "top/bottom " + ", ".join(f"{k} {fmt(a)}/{fmt(b)}" for k, (a, b) in t.items()), ok
+        e = {k: (block_err("forces_2", k, "mean_sigma_t", lambda t, b: t), block_err("forces_2", k, "mean_sigma_t", lambda t, b: b))
+             for k in "abcd"}
+        return "top/bottom " + ", ".join(f"{k} {pm(a, e[k][0])}/{pm(b, e[k][1])}" for k, (a, b) in t.items()), ok
 
     @C.check("forces2-ratio", "forces_2", "|⟨σ_t⟩| on the top wall against the bottom wall",
              "≈ 3 without oscillations (a, b), ≈ 5 with them (c, d)", "Sec. IV B",
@@ -274,14 +291,16 @@ def build(C: Checks):
         r = {k: abs(a / b) for k, (a, b) in ((k, top_bottom("forces_2", k, "mean_sigma_t")) for k in "abcd")}
         ok = all(2 <= r[k] <= 4.5 for k in "ab") and all(3.3 <= r[k] <= 7.5 for k in "cd") and \
             min(r["c"], r["d"]) > max(r["a"], r["b"])
-        return ", ".join(f"{k} {r[k]:.1f}" for k in "abcd"), ok
+        e = {k: block_err("forces_2", k, "mean_sigma_t", lambda t, b: abs(t / b)) for k in "abcd"}
+        return ", ".join(f"{k} {pm(r[k], e[k], 1)}" for k in "abcd"), ok
 
     @C.check("forces2-glued", "forces_2", "|⟨σ_t⟩| on the top wall with and without glued particles",
              "considerably larger with glued particles", "Sec. IV B",
              "(a) > (b) and (c) > (d) on the top wall")
     def _():
         t = {k: abs(top_bottom("forces_2", k, "mean_sigma_t")[0]) for k in "abcd"}
-        return ", ".join(f"{k} {fmt(t[k])}" for k in "abcd"), t["a"] > t["b"] and t["c"] > t["d"]
+        e = {k: block_err("forces_2", k, "mean_sigma_t", lambda t, b: abs(t)) for k in "abcd"}
+        return ", ".join(f"{k} {pm(t[k], e[k], 1)}" for k in "abcd"), t["a"] > t["b"] and t["c"] > t["d"]
 
     @C.check("forces2-width", "forces_2", "tangential against normal stress PDF on the bottom wall, oscillating bottom",
              "noticeably wider tangential distributions in (c), (d)", "Sec. IV B",
@@ -289,7 +308,10 @@ def build(C: Checks):
     def _():
         w = {k: C.summary("forces_2", k, "stress-bottom-square1.09-dt0.1Tw") for k in "cd"}
         wt, wn = {k: C.value(w[k], "width_t") for k in w}, {k: C.value(w[k], "width") for k in w}
-        return ", ".join(f"{k} {fmt(wt[k])} vs {fmt(wn[k])}" for k in "cd"), all(wt[k] > wn[k] for k in "cd")
+        blocks = {k: C.block_summaries("forces_2", k, "stress-bottom-square1.09-dt0.1Tw") for k in "cd"}
+        e = {k: sem([C.value(b, "width_t") - C.value(b, "width") for b in blocks[k]]) for k in "cd"}
+        return (", ".join(f"{k} {fmt(wt[k])} vs {fmt(wn[k])} (difference {pm(wt[k] - wn[k], e[k])})" for k in "cd"),
+                all(wt[k] > wn[k] for k in "cd"))
 
     # ---------------------------------------------------------------- time_sig: correlations
     @C.check("timesig-cross", "time_sig", "cross- against auto-correlation of the bottom-wall stresses",
@@ -504,7 +526,11 @@ def build(C: Checks):
         with C.figure("wide_01") as w:
             r = {k: w[f"{k}/r_density/r_nu"][()] for k in "abcd"}
         ok = all(x[0] < np.nanmean(x[1:]) for x in r.values())
-        return ", ".join(f"{k} {100 * x[0]:.0f} % vs {100 * np.nanmean(x[1:]):.0f} %" for k, x in r.items()), ok
+        e = {k: [sem([b["profiles/steady/r_nu"][0] for b in C.blocks("wide_01", k, "profiles")]),
+                 sem([np.nanmean(b["profiles/steady/r_nu"][1:]) for b in C.blocks("wide_01", k, "profiles")])]
+             for k in "abcd"}
+        return ", ".join(f"{k} {pm(x[0], e[k][0], 1, 100)} % vs {pm(np.nanmean(x[1:]), e[k][1], 1, 100)} %"
+                         for k, x in r.items()), ok
 
     @C.check("wide-shells", "wide_01", "velocity profiles inside cylindrical shells 2–5 against the whole cell",
              "changes of the profiles' shape small, if not negligible", "Sec. III B, Fig. wide_01 second row",
