@@ -491,9 +491,21 @@ def _bnosh3(R, fig):
     R.fit(fig, "bnosh3-te", "te", scenes, "--steady-fraction", R.conf["steady_fraction"])
 
 
+# Elastic spheres with walls of friction mu_w = 0.6 and 0.7 collapse inelastically against the
+# outer cylinder at the paper's 300 s (t = 61.2 and 97.4 s: a particle pressed against the wall hit
+# it 10^5 times at ever shorter intervals); they run with the TC model (no dissipation within 1 us
+# of a particle's previous contact), the engine's remedy. docs/validation.md, "The paper scale".
+TC_WALL_MU = (0.6, 0.7)
+
+
+def _wall_mu_scene(R, mu, duration):
+    """The elastic cell with friction mu on both walls (bnosh4, bnosh5)."""
+    tc = {"run__tc": 1e-6} if mu in TC_WALL_MU else {}
+    return R.scene("bnosh1/elastic.ini", duration, top__mu=mu, bottom__mu=mu, **tc)
+
+
 def _mu_sweep(R, p):
-    return [(mu, R.scene("bnosh1/elastic.ini", p["duration"], top__mu=mu, bottom__mu=mu))
-            for mu in p["mu"]]
+    return [(mu, _wall_mu_scene(R, mu, p["duration"])) for mu in p["mu"]]
 
 
 @recipe("bnosh4")
@@ -517,7 +529,7 @@ def _bnosh5(R, fig):
     p4 = R.conf["recipes"]["bnosh4"]
     fig.groups["runs"] = []
     for mu in fig.params["mu"]:
-        s = R.scene("bnosh1/elastic.ini", p4["duration"], top__mu=mu, bottom__mu=mu)
+        s = _wall_mu_scene(R, mu, p4["duration"])
         fig.groups["runs"].append(Entry(f"mu={fmt(mu)}", s.id, f"$\\mu_w$ = {fmt(mu)}"))
         R.energy(fig, s)
 
@@ -543,7 +555,8 @@ def _nosh(R, fig):
                             ("mu", "mu", r"$\mu_w$")):
         fig.groups[group] = []
         for v in p[key]:
-            s = R.scene("bnosh1/elastic.ini", p["duration"], **{f"top__{key}": v, f"bottom__{key}": v})
+            s = (_wall_mu_scene(R, v, p["duration"]) if key == "mu" else
+                 R.scene("bnosh1/elastic.ini", p["duration"], **{f"top__{key}": v, f"bottom__{key}": v}))
             fig.groups[group].append(Entry(f"{key}={fmt(v)}", s.id, f"{sym} = {fmt(v)}"))
             R.profiles(fig, s)
             R.energy(fig, s)
