@@ -491,17 +491,23 @@ def _bnosh3(R, fig):
     R.fit(fig, "bnosh3-te", "te", scenes, "--steady-fraction", R.conf["steady_fraction"])
 
 
-# Elastic spheres with walls of friction mu_w = 0.6 and 0.7 collapse inelastically against the
-# outer cylinder at the paper's 300 s (t = 61.2 and 97.4 s: a particle pressed against the wall hit
-# it 10^5 times at ever shorter intervals); they run with the TC model (no dissipation within 1 us
-# of a particle's previous contact), the engine's remedy. docs/validation.md, "The paper scale".
-TC_WALL_MU = (0.6, 0.7)
+# The elastic cells that collapse inelastically against the outer cylinder within the paper's
+# durations (a particle pressed against the wall hits it 10^5 times at ever shorter intervals):
+# (top, bottom) wall friction -> the time it happened. They run with the TC model (no dissipation
+# within 1 us of a particle's previous contact), the engine's remedy. docs/validation.md, "The
+# paper scale".
+TC_WALL_MU = {(0.6, 0.6): 61.2, (0.7, 0.7): 97.4, (0.45, 0.25): 115.3}
+
+
+def _elastic_scene(R, duration, mu_top, mu_bottom, **sets):
+    """The elastic cell (bnosh1/elastic.ini) with these wall frictions (bnosh4, bnosh5, mu0.45, nosh)."""
+    tc = {"run__tc": 1e-6} if (mu_top, mu_bottom) in TC_WALL_MU else {}
+    return R.scene("bnosh1/elastic.ini", duration, top__mu=mu_top, bottom__mu=mu_bottom, **sets, **tc)
 
 
 def _wall_mu_scene(R, mu, duration):
-    """The elastic cell with friction mu on both walls (bnosh4, bnosh5)."""
-    tc = {"run__tc": 1e-6} if mu in TC_WALL_MU else {}
-    return R.scene("bnosh1/elastic.ini", duration, top__mu=mu, bottom__mu=mu, **tc)
+    """The elastic cell with friction mu on both walls."""
+    return _elastic_scene(R, duration, mu, mu)
 
 
 def _mu_sweep(R, p):
@@ -543,7 +549,7 @@ def _mu045(R, fig):
         fig.groups["V"].append(Entry(f"V={fmt(V)}", s.id, f"V = {fmt(V)} rad/s"))
         R.energy(fig, s)
     for mb in p["mu_bottom"]:
-        s = R.scene("bnosh1/elastic.ini", p["duration"], top__mu=0.45, bottom__mu=mb)
+        s = _elastic_scene(R, p["duration"], 0.45, mb)
         fig.groups["mu_bottom"].append(Entry(f"mub={fmt(mb)}", s.id, f"$\\mu_w$(bottom) = {fmt(mb)}"))
         R.energy(fig, s)
 
