@@ -142,7 +142,9 @@ TEST_F(Restart, SigkillAtRandomMomentsThenResumeIsBitIdentical) {
     const fs::path dir = scratch("killed-" + std::to_string(trial));
     int kills = 0;
     for (int attempt = 0; attempt < 50; ++attempt) {
-      const bool fresh = !fs::exists(dir / "run.h5");
+      // A new run unless the directory holds one, as `run` decides: a run file, or checkpoints (a
+      // run killed between its first checkpoint and its run file's rename is resumed from them).
+      const bool fresh = !fs::exists(dir / "run.h5") && CheckpointStore(dir, 1).list().empty();
       const std::string cmd = fresh ? shearcell_bin() + " run " + empty_config() + kSettings + " --out " + dir.string()
                                     : shearcell_bin() + " resume " + dir.string();
       const pid_t pid = ::fork();
