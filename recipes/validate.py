@@ -517,7 +517,9 @@ def build(C: Checks):
             m = {k: (float(np.nanmean(w[f"{k}/profiles/y_vtheta_scaled"][()])),
                      float(np.nanmean(g[f"{k}/profiles/y_vtheta_scaled"][()]))) for k in "abcd"}
         n = sum(a > b for a, b in m.values())
-        return "wide/typical " + ", ".join(f"{k} {a:.2f}/{b:.2f}" for k, (a, b) in m.items()), n >= 3
+        mean_v = lambda label, k: sem([np.nanmean(b["profiles/steady/y_vtheta_scaled"]) for b in C.blocks(label, k, "profiles")])
+        e = {k: (mean_v("wide_01", k), mean_v("gb", k)) for k in "abcd"}
+        return "wide/typical " + ", ".join(f"{k} {pm(a, e[k][0], 3)}/{pm(b, e[k][1], 3)}" for k, (a, b) in m.items()), n >= 3
 
     @C.check("wide-inner", "wide_01", "radial volume fraction near the inner cylinder",
              "significant dilation near the inner wall (centrifugal)", "Sec. III B, Fig. wide_01 third row",
