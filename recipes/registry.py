@@ -632,9 +632,14 @@ def _time_sig(R, fig):
     for k, s, t in typical_four(R):
         fig.groups["runs"].append(Entry(k, s.id, t))
         R.stress(fig, s, "bottom")
-        R.analysis(fig, s, "corr-bottom", "corr", "--wall", "bottom", "--sensors", "square:1.09",
-                   "--dt", "=0.1*Tw", "--max-lag", f"=min({lag}, 0.45*(T-T0)*{R.conf['steady_fraction']})",
-                   *R.steady())
+        corr = ("corr", "--wall", "bottom", "--sensors", "square:1.09", "--dt", "=0.1*Tw")
+        f = R.conf["steady_fraction"]
+        R.analysis(fig, s, "corr-bottom", *corr, "--max-lag", f"=min({lag}, 0.45*(T-T0)*{f})", *R.steady())
+        # The same over each block of the steady window (batch means: validate.py's errors), at
+        # most the lags a block holds (the whole window's at the paper scale).
+        for b in range(R.BLOCKS):
+            R.analysis(fig, s, f"corr-bottom-block{b + 1}", *corr,
+                       "--max-lag", f"=min({lag}, 0.45*(T-T0)*{f}/{R.BLOCKS})", *R.steady_block(b))
         if k == "b":
             # the inset of (b): the correlations on a ten times longer time scale
             R.analysis(fig, s, "corr-bottom-long", "corr", "--wall", "bottom", "--sensors", "square:1.09",

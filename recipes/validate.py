@@ -314,32 +314,52 @@ def build(C: Checks):
                 all(wt[k] > wn[k] for k in "cd"))
 
     # ---------------------------------------------------------------- time_sig: correlations
+    def same_lags(k, lag):
+        """time_sig's blocks of run k whose correlations span the same lags as the whole window's
+        (shorter runs' blocks hold fewer: no error then)."""
+        return [b for b in C.blocks("time_sig", k, "corr-bottom") if np.array_equal(b["corr/lag"], lag)]
+
     @C.check("timesig-cross", "time_sig", "cross- against auto-correlation of the bottom-wall stresses",
              "⟨σ̃_n σ̃_t⟩ = ⟨σ̃_n σ̃_n⟩ to within small error (eq. corr with K = 1)", "Sec. IV B, Fig. time_sig",
              "median over the lags of |C_nt − C_nn|/C_nn ≤ 0.1 in each of (a)–(d)")
     def _():
-        with C.figure("time_sig") as f, np.errstate(divide="ignore", invalid="ignore"):
-            d = {k: float(np.nanmedian(np.abs(f[f"{k}/corr/nt"][()] - f[f"{k}/corr/nn"][()]) / f[f"{k}/corr/nn"][()]))
-                 for k in "abcd"}
-        return ", ".join(f"{k} {d[k]:.3f}" for k in "abcd"), all(v <= 0.1 for v in d.values())
+        def median_gap(nt, nn):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return float(np.nanmedian(np.abs(nt - nn) / nn))
+        with C.figure("time_sig") as f:
+            d = {k: median_gap(f[f"{k}/corr/nt"][()], f[f"{k}/corr/nn"][()]) for k in "abcd"}
+            lags = {k: f[f"{k}/corr/lag"][()] for k in "abcd"}
+        e = {k: sem([median_gap(b["corr/nt"], b["corr/nn"]) for b in same_lags(k, lags[k])]) for k in "abcd"}
+        return ", ".join(f"{k} {pm(d[k], e[k], 3)}" for k in "abcd"), all(v <= 0.1 for v in d.values())
 
     @C.check("timesig-decay", "time_sig", "the correlations at long lags without oscillations",
              "decrease to the uncorrelated value 1 in (a), (b); faster in (a) (larger velocities)", "Sec. IV B",
              "C_nn at the longest lag within 0.15 of 1 in (a) and (b), and the lag where C_nn − 1 falls to half "
              "its value at lag 0 (linear interpolation) shorter in (a) than in (b)")
     def _():
-        end, tau = {}, {}
+        def half_decay(lag, nn, k):
+            x = (nn - 1) / (nn[0] - 1)
+            j = int(np.argmax(x < 0.5))
+            if not (x < 0.5).any() or j == 0:
+                raise Missing(f"({k}): C_nn − 1 never falls to half its lag-0 value")
+            return float(lag[j - 1] + (0.5 - x[j - 1]) / (x[j] - x[j - 1]) * (lag[j] - lag[j - 1]))
+        end, tau, e_end, e_tau = {}, {}, {}, {}
         with C.figure("time_sig") as f:
             for k in "ab":
                 lag, nn = f[f"{k}/corr/lag"][()], f[f"{k}/corr/nn"][()]
-                end[k] = float(nn[-1])
-                x = (nn - 1) / (nn[0] - 1)
-                j = int(np.argmax(x < 0.5))
-                if not (x < 0.5).any() or j == 0:
-                    raise Missing(f"({k}): C_nn − 1 never falls to half its lag-0 value")
-                tau[k] = float(lag[j - 1] + (0.5 - x[j - 1]) / (x[j] - x[j - 1]) * (lag[j] - lag[j - 1]))
+                end[k], tau[k] = float(nn[-1]), half_decay(lag, nn, k)
+                blocks = same_lags(k, lag)
+                e_end[k] = sem([b["corr/nn"][-1] for b in blocks])
+                taus = []
+                for b in blocks:
+                    try:
+                        taus.append(half_decay(lag, b["corr/nn"], k))
+                    except Missing:  # a block that never decays to half: no term of the error
+                        pass
+                e_tau[k] = sem(taus)
         ok = all(abs(v - 1) <= 0.15 for v in end.values()) and tau["a"] < tau["b"]
-        return (", ".join(f"{k} C_nn(end) {end[k]:.2f}, half-decay {1e3 * tau[k]:.2g} ms" for k in "ab")), ok
+        return (", ".join(f"{k} C_nn(end) {pm(end[k], e_end[k])}, half-decay {pm(1e3 * tau[k], 1e3 * e_tau[k], 2)} ms"
+                          for k in "ab")), ok
 
     # ---------------------------------------------------------------- elastic side walls (bnosh*)
     @C.check("bnosh1-shape", "bnosh1", "velocity profile with elastic, smooth side walls (V = 10 rad/s)",
