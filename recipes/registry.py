@@ -352,11 +352,14 @@ class Registry:
         hi = "=T" if b == n - 1 else f"=T-{f}*(T-T0)*{(n - b - 1) / n}"
         return ["--from", lo, "--to", hi]
 
-    def blocked(self, fig, s, name, *args):
-        """Analysis `name` (args without a time range) over the steady window, and over each block."""
-        a = self.analysis(fig, s, name, *args, *self.steady())
+    def blocked(self, fig, s, name, *args, per_window=None):
+        """Analysis `name` (args without a time range) over the steady window, and over each block.
+        per_window(n), if given, adds the arguments that depend on the window's length: n = 1 for
+        the steady window, BLOCKS for a block (a fifth of it)."""
+        extra = per_window or (lambda n: ())
+        a = self.analysis(fig, s, name, *args, *extra(1), *self.steady())
         for b in range(self.BLOCKS):
-            self.analysis(fig, s, f"{name}-block{b + 1}", *args, *self.steady_block(b))
+            self.analysis(fig, s, f"{name}-block{b + 1}", *args, *extra(self.BLOCKS), *self.steady_block(b))
         return a
 
     # Analyses used by several figures (one name <-> one set of arguments).
@@ -632,14 +635,11 @@ def _time_sig(R, fig):
     for k, s, t in typical_four(R):
         fig.groups["runs"].append(Entry(k, s.id, t))
         R.stress(fig, s, "bottom")
-        corr = ("corr", "--wall", "bottom", "--sensors", "square:1.09", "--dt", "=0.1*Tw")
+        # Over the steady window and its blocks (validate.py's errors), each at most the lags its
+        # window holds (the blocks reach the whole window's at the paper scale).
         f = R.conf["steady_fraction"]
-        R.analysis(fig, s, "corr-bottom", *corr, "--max-lag", f"=min({lag}, 0.45*(T-T0)*{f})", *R.steady())
-        # The same over each block of the steady window (batch means: validate.py's errors), at
-        # most the lags a block holds (the whole window's at the paper scale).
-        for b in range(R.BLOCKS):
-            R.analysis(fig, s, f"corr-bottom-block{b + 1}", *corr,
-                       "--max-lag", f"=min({lag}, 0.45*(T-T0)*{f}/{R.BLOCKS})", *R.steady_block(b))
+        R.blocked(fig, s, "corr-bottom", "corr", "--wall", "bottom", "--sensors", "square:1.09", "--dt", "=0.1*Tw",
+                  per_window=lambda n: ("--max-lag", f"=min({lag}, 0.45*(T-T0)*{f}/{n})"))
         if k == "b":
             # the inset of (b): the correlations on a ten times longer time scale
             R.analysis(fig, s, "corr-bottom-long", "corr", "--wall", "bottom", "--sensors", "square:1.09",
