@@ -64,23 +64,27 @@ class Checks:
             raise Missing(f"fit {name} failed: {failed}")
         return self._json(path + ".json")
 
-    def blocks(self, label, key, name, group="runs"):
-        """The results of analysis `name` over each block of the steady window (registry.blocked),
-        for batch means: Missing unless all are there."""
+    # -- batch means over the steady window's blocks (registry.blocked)
+    def _block_files(self, label, key, name, group):
         scene = self.entry(label, key, group).scene
+        return [self.R.analysis_file(scene, f"{name}-block{b}") for b in range(1, registry.Registry.BLOCKS + 1)]
+
+    def blocks(self, label, key, name, group="runs"):
+        """The results of analysis `name` over each block: Missing unless all are there."""
         out = []
-        for b in range(1, registry.Registry.BLOCKS + 1):
-            path = self.R.analysis_file(scene, f"{name}-block{b}")
+        for path in self._block_files(label, key, name, group):
             if not os.path.exists(path):
                 raise Missing(f"{path} is missing")
             out.append(load_result(path))
         return out
 
     def block_summaries(self, label, key, name, group="runs"):
-        """The JSON summaries of analysis `name` over each block of the steady window."""
-        scene = self.entry(label, key, group).scene
-        return [self._json(self.R.analysis_file(scene, f"{name}-block{b}") + ".json")
-                for b in range(1, registry.Registry.BLOCKS + 1)]
+        """The JSON summaries of analysis `name` over each block."""
+        return [self._json(path + ".json") for path in self._block_files(label, key, name, group)]
+
+    def block_sem(self, label, key, name, of):
+        """The batch-means error of of(result) over the blocks of analysis `name`."""
+        return sem([of(b) for b in self.blocks(label, key, name)])
 
     @staticmethod
     def _json(path):
@@ -194,7 +198,7 @@ def build(C: Checks):
             out = []
             for k, nu in nus.items():
                 i = int(np.nanargmax(nu))
-                err = sem([b["profiles/steady/y_nu"][i] for b in C.blocks("gb", k, name)])
+                err = C.block_sem("gb", k, name, lambda b: b["profiles/steady/y_nu"][i])
                 out.append(f"{pm(np.nanmax(nu), err, 1, 100)} % (bin {i + 1})")
             return ", ".join(out)
         return f"centres: {show(centre, 'profiles-centre')}; exact volumes: {show(exact, 'profiles')}", ok
@@ -208,7 +212,7 @@ def build(C: Checks):
         gap_of = lambda d: float(np.nanmean(d[2:]) - np.nanmean(d[:2]))
         gap = {k: gap_of(d) for k, d in dd.items()}
         ok = gap["c"] > 0 and gap["d"] > 0 and min(gap["c"], gap["d"]) > max(gap["a"], gap["b"])
-        err = {k: sem([gap_of(b["profiles/steady/y_d"]) for b in C.blocks("gb", k, "profiles")]) for k in "abcd"}
+        err = {k: C.block_sem("gb", k, "profiles", lambda b: gap_of(b["profiles/steady/y_d"])) for k in "abcd"}
         return "⟨d⟩(3–10) − ⟨d⟩(1–2): " + ", ".join(f"{k} {pm(gap[k], err[k], 3)}" for k in "abcd") + " ⟨d⟩", ok
 
     # ---------------------------------------------------------------- forces_1: stresses on the walls
@@ -253,7 +257,7 @@ def build(C: Checks):
     def _():
         with C.figure("gb") as f:
             va, vb = (float(np.nanmean(f[f"{k}/profiles/y_vtheta_scaled"][()][:9])) for k in "ab")
-        ea, eb = (sem([np.nanmean(b["profiles/steady/y_vtheta_scaled"][:9]) for b in C.blocks("gb", k, "profiles")])
+        ea, eb = (C.block_sem("gb", k, "profiles", lambda b: np.nanmean(b["profiles/steady/y_vtheta_scaled"][:9]))
                   for k in "ab")
         return f"(a) {pm(va, ea)}, (b) {pm(vb, eb)}", va >= 2 * vb and vb <= 0.15
 
@@ -267,7 +271,7 @@ def build(C: Checks):
             top = {k: int(np.nanargmax(f[f"{k}/profiles/y_nu"][()])) + 1 for k in "abcd"}
         te = {k: C.value(C.summary("gb", k, "energy"), "t_e") for k in "abcd"}
         ok = all(v1[o] > v1[n] and top[o] >= top[n] and te[o] < te[n] for o, n in (("c", "a"), ("d", "b")))
-        e1 = {k: sem([b["profiles/steady/y_vtheta_scaled"][0] for b in C.blocks("gb", k, "profiles")]) for k in "abcd"}
+        e1 = {k: C.block_sem("gb", k, "profiles", lambda b: b["profiles/steady/y_vtheta_scaled"][0]) for k in "abcd"}
         return ("bin-1 v " + "/".join(pm(v1[k], e1[k]) for k in "abcd") + "; densest bin " +
                 "/".join(str(top[k]) for k in "abcd") + "; t_e " + "/".join(fmt(te[k], 2) for k in "abcd") +
                 " s (a/b/c/d)"), ok
@@ -537,7 +541,7 @@ def build(C: Checks):
             m = {k: (float(np.nanmean(w[f"{k}/profiles/y_vtheta_scaled"][()])),
                      float(np.nanmean(g[f"{k}/profiles/y_vtheta_scaled"][()]))) for k in "abcd"}
         n = sum(a > b for a, b in m.values())
-        mean_v = lambda label, k: sem([np.nanmean(b["profiles/steady/y_vtheta_scaled"]) for b in C.blocks(label, k, "profiles")])
+        mean_v = lambda label, k: C.block_sem(label, k, "profiles", lambda b: np.nanmean(b["profiles/steady/y_vtheta_scaled"]))
         e = {k: (mean_v("wide_01", k), mean_v("gb", k)) for k in "abcd"}
         return "wide/typical " + ", ".join(f"{k} {pm(a, e[k][0], 3)}/{pm(b, e[k][1], 3)}" for k, (a, b) in m.items()), n >= 3
 
@@ -548,8 +552,8 @@ def build(C: Checks):
         with C.figure("wide_01") as w:
             r = {k: w[f"{k}/r_density/r_nu"][()] for k in "abcd"}
         ok = all(x[0] < np.nanmean(x[1:]) for x in r.values())
-        e = {k: [sem([b["profiles/steady/r_nu"][0] for b in C.blocks("wide_01", k, "profiles")]),
-                 sem([np.nanmean(b["profiles/steady/r_nu"][1:]) for b in C.blocks("wide_01", k, "profiles")])]
+        e = {k: [C.block_sem("wide_01", k, "profiles", lambda b: b["profiles/steady/r_nu"][0]),
+                 C.block_sem("wide_01", k, "profiles", lambda b: np.nanmean(b["profiles/steady/r_nu"][1:]))]
              for k in "abcd"}
         return ", ".join(f"{k} {pm(x[0], e[k][0], 1, 100)} % vs {pm(np.nanmean(x[1:]), e[k][1], 1, 100)} %"
                          for k, x in r.items()), ok
@@ -566,7 +570,7 @@ def build(C: Checks):
         def gap(res):  # the same number from one result: shells 2-5 are columns 1-4 of the joint profile
             joint, whole = res["profiles/steady/yr_vtheta_scaled"], res["profiles/steady/y_vtheta_scaled"]
             return float(np.nanmax(np.abs(joint[:, 1:5] - whole[:, None])))
-        err = {k: sem([gap(b) for b in C.blocks("wide_01", k, "profiles-shells")]) for k in "abcd"}
+        err = {k: C.block_sem("wide_01", k, "profiles-shells", gap) for k in "abcd"}
         return ", ".join(f"{k} {pm(d[k], err[k])}" for k in "abcd"), all(v <= 0.1 for v in d.values())
 
     @C.check("wide-teq", "wide_01", "equilibrating times of the wide cell against the typical cell",
