@@ -39,12 +39,6 @@ CODECS = {
 }
 
 
-def columns(path):
-    with h5py.File(path, "r") as f:
-        g = f["log/walls"]
-        return {k: g[k] for k in g}, g[next(iter(g))].shape[0]
-
-
 def storage(path):
     with h5py.File(path, "r") as f:
         g = f["log/walls"]
@@ -75,6 +69,12 @@ def analyze_cpu(analyze, path, repeat):
     return best, ""
 
 
+def fail(message):
+    """One line naming what was wrong, exit status 2 (as the programs)."""
+    print(f"wall_log_codecs.py: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run")
@@ -84,10 +84,15 @@ def main():
     a = ap.parse_args()
     src = os.path.join(a.run, "run.h5") if os.path.isdir(a.run) else a.run
     if not os.path.isfile(src):
-        sys.exit(f"wall_log_codecs.py: {src}: no such run file")
+        fail(f"{src}: no such run file")
     if shutil.which("h5repack") is None:
-        sys.exit("wall_log_codecs.py: needs h5repack (Debian package hdf5-tools)")
-    reference, _ = read_all(src, 1)
+        fail("needs h5repack (Debian package hdf5-tools)")
+    try:
+        reference, _ = read_all(src, 1)
+    except (OSError, KeyError) as e:
+        fail(f"{src}: not a run file with a wall log ({e})")
+    if "t" not in reference or len(reference["t"]) == 0:
+        fail(f"{src}: the wall log is empty (the run logged no wall: output.log_walls)")
     work = tempfile.mkdtemp(prefix="wall-log-codecs.")
     try:
         rows = []
