@@ -7,7 +7,8 @@
 // (3) the figure rules (docs/figures.md): every plot refuses to save a figure that is
 //     unreadable at its printed size (recipes/plotlib.py check_print, so (2) fails on one), the
 //     check itself refuses each kind of fault, and the smoke figures' profiles have a gap (NaN)
-//     exactly where a bin holds no particle (tests/python/check_figures.py).
+//     exactly where a bin holds no particle (tests/python/check_figures.py); the steady window's
+//     blocks partition it (tests/python/check_blocks.py).
 // (4) the cost of the simulations (recipes/cost.py, docs/cost.md): its bad inputs, a recipe's
 //     prediction as the sum over its simulations, a refresh from run.log lines, the Snakefile's
 //     cost=1, a long simulation as resumed segments (tests/python/check_cost.py), and a table
@@ -241,6 +242,14 @@ TEST(Recipes, SmokeFiguresRunEndToEndAndResume) {
     EXPECT_GE(rows, 25) << table;
     EXPECT_LE(na, rows / 2) << table;
     EXPECT_TRUE(fs::exists(dir / "results/smoke/validation.md.json"));
+  }
+
+  // The steady window's blocks (the validation's error bars) partition it: tests/python/check_blocks.py.
+  {
+    const auto b = run_command("/usr/bin/python3 " + quote(source_dir() + "/tests/python/check_blocks.py") + " " +
+                               quote((dir / "results").string()) + " smoke " + quote(SHEARCELL_BIN_DIR));
+    EXPECT_EQ(b.status, 0) << b.output;
+    EXPECT_NE(b.output.find("check_blocks: ok"), std::string::npos) << b.output;
   }
 
   // The cost table refreshed from these runs predicts them again, recipe by recipe.
